@@ -1,0 +1,1 @@
+"""The application around the controller: simulation, pointer sources, recording, CLI."""

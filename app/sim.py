@@ -1,0 +1,217 @@
+"""MuJoCo simulation of the biped: 1 ms physics, velocity servos, the paper's sensors.
+
+Sensors (section V-A), which are all the controller sees:
+- joint encoders: exact joint angles;
+- four load cells per sole, 1000 N full scale, Gaussian noise of 0.5 % of full scale
+  (sigma = 5 N), clipped to full scale. The sole is a rigid plate on four equal cells, so
+  the cells share the sole's normal force and moments by the plate's statics wherever the
+  contact is (on a block's edge too);
+- torso IMU: gyro with white noise (sigma 0.005 rad/s) and an attitude estimate whose
+  error is a slowly wandering rotation (first-order Gauss-Markov, sigma 0.002 rad per axis,
+  correlation time 1 s), as the output of a fused AHRS behaves.
+All noise comes from one seeded generator, so the same seed and inputs give bitwise the
+same trajectory.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from app.paths import ROBOT_XML
+from app.terrain import Block, add_terrain
+from controller.model import ARM_JOINT_NAMES, CELL_NAMES, LEG_JOINT_NAMES
+from controller.sensors import SensorReading
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Simulation settings: ``terrain`` name, noise ``seed``, ``substeps`` physics steps
+    (1 ms each) per control period (5 ms), load-cell full scale [N] and noise [fraction of
+    full scale], gyro noise [rad/s], attitude noise [rad]. ``noise=False`` makes every
+    sensor exact (for tests of the sensor model itself)."""
+
+    terrain: str = "flat"
+    seed: int = 0
+    substeps: int = 5
+    cell_full_scale: float = 1000.0
+    cell_noise: float = 0.005
+    gyro_noise: float = 0.005
+    attitude_noise: float = 0.002
+    attitude_tau: float = 1.0
+    noise: bool = True
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ]
+    )
+
+
+class Simulation:
+    """The simulated robot; ``step(u)`` holds the leg velocity command for one control period."""
+
+    def __init__(self, cfg: SimConfig | None = None) -> None:
+        self.cfg = cfg or SimConfig()
+        spec = mujoco.MjSpec.from_file(str(ROBOT_XML))
+        self.blocks: tuple[Block, ...] = add_terrain(spec, self.cfg.terrain)
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.dt = m.opt.timestep * self.cfg.substeps
+        jnt = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in LEG_JOINT_NAMES + ARM_JOINT_NAMES]
+        self.q_adr = np.array([m.jnt_qposadr[j] for j in jnt])
+        self.v_adr = np.array([m.jnt_dofadr[j] for j in jnt])
+        act = {m.actuator(i).name: i for i in range(m.nu)}
+        self.pos_act = np.array([act[f"{n}_pos"] for n in LEG_JOINT_NAMES])
+        self.vel_act = np.array([act[f"{n}_vel"] for n in LEG_JOINT_NAMES])
+        self.sole_geom = {s: m.geom(f"{s}_sole").id for s in ("l", "r")}
+        self.sole_site = {s: m.site(f"{s}_sole").id for s in ("l", "r")}
+        self.cell_site = {s: [m.site(f"{s}_cell_{c}").id for c in CELL_NAMES] for s in ("l", "r")}
+        half = m.geom_size[self.sole_geom["l"]]
+        self.sole_half = (float(half[0]), float(half[1]))
+        self.robot_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] != 0}
+        self.world_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == 0}
+        self.imu_site = m.site("imu").id
+        self._gyro_adr = m.sensor_adr[m.sensor("imu_gyro").id]
+        self._quat_adr = m.sensor_adr[m.sensor("imu_quat").id]
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("nominal").id)
+        mujoco.mj_forward(self.model, self.data)
+        self.rng = np.random.default_rng(self.cfg.seed)
+        self.attitude_error = self.rng.normal(0.0, self.cfg.attitude_noise, 3) if self.cfg.noise else np.zeros(3)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def state_sha256(self) -> str:
+        """Digest of the full physical state (time, qpos, qvel, act)."""
+        d = self.data
+        h = hashlib.sha256()
+        for arr in (np.array([d.time]), d.qpos, d.qvel, d.act):
+            h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+        return h.hexdigest()
+
+    # ------------------------------------------------------------------ actuation
+    def step(self, u: np.ndarray) -> None:
+        """Send leg joint velocity commands ``u`` (12) [rad/s] and advance one control period."""
+        d = self.data
+        d.ctrl[self.pos_act] = u
+        d.ctrl[self.vel_act] = u
+        mujoco.mj_step(self.model, d, nstep=self.cfg.substeps)
+
+    # ------------------------------------------------------------------ sensing
+    def sole_wrench(self, side: str) -> tuple[float, float, float]:
+        """Normal force [N] and moments about the sole centre's x, y [N m], sole frame."""
+        m, d = self.model, self.data
+        gid = self.sole_geom[side]
+        centre = d.site_xpos[self.sole_site[side]]
+        rot = d.site_xmat[self.sole_site[side]].reshape(3, 3)
+        f_world, m_world = np.zeros(3), np.zeros(3)
+        buf = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.geom1 != gid and c.geom2 != gid:
+                continue
+            mujoco.mj_contactForce(m, d, i, buf)
+            f = c.frame.reshape(3, 3).T @ buf[:3]
+            if c.geom1 == gid:
+                f = -f
+            f_world += f
+            m_world += np.cross(c.pos - centre, f)
+        f_loc, m_loc = rot.T @ f_world, rot.T @ m_world
+        return float(f_loc[2]), float(m_loc[0]), float(m_loc[1])
+
+    def load_cells(self, side: str, noisy: bool = True) -> np.ndarray:
+        """The four cell forces [N] (fl, fr, rl, rr) of a rigid sole plate on equal cells."""
+        fz, mx, my = self.sole_wrench(side)
+        a, b = self.sole_half
+        xs = np.array([a, a, -a, -a])
+        ys = np.array([b, -b, b, -b])
+        cells = fz / 4.0 - my * xs / (4 * a * a) + mx * ys / (4 * b * b)
+        if noisy and self.cfg.noise:
+            cells = cells + self.rng.normal(0.0, self.cfg.cell_noise * self.cfg.cell_full_scale, 4)
+        fs = self.cfg.cell_full_scale
+        return np.clip(cells, -fs, fs)
+
+    def sensors(self) -> SensorReading:
+        d, c = self.data, self.cfg
+        left, right = self.load_cells("l"), self.load_cells("r")
+        gyro = d.sensordata[self._gyro_adr : self._gyro_adr + 3].copy()
+        quat = d.sensordata[self._quat_adr : self._quat_adr + 4].copy()
+        if c.noise:
+            gyro += self.rng.normal(0.0, c.gyro_noise, 3)
+            phi = np.exp(-self.dt / c.attitude_tau)
+            drive = self.rng.normal(0.0, c.attitude_noise * np.sqrt(1.0 - phi * phi), 3)
+            self.attitude_error = phi * self.attitude_error + drive
+            dq = np.concatenate([[1.0], 0.5 * self.attitude_error])
+            quat = _quat_mul(quat, dq / np.linalg.norm(dq))
+        return SensorReading(
+            t=self.time,
+            q=d.qpos[self.q_adr].copy(),
+            cells_left=left,
+            cells_right=right,
+            imu_quat=quat,
+            imu_gyro=gyro,
+        )
+
+    # ------------------------------------------------------------------ ground truth
+    def com(self) -> np.ndarray:
+        return self.data.subtree_com[1].copy()
+
+    def sole_position(self, side: str) -> np.ndarray:
+        return self.data.site_xpos[self.sole_site[side]].copy()
+
+    def foreign_contacts(self) -> list[tuple[str, str]]:
+        """Contacts between the world and a robot geom other than the soles (a fall)."""
+        m, d = self.model, self.data
+        soles = set(self.sole_geom.values())
+        out = []
+        for i in range(d.ncon):
+            g1, g2 = d.contact[i].geom1, d.contact[i].geom2
+            if (g1 in self.world_geoms) == (g2 in self.world_geoms):
+                continue
+            robot = g2 if g1 in self.world_geoms else g1
+            if robot not in soles:
+                out.append((m.geom(g1).name, m.geom(g2).name))
+        return out
+
+    def sole_touches(self, side: str) -> set[str]:
+        """Names of the world geoms this sole touches."""
+        d, gid = self.data, self.sole_geom[side]
+        out = set()
+        for i in range(d.ncon):
+            g1, g2 = d.contact[i].geom1, d.contact[i].geom2
+            if gid in (g1, g2):
+                other = g2 if g1 == gid else g1
+                if other in self.world_geoms:
+                    out.add(self.model.geom(other).name)
+        return out
+
+    def true_zmp(self) -> np.ndarray | None:
+        """Centre of pressure of all sole contacts (x, y) from MuJoCo's contact forces."""
+        num, den = np.zeros(2), 0.0
+        for side in ("l", "r"):
+            fz, mx, my = self.sole_wrench(side)
+            if fz <= 1e-9:
+                continue
+            centre = self.data.site_xpos[self.sole_site[side]]
+            rot = self.data.site_xmat[self.sole_site[side]].reshape(3, 3)
+            cop = centre + rot @ np.array([-my / fz, mx / fz, 0.0])
+            num += fz * cop[:2]
+            den += fz
+        return None if den == 0.0 else num / den

@@ -1,0 +1,49 @@
+"""Terrains as data: a list of boxes added to the world of the robot's MJCF file.
+
+``flat`` is the bare floor; ``scenario1`` is the paper's course of Fig. 7 (two blocks, one
+in front of the other, in the path of both feet). Steps and stepping stones are more boxes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+
+
+@dataclass(frozen=True)
+class Block:
+    """An axis-aligned box on the floor: centre x, y [m], half sizes [m], colour."""
+
+    name: str
+    x: float
+    y: float
+    half: tuple[float, float, float]
+    rgba: tuple[float, float, float, float] = (0.6, 0.25, 0.2, 1.0)
+
+
+TERRAINS: dict[str, tuple[Block, ...]] = {
+    "flat": (),
+    "scenario1": (
+        Block("block_low", 0.19, 0.0, (0.02, 0.40, 0.025), (0.55, 0.22, 0.18, 1.0)),
+        Block("block_high", 0.23, 0.0, (0.02, 0.40, 0.045), (0.95, 0.55, 0.15, 1.0)),
+    ),
+}
+
+
+def add_terrain(spec: mujoco.MjSpec, name: str) -> tuple[Block, ...]:
+    """Add the blocks of terrain ``name`` to ``spec``'s world; returns them."""
+    if name not in TERRAINS:
+        raise ValueError(f"unknown terrain {name!r}: choose one of {sorted(TERRAINS)}")
+    blocks = TERRAINS[name]
+    for b in blocks:
+        spec.worldbody.add_geom(
+            name=b.name,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=list(b.half),
+            pos=[b.x, b.y, b.half[2]],
+            rgba=list(b.rgba),
+            contype=1,
+            conaffinity=2,
+        )
+    return blocks

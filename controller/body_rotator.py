@@ -1,0 +1,65 @@
+"""Body rotator, eq. (39a-d): desired angular-momentum rate and the weights W_A."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controller.config import G, BodyRotator, Deviations
+from controller.rotations import sat_scalar
+
+
+def rotator_rate(mass: float, r_ref: np.ndarray, zmp: np.ndarray) -> np.ndarray:
+    """Eq. (39a): ``[mg (r_ref_y - z_y), -mg (r_ref_x - z_x)]`` [N m].
+
+    ``zmp`` is the CT-ZMP ``p_G - a_Gd/omega^2`` in the paper; the project's default feeds
+    the measured ZMP (``Deviations.rotator_zmp``).
+    """
+    mg = mass * G
+    return np.array([mg * (r_ref[1] - zmp[1]), -mg * (r_ref[0] - zmp[0])])
+
+
+def task_weights(cfg: BodyRotator, dev: Deviations, single: bool, zmp_error: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Diagonal of W_A (8) for v_d2 = [L_Gdxy, omega_Bd, v_Sd], eq. (39b) or (39d).
+
+    ``zmp_error`` = ``r_ref - r`` (x, y) [m]. With x forward (this project), the roll
+    momentum L_x moves the ZMP sideways (y), so the y error normalised by the foot width
+    weighs L_x, and the x error by the foot length weighs L_y (see ERRATA.md on axes).
+    """
+    if single or not cfg.enabled:  # disabled rotator: W_A always as (39b), section V-E
+        wl1 = cfg.w_l * zmp_error[1] ** 2 / cfg.foot_width**2
+        wl2 = cfg.w_l * zmp_error[0] ** 2 / cfg.foot_length**2
+        if dev.w_l_cap is not None:
+            wl1, wl2 = min(wl1, dev.w_l_cap), min(wl2, dev.w_l_cap)
+        out[0], out[1] = max(wl1, cfg.eps), max(wl2, cfg.eps)
+        wb = cfg.eps if dev.torso_weight_single is None else dev.torso_weight_single
+        out[2:5] = wb
+        out[5:8] = cfg.w_s1 if dev.w_s1 is None else dev.w_s1
+    else:
+        out[0:2] = cfg.eps
+        out[2:5] = cfg.w_b
+        out[5:8] = cfg.w_s2
+    return out
+
+
+class AngularMomentumIntegrator:
+    """``L_Gd`` as the time integral of ``L_dot_Gd`` (section IV-D), with the project's
+    optional rate and magnitude bounds and leak toward zero (``Deviations.rotator_*``)."""
+
+    def __init__(self, dev: Deviations) -> None:
+        self.dev = dev
+        self.value = np.zeros(2)
+
+    def reset(self) -> None:
+        self.value[:] = 0.0
+
+    def update(self, rate: np.ndarray, dt: float) -> np.ndarray:
+        d = self.dev
+        if d.rotator_ldot_max is not None:
+            rate = np.array([sat_scalar(d.rotator_ldot_max, float(x)) for x in rate])
+        v = self.value + rate * dt
+        if d.rotator_leak_tau is not None:
+            v -= v * (dt / d.rotator_leak_tau)
+        if d.rotator_l_max is not None:
+            v = np.clip(v, -d.rotator_l_max, d.rotator_l_max)
+        self.value = v
+        return v

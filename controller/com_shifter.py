@@ -1,0 +1,42 @@
+"""COM shifter, eq. (37)-(38): desired COM acceleration from the reference ZMP."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controller.config import ComShifter
+from controller.rotations import sat_scalar
+
+
+def com_shifter_acceleration(cfg: ComShifter, r_ref: np.ndarray, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Eq. (37): ``a_Gd* = sat(a_lim, k_p (r_ref* - p_G*) - k_d v_G*)`` for * in x, y [m/s^2]."""
+    kp, kd, lim = cfg.k_p, cfg.k_d, cfg.a_lim
+    return np.array(
+        [
+            sat_scalar(lim, kp * (r_ref[0] - p[0]) - kd * v[0]),
+            sat_scalar(lim, kp * (r_ref[1] - p[1]) - kd * v[1]),
+        ]
+    )
+
+
+def ct_zmp(p: np.ndarray, a: np.ndarray, omega: float) -> np.ndarray:
+    """CT-ZMP of eq. (26): ``p - a / omega^2``, the ZMP of the cart-table model [m]."""
+    return p[:2] - a / (omega * omega)
+
+
+def simulate_cart_table(cfg: ComShifter, k_d: float, r_ref: float, t_end: float, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The cart-table model (24) with u2 = 0 under (25a), as in Fig. 6.
+
+    Starts at rest at 0 and steps the reference to ``r_ref`` at t = 0; integrates exactly
+    over each control period (constant acceleration). Returns time, CT-ZMP and COM.
+    """
+    n = int(round(t_end / dt)) + 1
+    t = np.arange(n) * dt
+    r_hat, p_out = np.empty(n), np.empty(n)
+    p = v = 0.0
+    w2 = cfg.omega**2
+    for i in range(n):
+        a = sat_scalar(cfg.a_lim, cfg.k_p * (r_ref - p) - k_d * v)
+        r_hat[i], p_out[i] = p - a / w2, p
+        p, v = p + v * dt + 0.5 * a * dt * dt, v + a * dt
+    return t, r_hat, p_out

@@ -1,0 +1,277 @@
+"""Every parameter of the controller in one frozen, documented configuration.
+
+Two presets: :meth:`ControllerConfig.paper` (the equations and values as printed in the
+paper) and :meth:`ControllerConfig.default` (the project's default). Every way in which the
+default departs from the paper is a named field of :class:`Deviations`, with its reason,
+so that each one can be switched off alone (the README's ablation does exactly that).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+G = 9.81  # gravitational acceleration [m/s^2]
+
+
+@dataclass(frozen=True)
+class SaturatedP:
+    """Saturated P controllers, eq. (17)-(18).
+
+    ``v_lim`` [m/s] and ``omega_lim`` [rad/s] bound the COM height, swing-foot and
+    rotation velocity commands; ``k_v``, ``k_omega`` [1/s] are their gains (inverse time
+    constants). Paper, section III-C: 1 m/s, 0.8 rad/s, 10/s, 10/s.
+    """
+
+    v_lim: float = 1.0
+    omega_lim: float = 0.8
+    k_v: float = 10.0
+    k_omega: float = 10.0
+
+
+@dataclass(frozen=True)
+class ComShifter:
+    """COM shifter, eq. (37)-(38).
+
+    ``a_lim`` [m/s^2] bounds the desired COM acceleration, ``k_p`` [1/s^2] is the position
+    gain; the damping gain is ``k_d = k_p/omega + omega`` (38), ``omega = sqrt(g/H_G)``
+    [1/s], which cancels the slow pole of (28) against the zero at ``-omega``.
+    ``h_g`` [m] is the reference COM height of (15b). Paper: 0.8, 40, 0.765 (k_d = 14.75).
+    """
+
+    a_lim: float = 0.8
+    k_p: float = 40.0
+    h_g: float = 0.765
+
+    @property
+    def omega(self) -> float:
+        """Natural frequency of the cart-table model, ``sqrt(g / H_G)`` [1/s]."""
+        return math.sqrt(G / self.h_g)
+
+    @property
+    def k_d(self) -> float:
+        """Damping gain of eq. (38) [1/s]."""
+        return self.k_p / self.omega + self.omega
+
+
+@dataclass(frozen=True)
+class BodyRotator:
+    """Body rotator, eq. (39a-d), and the weights ``W_A`` of the low-priority task.
+
+    ``w_l`` [kg^-2 m^-4] scales the angular-momentum weights by the squared ZMP error over
+    the foot length ``foot_length`` (``L_H``) or width ``foot_width`` (``L_W``) [m];
+    ``w_b`` weighs the torso attitude in D/TL/TR, ``w_s1``/``w_s2`` [rad^2/m^2] the
+    swing-foot position in single/double support, ``eps`` is the floor weight.
+    ``enabled=False`` is the paper's "body rotator disabled" of scenario 4:
+    ``L_dot_Gd = 0`` and ``W_A`` always as in (39b).
+    """
+
+    enabled: bool = True
+    w_l: float = 400.0
+    w_b: float = 100.0
+    w_s1: float = 30.0
+    w_s2: float = 100.0
+    eps: float = 0.001
+    foot_length: float = 0.30
+    foot_width: float = 0.24
+
+
+@dataclass(frozen=True)
+class ModeMachine:
+    """Mode machine, Fig. 4 and eq. (14).
+
+    ``lift_height`` [m]: a pointer counts as raised (e_DTL/e_DTR) when it is this far above
+    its own grounded sole (the paper: "z becomes positive", i.e. 0). ``r_lift`` [m]: the
+    e_TS radius of (14e) when ``Deviations.r_lift_from_stance`` is off (paper: 0.12 m).
+    """
+
+    lift_height: float = 0.0
+    r_lift: float = 0.12
+
+
+@dataclass(frozen=True)
+class Pdik:
+    """Prioritized differential IK, eq. (19)-(23).
+
+    ``q_min``/``q_max`` [rad]: Chan-Dubey thresholds of (23) for the 12 leg joints in model
+    order (left hip yaw, roll, pitch, knee, ankle pitch, roll, then the right leg); they lie
+    inside the joint ranges and keep the knee away from the straight-knee singularity.
+    ``damping``: a small regularisation of ``J_1W J_1W^T`` in (22c) so the right inverse
+    exists near singular configurations (0 reproduces (22c) exactly).
+    """
+
+    q_min: tuple[float, ...] = (
+        -0.5, -0.60, -1.75, 0.30, -0.9, -0.50,
+        -0.5, -0.80, -1.75, 0.30, -0.9, -0.50,
+    )  # fmt: skip
+    q_max: tuple[float, ...] = (
+        0.5, 0.80, 0.55, 2.25, 0.7, 0.50,
+        0.5, 0.60, 0.55, 2.25, 0.7, 0.50,
+    )  # fmt: skip
+    damping: float = 1e-9
+
+
+@dataclass(frozen=True)
+class Deviations:
+    """The project's departures from the paper, each with its reason (all off = the paper).
+
+    ``grounded_foot_hard``: in D/TL/TR the grounded "S" foot's linear velocity goes to the
+    high-priority task (a hard contact constraint) instead of the low-priority v_Sd of
+    (19b) with w_S2: as printed, the competing torso task made the grounded foot slide and
+    the real COM velocity reached only about 60 % of the command (feasibility study, 2).
+
+    ``torso_weight_single``: ``W_A,3-5`` in SL/SR (paper: eps). With eps the torso drifts
+    until the robot falls (feasibility study, 4); a weight of 10 keeps it near upright.
+
+    ``w_s1``: swing-foot weight in single support (paper 30). None keeps the paper's value.
+
+    ``zmp_filter_tau`` [s]: first-order low-pass of the load-cell ZMP used by e_TS and by
+    the weights of (39b) (paper: the raw ZMP). One noisy sample fired e_TS early and the
+    raw noise doubled the 99th-percentile ZMP error (feasibility study, 6 and second round).
+
+    ``w_l_cap``: upper bound on ``W_A,1-2`` (paper: none); a large error otherwise makes the
+    angular-momentum task override the COM-height and foot tasks at once.
+    ``w_l_tau`` [s]: first-order low-pass of ``W_A,1-2`` (paper: none). The weight follows
+    the measured ZMP, which answers the same control step: a weight that jumps between
+    steps makes the commanded momentum jump, which moves the ZMP, which moves the weight,
+    and the support leg chattered at the control rate until the robot fell.
+
+    ``touchdown_hysteresis``: e_SDL/e_SDR fire only after the swing sole was unloaded
+    (below ``touchdown_arm_n`` for ``touchdown_arm_s``) and then carries more than
+    ``touchdown_fire_n`` for ``touchdown_fire_samples`` samples. The paper only says
+    "detected through load cells"; at e_TS the lifting foot still carries 100-185 N.
+
+    ``r_lift_from_stance``: ``r_lift = min(L_W/2, r_lift_fraction * d)`` with ``d`` the
+    distance from the midpoint of the feet to the support sole, instead of the fixed 0.12 m.
+    The paper's rule is that r is inside the support foot at lift; its 0.12 m equals both
+    L_W/2 and 0.57 d at its 0.42 m stance, and at a narrower stance a fixed 0.12 m fires
+    while the COM has barely moved.
+
+    ``rotator_zmp``: which ZMP error drives (39a): "ct" (the paper's CT-ZMP, which is only
+    the COM shifter's own transient and vanishes once it settles) or "measured" (the
+    load-cell ZMP, so the rotator acts on the real errors caused by the swing leg).
+    ``rotator_gain`` scales (39a); ``rotator_ldot_max`` [N m] and ``rotator_l_max``
+    [kg m^2/s] bound the rate and the integrated momentum; ``rotator_leak_tau`` [s] lets
+    L_Gd decay toward zero (39c only zeroes the rate, so an accumulated L_Gd stays forever);
+    ``rotator_delay`` [s] after e_TS before it integrates (the shifter's own transient).
+
+    ``reach_clamp``: the swing-foot target is clamped to ``reach_max`` [m] from the swing
+    hip; while clamped with the pointer below the foot the COM height target is lowered at
+    ``reach_lower_rate`` [m/s] by at most ``reach_lower_max`` [m] so that the foot can
+    still land, and restored in double support (paper: no rule; the foot hovers with a
+    straight knee and the robot can be pulled over).
+
+    ``limit_weight_outside``: Chan-Dubey weight for a joint beyond its threshold and moving
+    further out (paper: 1, which frees a joint exactly when it should be held).
+    ``limit_weight_max``: cap on (23), which is infinite at the threshold.
+
+    ``abort_transfer``: in TL/TR, lowering the raised pointer again returns to D (paper: the
+    transfer always completes). The foot is still on the ground, so the operator can undo.
+
+    ``com_velocity_source``: the COM velocity in (37): "measured" (kinematics and joint
+    encoder differences, low-passed with ``com_velocity_tau``) or "desired" (the shifter's
+    own integrated v_Gd). The paper writes the actual ``p_dot_G``.
+    """
+
+    grounded_foot_hard: bool = True
+    torso_weight_single: float | None = 10.0
+    w_s1: float | None = 100.0
+    zmp_filter_tau: float = 0.03
+    w_l_cap: float | None = 200.0
+    w_l_tau: float = 0.1
+    touchdown_hysteresis: bool = True
+    touchdown_arm_n: float = 30.0
+    touchdown_arm_s: float = 0.1
+    touchdown_fire_n: float = 100.0
+    touchdown_fire_samples: int = 2
+    r_lift_from_stance: bool = True
+    r_lift_fraction: float = 0.45
+    rotator_zmp: str = "ct"
+    rotator_gain: float = 1.0
+    rotator_ldot_max: float | None = 20.0
+    rotator_l_max: float | None = 2.0
+    rotator_leak_tau: float | None = 0.5
+    rotator_delay: float = 0.2
+    reach_clamp: bool = True
+    reach_max: float = 0.74
+    reach_lower_rate: float = 0.1
+    reach_lower_max: float = 0.10
+    limit_weight_outside: float = 1e4
+    limit_weight_max: float = 1e4
+    abort_transfer: bool = True
+    com_velocity_source: str = "desired"
+    com_velocity_tau: float = 0.01
+
+    @classmethod
+    def none(cls) -> Deviations:
+        """The paper exactly: every deviation off."""
+        return cls(
+            grounded_foot_hard=False,
+            torso_weight_single=None,
+            w_s1=None,
+            zmp_filter_tau=0.0,
+            w_l_cap=None,
+            w_l_tau=0.0,
+            touchdown_hysteresis=False,
+            r_lift_from_stance=False,
+            rotator_zmp="ct",
+            rotator_ldot_max=None,
+            rotator_l_max=None,
+            rotator_leak_tau=None,
+            rotator_delay=0.0,
+            reach_clamp=False,
+            limit_weight_outside=1.0,
+            limit_weight_max=math.inf,
+            abort_transfer=False,
+        )
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """The whole controller: its parts (with the paper's equation numbers) and deviations.
+
+    ``dt`` [s]: control period T (paper: 5 ms). ``com_generator``: "com_shifter" (the
+    paper's) or "preview" (Kajita's preview control, for the comparison of scenario 2).
+    ``fall_tilt`` [rad] and ``fall_com_height`` [m]: beyond these the controller declares
+    a fall and stops commanding motion.
+    """
+
+    dt: float = 0.005
+    p: SaturatedP = field(default_factory=SaturatedP)
+    com: ComShifter = field(default_factory=ComShifter)
+    rotator: BodyRotator = field(default_factory=BodyRotator)
+    modes: ModeMachine = field(default_factory=ModeMachine)
+    pdik: Pdik = field(default_factory=Pdik)
+    dev: Deviations = field(default_factory=Deviations)
+    com_generator: str = "com_shifter"
+    preview_n: int = 240
+    fall_tilt: float = 0.7
+    fall_com_height: float = 0.45
+
+    @classmethod
+    def paper(cls) -> ControllerConfig:
+        """The equations and values as printed in the paper."""
+        return cls(dev=Deviations.none())
+
+    @classmethod
+    def default(cls) -> ControllerConfig:
+        """The project's default: the paper plus the documented deviations."""
+        return cls(modes=ModeMachine(lift_height=0.02))
+
+    def with_(self, **changes: object) -> ControllerConfig:
+        """A copy with top-level fields replaced (``cfg.with_(com_generator="preview")``)."""
+        return replace(self, **changes)
+
+    def with_dev(self, **changes: object) -> ControllerConfig:
+        """A copy with deviation fields replaced (``cfg.with_dev(reach_clamp=False)``)."""
+        return replace(self, dev=replace(self.dev, **changes))
+
+    @property
+    def q_min(self) -> np.ndarray:
+        return np.asarray(self.pdik.q_min)
+
+    @property
+    def q_max(self) -> np.ndarray:
+        return np.asarray(self.pdik.q_max)

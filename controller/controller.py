@@ -1,0 +1,237 @@
+"""The whole controller of Fig. 3: sensors and pointers in, leg joint velocities out."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controller.body_rotator import AngularMomentumIntegrator, rotator_rate, task_weights
+from controller.com_shifter import com_shifter_acceleration, ct_zmp
+from controller.config import ControllerConfig
+from controller.estimator import Estimate, Estimator
+from controller.jacobians import Kinematics
+from controller.model import RobotModel
+from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
+from controller.pdik import chan_dubey_weights, pdik
+from controller.preview import PreviewController
+from controller.references import References, clamp_to_reach, swing_reference, zmp_reference
+from controller.rotations import log_rotation, low_pass_alpha, sat, sat_scalar
+from controller.sensors import SensorReading
+
+
+@dataclass
+class ControlOutput:
+    """One control step's command and what a person or a plot wants to see of it."""
+
+    t: float
+    u: np.ndarray  # leg joint velocity commands [rad/s] (12)
+    mode: Mode
+    event: str | None
+    status: str
+    fell: bool
+    zmp: np.ndarray  # measured ZMP (x, y) [m]
+    zmp_ref: np.ndarray
+    ct_zmp: np.ndarray
+    com: np.ndarray
+    com_vel: np.ndarray
+    a_gd: np.ndarray
+    l_gd: np.ndarray
+    swing_ref: np.ndarray
+    swing: np.ndarray
+    sole: dict[str, np.ndarray] = field(default_factory=dict)
+    r_lift: float = 0.0
+    clamped: bool = False
+
+
+class Controller:
+    """The paper's step-by-step teleoperation controller on simulation (or hardware) time.
+
+    ``step`` takes one :class:`SensorReading` every ``cfg.dt`` seconds and the latest
+    pointer positions (world frame, sole centres; None when a pointer has not been seen)
+    and returns the leg joint velocity commands to hold until the next step.
+    """
+
+    def __init__(self, robot: RobotModel, cfg: ControllerConfig | None = None) -> None:
+        self.robot = robot
+        self.cfg = cfg or ControllerConfig.default()
+        d = self.cfg.dev
+        self.kin = Kinematics(robot)
+        self.est = Estimator(robot, self.kin, self.cfg.dt, d.zmp_filter_tau, d.com_velocity_tau)
+        self.touchdown = {
+            s: TouchdownDetector(d.touchdown_hysteresis, d.touchdown_arm_n, d.touchdown_arm_s, d.touchdown_fire_n, d.touchdown_fire_samples)
+            for s in ("l", "r")
+        }
+        self.momentum = AngularMomentumIntegrator(d)
+        self.preview = PreviewController(self.cfg.com.h_g, self.cfg.dt, self.cfg.preview_n) if self.cfg.com_generator == "preview" else None
+        self._w_a = np.zeros(8)
+        self.reset()
+
+    def reset(self, anchor: np.ndarray | None = None) -> None:
+        """Back to D at rest; ``anchor``: world position of the left sole (None: the first
+        reading puts the midpoint of the soles at the world origin)."""
+        self.mode = Mode.D
+        self.fell = False
+        self.v_gd = np.zeros(2)
+        self.u = np.zeros(12)
+        self.h_lower = 0.0
+        self.t_single = -math.inf
+        self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
+        self.momentum.reset()
+        self.est.reset("l", anchor)
+        for td in self.touchdown.values():
+            td.reset()
+        if self.preview is not None:
+            self.preview.reset(None)
+
+    def set_pointer(self, side: str, position: np.ndarray | None) -> None:
+        """Latest pointer position of the ``"l"`` or ``"r"`` hand (world frame) [m]."""
+        self.pointer[side] = None if position is None else np.asarray(position, dtype=float)
+
+    # ------------------------------------------------------------------ one control step
+    def step(self, s: SensorReading) -> ControlOutput:
+        cfg, dev = self.cfg, self.cfg.dev
+        e = self.est.update(s, self.mode.support)
+        if not self.fell:
+            tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
+            self.fell = tilt > cfg.fall_tilt or e.com[2] < cfg.fall_com_height
+        if self.fell:
+            self.u = np.zeros(12)
+            return self._output(s.t, e, None, "fallen: controller stopped", self._refs(e), np.zeros(2), 0.0)
+
+        # Events (14) and the mode machine (Fig. 4).
+        r_lift = self._r_lift(e)
+        r_ref_now = zmp_reference(self.mode, e.sole["l"], e.sole["r"])
+        raised = {side: self._raised(side, e) for side in ("l", "r")}
+        touchdown = {"l": False, "r": False}
+        if self.mode.single:
+            sw = self.mode.other
+            touchdown[sw] = self.touchdown[sw].update(e.force[sw], cfg.dt)
+        tr = next_mode(
+            self.mode,
+            ModeInputs(raised["l"], raised["r"], float(np.linalg.norm(e.zmp_filtered - r_ref_now)), r_lift, touchdown["l"], touchdown["r"]),
+            dev.abort_transfer,
+        )
+        if tr.mode is not self.mode:
+            self.mode = tr.mode
+            if tr.mode.single:
+                self.t_single = s.t
+                self.touchdown[tr.mode.other].reset()
+        refs = self._refs(e)
+
+        # Constrained Jacobians (12)-(13) of this step's support foot.
+        kin, sw = self.kin, self.mode.other
+        k = kin.constraint_map(self.mode.support)
+        mom = kin.momentum_rows()
+        js = kin.frame_jacobian(f"{sw}_sole")
+        jb = kin.frame_jacobian("torso")
+        j_com = kin.constrained(mom[0:3], k)
+        com_vel = j_com @ e.qdot_legs  # measured COM velocity: encoders through (12)
+
+        # COM shifter (37) or preview control, integrated into v_Gd.
+        a = self._com_acceleration(refs.r_ref, e.com, com_vel)
+        self.v_gd += a * cfg.dt
+        v_gz = sat_scalar(cfg.p.v_lim, cfg.p.k_v * (refs.p_gz_ref - e.com[2]))  # (17a)
+
+        # Body rotator (39) and the weights W_A.
+        rot = cfg.rotator
+        rate = np.zeros(2)
+        if rot.enabled and self.mode.single and s.t - self.t_single >= dev.rotator_delay:
+            zmp_src = ct_zmp(e.com, a, cfg.com.omega) if dev.rotator_zmp == "ct" else e.zmp_filtered
+            rate = dev.rotator_gain * rotator_rate(self.robot.mass, refs.r_ref, zmp_src)
+        l_gd = self.momentum.update(rate, cfg.dt)
+        w_l_prev = self._w_a[0:2].copy()
+        w_a = task_weights(rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a)
+        w_a[0:2] = w_l_prev + low_pass_alpha(cfg.dt, dev.w_l_tau) * (w_a[0:2] - w_l_prev)
+
+        # Saturated P controllers (17b-d): R_B_ref = R_S_ref = I.
+        w_bd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.R_B.T))
+        v_sd = sat(cfg.p.v_lim, cfg.p.k_v * (refs.p_s_ref - e.sole[sw]))
+        w_sd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.sole_R[sw].T))
+
+        # PDIK (19)-(23).
+        hard = dev.grounded_foot_hard and not self.mode.single
+        rows1 = [js[3:6]] + ([js[0:3]] if hard else [])
+        v1 = [self.v_gd, [v_gz], w_sd] + ([v_sd] if hard else [])
+        j1 = np.vstack([j_com, kin.constrained(np.vstack(rows1), k)])
+        j2 = kin.constrained(np.vstack([mom[3:5], jb[3:6], js[0:3]]), k)
+        v2 = np.concatenate([l_gd, w_bd, v_sd])
+        w_a2 = w_a.copy()
+        if hard:
+            w_a2[5:8] = 0.0  # already a hard constraint
+        q_legs = s.q[:12]
+        w_b = chan_dubey_weights(q_legs, self.u, cfg.q_min, cfg.q_max, dev.limit_weight_outside, dev.limit_weight_max)
+        u = pdik(j1, np.concatenate(v1), j2, v2, w_a2, w_b, cfg.pdik.damping)
+        if not np.all(np.isfinite(u)):
+            u = np.zeros(12)
+        self.u = u
+        return self._output(s.t, e, tr.event, tr.status, refs, a, r_lift, l_gd, com_vel)
+
+    # ------------------------------------------------------------------ helpers
+    def _raised(self, side: str, e: Estimate) -> bool:
+        p = self.pointer[side]
+        return p is not None and p[2] - e.sole[side][2] > self.cfg.modes.lift_height
+
+    def _r_lift(self, e: Estimate) -> float:
+        cfg = self.cfg
+        if not cfg.dev.r_lift_from_stance:
+            return cfg.modes.r_lift
+        d = 0.5 * float(np.linalg.norm(e.sole["l"][:2] - e.sole["r"][:2]))
+        return min(cfg.rotator.foot_width / 2.0, cfg.dev.r_lift_fraction * d)
+
+    def _refs(self, e: Estimate) -> References:
+        cfg, mode = self.cfg, self.mode
+        p_s_ref = swing_reference(mode, e.sole["l"], e.sole["r"], self.pointer["l"], self.pointer["r"])
+        clamped = False
+        if mode.single and cfg.dev.reach_clamp:
+            hip = self.kin.placement(f"{mode.other}_hip").translation + e.offset
+            pointer_below = p_s_ref[2] < e.sole[mode.other][2]
+            p_s_ref, clamped = clamp_to_reach(p_s_ref, hip, cfg.dev.reach_max)
+            if clamped and pointer_below:
+                self.h_lower = min(cfg.dev.reach_lower_max, self.h_lower + cfg.dev.reach_lower_rate * cfg.dt)
+        elif mode is Mode.D:
+            self.h_lower = max(0.0, self.h_lower - cfg.dev.reach_lower_rate * cfg.dt)
+        r_ref = zmp_reference(mode, e.sole["l"], e.sole["r"])
+        return References(r_ref, cfg.com.h_g - self.h_lower, p_s_ref, clamped)
+
+    def _com_acceleration(self, r_ref: np.ndarray, com: np.ndarray, com_vel: np.ndarray) -> np.ndarray:
+        cfg = self.cfg
+        v = com_vel[:2] if cfg.dev.com_velocity_source == "measured" else self.v_gd
+        if self.preview is not None:
+            return self.preview.step(r_ref, com[:2], v)
+        return com_shifter_acceleration(cfg.com, r_ref, com, v)
+
+    def _output(
+        self,
+        t: float,
+        e: Estimate,
+        event: str | None,
+        status: str,
+        refs: References,
+        a: np.ndarray,
+        r_lift: float,
+        l_gd: np.ndarray | None = None,
+        com_vel: np.ndarray | None = None,
+    ) -> ControlOutput:
+        sw = self.mode.other
+        return ControlOutput(
+            t=t,
+            u=self.u,
+            mode=self.mode,
+            event=event,
+            status=status,
+            fell=self.fell,
+            zmp=e.zmp,
+            zmp_ref=refs.r_ref,
+            ct_zmp=ct_zmp(e.com, a, self.cfg.com.omega),
+            com=e.com,
+            com_vel=np.zeros(3) if com_vel is None else com_vel,
+            a_gd=a,
+            l_gd=np.zeros(2) if l_gd is None else l_gd.copy(),
+            swing_ref=refs.p_s_ref,
+            swing=e.sole[sw].copy(),
+            sole={k: v.copy() for k, v in e.sole.items()},
+            r_lift=r_lift,
+            clamped=refs.clamped,
+        )

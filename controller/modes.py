@@ -1,0 +1,114 @@
+"""Mode machine of Fig. 4, with the trigger events of eq. (14).
+
+D (double support), TL/TR (transfer of the ZMP to the left/right foot), SL/SR (single
+support on the left/right foot). Events:
+
+- e_DTL / e_DTR (14a-b): the right / left pointer raised above its own grounded sole. The
+  test is on the level, not the edge: a pointer already held up when the robot enters D
+  starts that foot's step. If both pointers are up in D, the robot waits in D (and says
+  so in ``status``) until one is lowered: it cannot know which foot the operator means.
+- e_TS (14e): ``||r - r_ref|| <= r_lift``.
+- e_SDL / e_SDR (14c-d): the swing foot grounded, seen by its load cells.
+
+Inputs a mode does not allow (the support foot's pointer in single support, say) are
+ignored.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+
+class Mode(enum.Enum):
+    D = "D"
+    TL = "TL"
+    TR = "TR"
+    SL = "SL"
+    SR = "SR"
+
+    @property
+    def support(self) -> str:
+        """The support foot of (15d) and the constraint (10): left in D, TL, SL."""
+        return "r" if self in (Mode.TR, Mode.SR) else "l"
+
+    @property
+    def other(self) -> str:
+        """The "S" foot of (15d): the swing foot in SL/SR, the other grounded foot else."""
+        return "l" if self.support == "r" else "r"
+
+    @property
+    def single(self) -> bool:
+        return self in (Mode.SL, Mode.SR)
+
+
+@dataclass(frozen=True)
+class ModeInputs:
+    """What the mode machine looks at in one control step."""
+
+    left_raised: bool
+    right_raised: bool
+    zmp_error: float  # ||r - r_ref|| [m]
+    r_lift: float  # [m]
+    touchdown_left: bool
+    touchdown_right: bool
+
+
+@dataclass(frozen=True)
+class Transition:
+    mode: Mode
+    event: str | None
+    status: str
+
+
+def next_mode(mode: Mode, x: ModeInputs, abort_transfer: bool) -> Transition:
+    """One step of Fig. 4: the new mode, the event that fired (or None) and a status line."""
+    if mode is Mode.D:
+        if x.left_raised and x.right_raised:
+            return Transition(mode, None, "both pointers raised: lower one to choose a foot")
+        if x.right_raised:
+            return Transition(Mode.TL, "e_DTL", "shifting the ZMP onto the left foot")
+        if x.left_raised:
+            return Transition(Mode.TR, "e_DTR", "shifting the ZMP onto the right foot")
+        return Transition(mode, None, "double support")
+    if mode in (Mode.TL, Mode.TR):
+        raised = x.right_raised if mode is Mode.TL else x.left_raised
+        if abort_transfer and not raised:
+            return Transition(Mode.D, "abort", "pointer lowered before lift: back to D")
+        if x.zmp_error <= x.r_lift:
+            new = Mode.SL if mode is Mode.TL else Mode.SR
+            return Transition(new, "e_TS", "single support: the swing foot follows its pointer")
+        return Transition(mode, None, "shifting the ZMP")
+    if mode is Mode.SL and x.touchdown_right:
+        return Transition(Mode.D, "e_SDL", "touchdown: double support")
+    if mode is Mode.SR and x.touchdown_left:
+        return Transition(Mode.D, "e_SDR", "touchdown: double support")
+    return Transition(mode, None, "single support: the swing foot follows its pointer")
+
+
+class TouchdownDetector:
+    """Touchdown of one sole from its load cells (e_SDL/e_SDR).
+
+    With ``hysteresis`` (the project's default) the detector arms once the sole carried
+    less than ``arm_n`` [N] for ``arm_s`` [s], then fires after ``fire_samples`` samples
+    above ``fire_n`` [N]. Without it (the paper's bare "detected through load cells"), it
+    fires on the first sample above ``fire_n``.
+    """
+
+    def __init__(self, hysteresis: bool, arm_n: float, arm_s: float, fire_n: float, fire_samples: int) -> None:
+        self.hysteresis, self.arm_n, self.arm_s = hysteresis, arm_n, arm_s
+        self.fire_n, self.fire_samples = fire_n, fire_samples
+        self.reset()
+
+    def reset(self) -> None:
+        self.unloaded_for = 0.0
+        self.armed = not self.hysteresis
+        self.count = 0
+
+    def update(self, force: float, dt: float) -> bool:
+        if not self.armed:
+            self.unloaded_for = self.unloaded_for + dt if force < self.arm_n else 0.0
+            self.armed = self.unloaded_for >= self.arm_s
+            return False
+        self.count = self.count + 1 if force > self.fire_n else 0
+        return self.count >= (self.fire_samples if self.hysteresis else 1)

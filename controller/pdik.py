@@ -1,0 +1,68 @@
+"""Prioritized differential IK, eq. (19)-(23), with the Chan-Dubey weights W_B.
+
+Solves  min ||J_2 u - v_d2||^2_{W_A} + ||u||^2_{W_B}  s.t.  J_1 u = v_d1  (20) by (21)-(22):
+
+    u = W_B^-1/2 [ J_1W^+ v_d1 + J~_2W^# (v_d2 - J_2W J_1W^+ v_d1) ]
+
+(with ERRATA.md's reading of the J_2W term).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def chan_dubey_weights(
+    q: np.ndarray,
+    qdot: np.ndarray,
+    q_min: np.ndarray,
+    q_max: np.ndarray,
+    outside: float = 1.0,
+    cap: float = np.inf,
+) -> np.ndarray:
+    """Diagonal of W_B, eq. (23).
+
+    Inside the thresholds and moving away from their midpoint:
+    ``(q_max - q_min)^2 / (4 (q_max - q)(q - q_min))`` (1 at the midpoint, growing without
+    bound toward a threshold); 1 when moving toward the midpoint. Beyond a threshold the
+    paper gives 1; ``outside`` replaces that for a joint moving further out. ``cap`` bounds
+    the weight.
+    """
+    w = np.ones_like(q)
+    inside = (q > q_min) & (q < q_max)
+    away = (q - 0.5 * (q_min + q_max)) * qdot > 0.0
+    sel = inside & away
+    rng = q_max - q_min
+    w[sel] = rng[sel] ** 2 / (4.0 * (q_max[sel] - q[sel]) * (q[sel] - q_min[sel]))
+    w[~inside & away] = outside
+    return np.minimum(w, cap)
+
+
+def pdik(
+    j1: np.ndarray,
+    v1: np.ndarray,
+    j2: np.ndarray,
+    v2: np.ndarray,
+    w_a: np.ndarray,
+    w_b: np.ndarray,
+    damping: float = 0.0,
+) -> np.ndarray:
+    """Joint velocity command u_d of eq. (21)-(22).
+
+    ``j1`` (m1 x n), ``v1`` high priority (exact when feasible); ``j2`` (m2 x n), ``v2``
+    low priority weighted by the diagonal ``w_a``; ``w_b`` the diagonal of W_B.
+    ``damping`` regularises ``J_1W J_1W^T`` (0 is (22c) exactly).
+    """
+    s = 1.0 / np.sqrt(w_b)  # W_B^-1/2
+    j1w = j1 * s  # (22a)
+    j2w = j2 * s  # (22b)
+    a = j1w @ j1w.T
+    if damping:
+        a = a + damping * np.eye(a.shape[0])
+    j1w_pinv = np.linalg.solve(a, j1w).T  # (22c): J^T (J J^T)^-1
+    x1 = j1w_pinv @ v1
+    n = j1w.shape[1]
+    jt = j2w - (j2w @ j1w_pinv) @ j1w  # (22d): J_2W (I - J_1W^+ J_1W)
+    jtw = jt.T * w_a  # J~^T W_A
+    x2 = np.linalg.solve(jtw @ jt + np.eye(n), jtw @ (v2 - j2w @ x1))  # (22e)
+    return s * (x1 + x2)

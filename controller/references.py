@@ -1,0 +1,50 @@
+"""Reference generator, eq. (15a-e), and the project's reach rule for the swing foot."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from controller.modes import Mode
+
+ANKLE_HEIGHT = 0.08  # ankle axes above the sole [m] (assets/biped.xml)
+
+
+@dataclass(frozen=True)
+class References:
+    """The five reference quantities of section III-C (world frame)."""
+
+    r_ref: np.ndarray  # reference ZMP (x, y) [m], (15a)
+    p_gz_ref: float  # reference COM height [m], (15b)
+    p_s_ref: np.ndarray  # "S" foot reference position [m], (15d); R_B_ref = R_S_ref = I
+    clamped: bool  # the swing target was beyond reach and was clamped
+
+
+def zmp_reference(mode: Mode, p_l: np.ndarray, p_r: np.ndarray) -> np.ndarray:
+    """Eq. (15a): the midpoint of the soles in D, the support sole in TL/SL and TR/SR."""
+    if mode is Mode.D:
+        return 0.5 * (p_l[:2] + p_r[:2])
+    return (p_l if mode.support == "l" else p_r)[:2].copy()
+
+
+def swing_reference(mode: Mode, p_l: np.ndarray, p_r: np.ndarray, dev_l: np.ndarray | None, dev_r: np.ndarray | None) -> np.ndarray:
+    """Eq. (15d): the swing pointer in SL/SR, the other (grounded) sole's own position else.
+
+    A missing pointer (never received) holds the swing foot where it is.
+    """
+    if mode is Mode.SL:
+        return (dev_r if dev_r is not None else p_r).copy()
+    if mode is Mode.SR:
+        return (dev_l if dev_l is not None else p_l).copy()
+    return (p_r if mode.other == "r" else p_l).copy()
+
+
+def clamp_to_reach(target_sole: np.ndarray, hip: np.ndarray, reach: float) -> tuple[np.ndarray, bool]:
+    """Clamp a sole target so that its ankle lies within ``reach`` [m] of the hip joint."""
+    ankle = target_sole + np.array([0.0, 0.0, ANKLE_HEIGHT])
+    d = ankle - hip
+    n = float(np.linalg.norm(d))
+    if n <= reach:
+        return target_sole, False
+    return hip + d * (reach / n) - np.array([0.0, 0.0, ANKLE_HEIGHT]), True

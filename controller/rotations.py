@@ -1,0 +1,69 @@
+"""Small pure functions: saturation (18), skew/vee, rotation logarithm (40), quaternions."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+_IDENTITY = np.eye(3)
+
+
+def sat(limit: float, x: np.ndarray) -> np.ndarray:
+    """Saturation, eq. (18): ``limit * x / max(limit, ||x||)``; keeps the direction of ``x``."""
+    n = float(np.linalg.norm(x))
+    return x if n <= limit else x * (limit / n)
+
+
+def sat_scalar(limit: float, x: float) -> float:
+    """Eq. (18) for a scalar: clip ``x`` to ``[-limit, limit]``."""
+    return limit if x > limit else -limit if x < -limit else x
+
+
+def skew(a: np.ndarray) -> np.ndarray:
+    """``[a x]``: the 3x3 skew-symmetric matrix with ``skew(a) @ b == cross(a, b)``."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def vee(m: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`skew` for the skew part of ``m``: ``(m[2,1], m[0,2], m[1,0])``."""
+    return np.array([m[2, 1], m[0, 2], m[1, 0]])
+
+
+def log_rotation(R: np.ndarray, atol: float = 1e-12) -> np.ndarray:
+    """Rotation vector ``(ln R)^vee`` of eq. (40) [rad].
+
+    The special cases of (40): the identity gives zero; the three half turns about the axes
+    give ``pi`` times that axis. Otherwise ``atan2(||l||, tr R - 1) l / ||l||`` with
+    ``l = (R - R^T)^vee``. Near a half turn about another axis ``||l||`` vanishes; the axis
+    is then taken from the diagonal of ``R`` (the general limit of (40)).
+    """
+    l_vec = vee(R - R.T)
+    ln = float(np.linalg.norm(l_vec))
+    tr = float(R[0, 0] + R[1, 1] + R[2, 2])
+    if ln > 1e-9:
+        return math.atan2(ln, tr - 1.0) * l_vec / ln
+    if tr > 0.0:  # R == I (up to rounding)
+        return np.zeros(3)
+    # Half turn: R = 2 a a^T - I; a from the largest diagonal entry, sign from l if any.
+    d = np.diag(R)
+    k = int(np.argmax(d))
+    a = (R[:, k] + _IDENTITY[:, k]) / math.sqrt(2.0 * (1.0 + d[k]))
+    return math.pi * a
+
+
+def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a unit quaternion ``[w, x, y, z]`` (normalised here)."""
+    w, x, y, z = q / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def low_pass_alpha(dt: float, tau: float) -> float:
+    """Coefficient of a first-order low-pass ``y += alpha (x - y)`` with time constant ``tau``."""
+    return 1.0 if tau <= 0.0 else dt / (tau + dt)
