@@ -73,6 +73,7 @@ class Controller:
         reading puts the midpoint of the soles at the world origin)."""
         self.mode = Mode.D
         self.fell = False
+        self.fall_reason = ""
         self.v_gd = np.zeros(2)
         self.u = np.zeros(12)
         self.h_lower = 0.0
@@ -85,6 +86,11 @@ class Controller:
         if self.preview is not None:
             self.preview.reset(None)
 
+    def declare_fall(self, reason: str) -> None:
+        """Stop commanding motion (e.g. the simulator saw a link other than a sole touch)."""
+        self.fell = True
+        self.fall_reason = reason
+
     def set_pointer(self, side: str, position: np.ndarray | None) -> None:
         """Latest pointer position of the ``"l"`` or ``"r"`` hand (world frame) [m]."""
         self.pointer[side] = None if position is None else np.asarray(position, dtype=float)
@@ -95,7 +101,8 @@ class Controller:
         e = self.est.update(s, self.mode.support)
         if not self.fell:
             tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
-            self.fell = tilt > cfg.fall_tilt or e.com[2] < cfg.fall_com_height
+            if tilt > cfg.fall_tilt or e.com[2] < cfg.fall_com_height:
+                self.declare_fall(f"torso tilt {tilt:.2f} rad or COM height {e.com[2]:.2f} m beyond the limits")
         if self.fell:
             self.u = np.zeros(12)
             return self._output(s.t, e, None, "fallen: controller stopped", self._refs(e), np.zeros(2), 0.0)

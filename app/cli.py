@@ -1,0 +1,97 @@
+"""``biped-teleop``: the project's command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from app.errors import AppError
+from app.paths import RECORDINGS
+from controller.errors import ControllerError
+
+DEFAULT_WALK = RECORDINGS / "walk_forward_6.mcap"
+
+
+def _session_config(args: argparse.Namespace):
+    from app.loop import SessionConfig
+    from app.sim import SimConfig
+    from controller import ControllerConfig
+    from controller.model import ModelErrors
+
+    ctl = ControllerConfig.paper() if args.config == "paper" else ControllerConfig.default()
+    errors = ModelErrors(seed=args.seed) if not args.no_model_errors else ModelErrors.off()
+    return SessionConfig(controller=ctl, sim=SimConfig(terrain=args.terrain, seed=args.seed), model_errors=errors)
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    from app.info import format_info, robot_info
+
+    info = robot_info(seed=args.seed)
+    print(json.dumps(info) if args.json else format_info(info))
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from app.replay import format_summary, print_progress, replay
+
+    summary = replay(args.track, _session_config(args), progress=None if args.json else print_progress)
+    print(json.dumps(summary) if args.json else format_summary(summary))
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from app.bench import format_bench, run_bench
+
+    result = run_bench(seconds=args.seconds)
+    print(json.dumps(result) if args.json else format_bench(result))
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """Until the browser app exists: a headless walk with its summary."""
+    args.track = DEFAULT_WALK
+    return cmd_replay(args)
+
+
+def _add_session_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", choices=("default", "paper"), default="default", help="controller configuration")
+    p.add_argument("--terrain", default="flat", help="terrain: flat or scenario1")
+    p.add_argument("--seed", type=int, default=0, help="seed of sensor noise and model errors")
+    p.add_argument("--no-model-errors", action="store_true", help="give the controller the exact model")
+    p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="biped-teleop", description="Step-by-step teleoperation of a simulated biped.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("info", help="the robot: mass, height, feet, model errors")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_info)
+    p = sub.add_parser("replay", help="replay a pointer track (MCAP) headless and summarise")
+    p.add_argument("track", help="an .mcap file with /pointer/left and /pointer/right")
+    p.add_argument("--headless", action="store_true", help="no UI (the only mode for now)")
+    _add_session_args(p)
+    p.set_defaults(func=cmd_replay)
+    p = sub.add_parser("run", help="start the app (for now: a headless walk with its summary)")
+    _add_session_args(p)
+    p.set_defaults(func=cmd_run)
+    p = sub.add_parser("bench", help="time a control step, a physics step and a headless replay")
+    p.add_argument("--seconds", type=float, default=6.0, help="simulated seconds to time")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (AppError, ControllerError) as exc:
+        print(f"biped-teleop: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

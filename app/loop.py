@@ -1,0 +1,101 @@
+"""The one simulation loop: simulation, controller and a pointer source, on simulation time.
+
+A headless replay, the browser and a Zenoh device feed all drive the same :class:`Session`:
+anything with ``poll(t) -> {"l": position, "r": position}`` is a pointer source. The loop
+never reads the wall clock; a realtime server only decides *when* to call ``tick``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from app.metrics import RunMetrics, convex_hull
+from app.paths import ROBOT_XML
+from app.sim import SimConfig, Simulation
+from controller import Controller, ControllerConfig
+from controller.controller import ControlOutput
+from controller.model import ModelErrors, RobotModel
+
+SOLE_CONTACT_N = 20.0  # a sole carrying more than this [N] is part of the support polygon
+
+
+class PointerSource(Protocol):
+    def poll(self, t: float) -> dict[str, np.ndarray]: ...
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    """Everything that defines a run: controller, simulation and model-error settings."""
+
+    controller: ControllerConfig = ControllerConfig.default()
+    sim: SimConfig = SimConfig()
+    model_errors: ModelErrors = ModelErrors()
+
+
+class Session:
+    """Simulation + controller + pointer source, advanced one control period per ``tick``."""
+
+    def __init__(self, source: PointerSource, cfg: SessionConfig | None = None) -> None:
+        self.cfg = cfg or SessionConfig()
+        self.sim = Simulation(self.cfg.sim)
+        self.robot = RobotModel(ROBOT_XML, self.cfg.model_errors)
+        self.controller = Controller(self.robot, self.cfg.controller)
+        self.source = source
+        self.metrics = RunMetrics()
+        self.last: ControlOutput | None = None
+        self.listeners: list[Callable[[Session, ControlOutput], None]] = []
+        self._block_names = {b.name for b in self.sim.blocks}
+
+    @property
+    def time(self) -> float:
+        return self.sim.time
+
+    def tick(self) -> ControlOutput:
+        """Read sensors and pointers, run the controller, advance the physics 5 ms."""
+        sim, ctl = self.sim, self.controller
+        for side, p in self.source.poll(sim.time).items():
+            ctl.set_pointer(side, p)
+        prev_mode = ctl.mode
+        out = ctl.step(sim.sensors())
+        sim.step(out.u)
+        self._measure(out, prev_mode)
+        self.last = out
+        for fn in self.listeners:
+            fn(self, out)
+        return out
+
+    def run_until(self, t_end: float, stop_after_fall: float | None = 0.5) -> None:
+        """Tick until simulation time ``t_end`` (or ``stop_after_fall`` s after a fall)."""
+        while self.sim.time < t_end - 1e-9:
+            self.tick()
+            m = self.metrics
+            if m.fell and stop_after_fall is not None and self.sim.time >= m.fall_time_s + stop_after_fall:
+                break
+
+    def _measure(self, out: ControlOutput, prev_mode) -> None:
+        sim, m = self.sim, self.metrics
+        foreign = sim.foreign_contacts()
+        if foreign and not m.fell:
+            self.controller.declare_fall("a link other than the soles touched the ground")
+            m.foreign_contacts = [f"{a}/{b}" for a, b in foreign]
+            m.record_fall(sim.time, f"contact {foreign[0][0]}/{foreign[0][1]}")
+        elif out.fell and not m.fell:
+            m.record_fall(sim.time, "torso tilt or COM height beyond the fall limits")
+        loaded = [s for s in ("l", "r") if sim.sole_wrench(s)[0] > SOLE_CONTACT_N]
+        poly = None
+        if loaded:
+            pts = np.array([sim.data.site_xpos[i][:2] for s in loaded for i in sim.cell_site[s]])
+            poly = convex_hull(pts)
+        hits = 0
+        if self._block_names:
+            hits = sum(bool(sim.sole_touches(s) & self._block_names) for s in ("l", "r"))
+        m.update(out, poly, hits)
+        if out.event in ("e_SDL", "e_SDR") and prev_mode.single:
+            side = prev_mode.other
+            target = self.controller.pointer[side]
+            if target is not None:
+                m.record_landing(float(np.linalg.norm(sim.sole_position(side)[:2] - target[:2])))

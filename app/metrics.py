@@ -1,0 +1,106 @@
+"""What a run did, measured: the summary that ``replay --json`` prints.
+
+Ground truth (which soles really touch, foreign contacts) comes from the simulator; the
+ZMP is the measured one, from the load cells, as the controller sees it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controller.controller import ControlOutput
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain)."""
+    pts = sorted(map(tuple, points))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def half(seq: list) -> list:
+        h: list = []
+        for p in seq:
+            while len(h) >= 2 and (h[-1][0] - h[-2][0]) * (p[1] - h[-2][1]) - (h[-1][1] - h[-2][1]) * (p[0] - h[-2][0]) <= 0:
+                h.pop()
+            h.append(p)
+        return h
+
+    lower, upper = half(pts), half(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def signed_margin(point: np.ndarray, hull: np.ndarray) -> float:
+    """Signed distance [m] from ``point`` to the edges of a CCW convex polygon, positive
+    inside (the distance to the nearest edge line; outside, minus the largest violation)."""
+    if len(hull) < 3:
+        return -math.inf
+    d = math.inf
+    for i in range(len(hull)):
+        a, b = hull[i], hull[(i + 1) % len(hull)]
+        e = b - a
+        n = math.hypot(e[0], e[1])
+        d = min(d, (e[0] * (point[1] - a[1]) - e[1] * (point[0] - a[0])) / n)
+    return d
+
+
+@dataclass
+class RunMetrics:
+    """Accumulates the summary over the control steps of one run."""
+
+    steps: int = 0
+    modes: list[list] = field(default_factory=list)
+    time_to_lift_s: list[float] = field(default_factory=list)
+    landing_error_m: list[float] = field(default_factory=list)
+    min_zmp_margin_m: float = math.inf
+    max_zmp_error_single_support_m: float = 0.0
+    fell: bool = False
+    fall_time_s: float | None = None
+    fall_reason: str | None = None
+    foreign_contacts: list[str] = field(default_factory=list)
+    swing_obstacle_contacts: int = 0
+    _t_request: float | None = None
+    _skip_margin_until: float = -1.0
+
+    def update(self, out: ControlOutput, support_polygon: np.ndarray | None, swing_hits: int) -> None:
+        if not self.modes or self.modes[-1][1] != out.mode.value:
+            self.modes.append([round(out.t, 4), out.mode.value])
+        if out.event in ("e_DTL", "e_DTR"):
+            self._t_request = out.t
+        elif out.event == "e_TS" and self._t_request is not None:
+            self.time_to_lift_s.append(round(out.t - self._t_request, 4))
+            self._t_request = None
+        elif out.event == "abort":
+            self._t_request = None
+        elif out.event in ("e_SDL", "e_SDR"):
+            self.steps += 1
+        if support_polygon is not None and len(support_polygon) >= 3 and not self.fell:
+            self.min_zmp_margin_m = min(self.min_zmp_margin_m, signed_margin(out.zmp, support_polygon))
+        if out.mode.single and not self.fell:
+            self.max_zmp_error_single_support_m = max(
+                self.max_zmp_error_single_support_m, float(np.linalg.norm(out.zmp - out.zmp_ref))
+            )
+        self.swing_obstacle_contacts += swing_hits
+
+    def record_landing(self, error: float) -> None:
+        self.landing_error_m.append(round(error, 4))
+
+    def record_fall(self, t: float, reason: str) -> None:
+        if not self.fell:
+            self.fell, self.fall_time_s, self.fall_reason = True, round(t, 4), reason
+
+    def summary(self) -> dict:
+        return {
+            "fell": self.fell,
+            "fall_time_s": self.fall_time_s,
+            "fall_reason": self.fall_reason,
+            "steps": self.steps,
+            "modes": self.modes,
+            "time_to_lift_s": self.time_to_lift_s,
+            "landing_error_m": self.landing_error_m,
+            "min_zmp_margin_m": None if math.isinf(self.min_zmp_margin_m) else round(self.min_zmp_margin_m, 4),
+            "max_zmp_error_single_support_m": round(self.max_zmp_error_single_support_m, 4),
+            "swing_obstacle_contacts": self.swing_obstacle_contacts,
+        }

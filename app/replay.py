@@ -1,0 +1,72 @@
+"""Headless replay of a pointer track as fast as the machine allows, with its summary."""
+
+from __future__ import annotations
+
+import pathlib
+import sys
+import time
+from collections.abc import Callable
+
+from app.loop import Session, SessionConfig
+from app.pointers import RejectCounter
+from app.tracks import TrackSource, read_track
+
+SETTLE_S = 0.5  # simulated after the last pointer sample, so the last step can finish
+
+
+def replay(
+    track: str | pathlib.Path,
+    cfg: SessionConfig | None = None,
+    progress: Callable[[float, float], None] | None = None,
+    on_session: Callable[[Session], None] | None = None,
+) -> dict:
+    """Run simulation and controller on ``track``; return the summary dictionary."""
+    rejects = RejectCounter()
+    samples = read_track(track, rejects)
+    source = TrackSource(samples)
+    session = Session(source, cfg)
+    if on_session is not None:
+        on_session(session)
+    duration = source.duration + SETTLE_S
+    t0 = time.perf_counter()
+    next_report = 0.0
+    while session.time < duration - 1e-9:
+        session.tick()
+        if session.metrics.fell and session.time >= session.metrics.fall_time_s + SETTLE_S:
+            break
+        if progress is not None and session.time >= next_report:
+            progress(session.time, duration)
+            next_report += 1.0
+    wall = time.perf_counter() - t0
+    out = {"track": str(track), "duration_s": round(session.time, 4)}
+    out.update(session.metrics.summary())
+    out["rejected_messages"] = rejects.total
+    out["realtime_factor"] = round(session.time / wall, 2) if wall > 0 else None
+    out["final_state_sha256"] = session.sim.state_sha256()
+    return out
+
+
+def print_progress(t: float, total: float) -> None:
+    width = 30
+    k = int(width * min(1.0, t / total)) if total > 0 else width
+    sys.stderr.write(f"\r[{'#' * k}{'.' * (width - k)}] {t:5.1f}/{total:.1f} s simulated")
+    sys.stderr.flush()
+    if t >= total - 1.0:
+        sys.stderr.write("\n")
+
+
+def format_summary(s: dict) -> str:
+    lines = [
+        f"track            {s['track']}",
+        f"simulated        {s['duration_s']:.2f} s at {s['realtime_factor']}x realtime",
+        f"fell             {'yes, at %.2f s (%s)' % (s['fall_time_s'], s['fall_reason']) if s['fell'] else 'no'}",
+        f"steps            {s['steps']}",
+        f"modes            {' '.join(m for _, m in s['modes'])}",
+        f"time to lift     {', '.join(f'{x:.3f}' for x in s['time_to_lift_s']) or '-'} s",
+        f"landing error    {', '.join(f'{x * 100:.1f}' for x in s['landing_error_m']) or '-'} cm",
+        f"min ZMP margin   {s['min_zmp_margin_m']} m",
+        f"max ZMP error SS {s['max_zmp_error_single_support_m']} m",
+        f"rejected msgs    {s['rejected_messages']}",
+        f"final state      {s['final_state_sha256'][:16]}...",
+    ]
+    return "\n".join(lines)

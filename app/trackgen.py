@@ -1,0 +1,113 @@
+"""Write pointer tracks the way an operator moves: raise, wait for the foot to leave the
+ground, carry, lower below the ground, pause. Used for the tracks in ``recordings/``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app.tracks import PointerSample
+
+RATE_HZ = 50.0  # a handheld device streams at about this rate
+NOMINAL = {"l": (0.0, 0.16, 0.0), "r": (0.0, -0.16, 0.0)}
+
+
+def min_jerk(s: float) -> float:
+    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+@dataclass
+class TrackBuilder:
+    """Both pointers, sampled at ``RATE_HZ``; each method advances the track's clock."""
+
+    t: float = 0.0
+    pos: dict[str, np.ndarray] = field(default_factory=lambda: {s: np.array(p) for s, p in NOMINAL.items()})
+    samples: list[PointerSample] = field(default_factory=list)
+
+    def _emit(self) -> None:
+        for s in ("l", "r"):
+            self.samples.append(PointerSample(round(self.t, 6), s, tuple(float(v) for v in self.pos[s])))
+
+    def hold(self, duration: float) -> TrackBuilder:
+        for _ in range(max(1, round(duration * RATE_HZ))):
+            self._emit()
+            self.t += 1.0 / RATE_HZ
+        return self
+
+    def move(self, side: str, target: tuple[float, float, float], duration: float) -> TrackBuilder:
+        start, goal = self.pos[side].copy(), np.array(target, dtype=float)
+        n = max(1, round(duration * RATE_HZ))
+        for i in range(1, n + 1):
+            self.pos[side] = start + (goal - start) * min_jerk(i / n)
+            self._emit()
+            self.t += 1.0 / RATE_HZ
+        return self
+
+    def step(
+        self,
+        side: str,
+        x: float,
+        y: float,
+        height: float = 0.07,
+        wait: float = 0.65,
+        carry: float = 0.8,
+        lower_to: float = -0.03,
+        pause: float = 0.9,
+        ground: float = 0.0,
+    ) -> TrackBuilder:
+        """One step of ``side`` to the sole position (x, y) on ground height ``ground``."""
+        p = self.pos[side]
+        self.move(side, (p[0], p[1], max(p[2], 0.0) + height), 0.25)
+        self.hold(wait)
+        self.move(side, (x, y, ground + height), carry)
+        self.move(side, (x, y, ground + lower_to), 0.4)
+        return self.hold(pause)
+
+
+def stand(duration: float = 10.0) -> TrackBuilder:
+    return TrackBuilder().hold(duration)
+
+
+def lift_and_hold(hold: float = 3.0) -> TrackBuilder:
+    b = TrackBuilder().hold(1.0)
+    b.move("r", (0.0, -0.16, 0.07), 0.25).hold(0.65 + hold)
+    b.move("r", (0.0, -0.16, -0.03), 0.5)
+    return b.hold(1.0)
+
+
+def steps_in_place(n: int = 4) -> TrackBuilder:
+    b = TrackBuilder().hold(1.0)
+    for i in range(n):
+        side = "r" if i % 2 == 0 else "l"
+        b.step(side, *NOMINAL[side][:2])
+    return b
+
+
+def walk_forward(n: int = 6, length: float = 0.2) -> TrackBuilder:
+    b = TrackBuilder().hold(1.0)
+    for i in range(n):
+        side = "r" if i % 2 == 0 else "l"
+        b.step(side, length * (i + 1), NOMINAL[side][1])
+    return b
+
+
+def side_steps(n: int = 2, width: float = 0.1) -> TrackBuilder:
+    """Side steps to the right: the right foot leads, the left follows."""
+    b = TrackBuilder().hold(1.0)
+    shift = 0.0
+    for i in range(n):
+        side = "r" if i % 2 == 0 else "l"
+        if side == "r":
+            shift += width
+        b.step(side, 0.0, NOMINAL[side][1] - shift)
+    return b
+
+
+SHIPPED = {
+    "stand_10s": stand,
+    "lift_hold_right": lift_and_hold,
+    "steps_in_place_4": steps_in_place,
+    "walk_forward_6": walk_forward,
+    "side_steps_2": side_steps,
+}

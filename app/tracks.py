@@ -1,0 +1,100 @@
+"""Pointer tracks: MCAP files with channels ``/pointer/left`` and ``/pointer/right``.
+
+Each message is JSON ``{"position": [x, y, z]}`` (world frame, metres, sole centres) with
+``log_time`` = simulation time in nanoseconds from the start of the run. A track is
+replayed by :class:`TrackSource`, which gives, at any simulation time, the latest message
+of each channel whose log time has come.
+"""
+
+from __future__ import annotations
+
+import bisect
+import json
+import pathlib
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+from mcap.reader import make_reader
+from mcap.writer import Writer
+
+from app.errors import TrackError
+from app.pointers import CHANNEL, SIDE_OF_CHANNEL, InvalidPointer, RejectCounter, parse_position
+
+SCHEMA = json.dumps(
+    {
+        "type": "object",
+        "properties": {"position": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}},
+        "required": ["position"],
+    }
+).encode()
+
+
+@dataclass(frozen=True)
+class PointerSample:
+    t: float  # [s]
+    side: str  # "l" or "r"
+    position: tuple[float, float, float]
+
+
+def write_track(path: str | pathlib.Path, samples: Iterable[PointerSample], metadata: dict[str, str] | None = None) -> None:
+    """Write pointer samples to an MCAP track (sorted by time)."""
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="biped-teleop")
+        schema = w.register_schema(name="Pointer", encoding="jsonschema", data=SCHEMA)
+        ch = {side: w.register_channel(topic=topic, message_encoding="json", schema_id=schema) for side, topic in CHANNEL.items()}
+        if metadata:
+            w.add_metadata("track", metadata)
+        for s in sorted(samples, key=lambda s: (s.t, s.side)):
+            ns = round(s.t * 1e9)
+            data = json.dumps({"position": [round(v, 6) for v in s.position]}).encode()
+            w.add_message(channel_id=ch[s.side], log_time=ns, publish_time=ns, data=data)
+        w.finish()
+
+
+def read_track(path: str | pathlib.Path, rejects: RejectCounter | None = None) -> list[PointerSample]:
+    """All valid pointer samples of a track; invalid messages are counted in ``rejects``.
+
+    Raises :class:`TrackError` when the file is missing or is not a readable MCAP file.
+    """
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise TrackError(f"track {path} not found: pass an .mcap file (see recordings/)")
+    out: list[PointerSample] = []
+    try:
+        with path.open("rb") as f:
+            for _schema, channel, message in make_reader(f).iter_messages(topics=list(CHANNEL.values())):
+                side = SIDE_OF_CHANNEL[channel.topic]
+                try:
+                    p = parse_position(message.data)
+                except InvalidPointer as exc:
+                    if rejects is not None:
+                        rejects.add(channel.topic, str(exc))
+                    continue
+                out.append(PointerSample(message.log_time * 1e-9, side, (float(p[0]), float(p[1]), float(p[2]))))
+    except TrackError:
+        raise
+    except Exception as exc:  # the mcap reader raises many kinds on a corrupt file
+        raise TrackError(f"track {path} is not a readable MCAP file ({exc.__class__.__name__}: {exc}); re-record it") from exc
+    out.sort(key=lambda s: s.t)
+    return out
+
+
+class TrackSource:
+    """Replays a track on simulation time: ``poll(t)`` gives each side's latest position."""
+
+    def __init__(self, samples: list[PointerSample]) -> None:
+        self.times = {s: [x.t for x in samples if x.side == s] for s in ("l", "r")}
+        self.pos = {s: [np.array(x.position) for x in samples if x.side == s] for s in ("l", "r")}
+        self.duration = max((x.t for x in samples), default=0.0)
+
+    def poll(self, t: float) -> dict[str, np.ndarray]:
+        out = {}
+        for side in ("l", "r"):
+            i = bisect.bisect_right(self.times[side], t + 1e-12) - 1
+            if i >= 0:
+                out[side] = self.pos[side][i]
+        return out

@@ -1,0 +1,11 @@
+"""Write the shipped pointer tracks to ``recordings/`` (python scripts/make_tracks.py)."""
+
+from app.paths import RECORDINGS
+from app.trackgen import SHIPPED
+from app.tracks import write_track
+
+if __name__ == "__main__":
+    for name, make in SHIPPED.items():
+        b = make()
+        write_track(RECORDINGS / f"{name}.mcap", b.samples, {"generator": f"app.trackgen.{make.__name__}"})
+        print(f"recordings/{name}.mcap: {b.t:.1f} s, {len(b.samples)} samples")
