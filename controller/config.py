@@ -140,8 +140,14 @@ class Deviations:
 
     ``touchdown_hysteresis``: e_SDL/e_SDR fire only after the swing sole was unloaded
     (below ``touchdown_arm_n`` for ``touchdown_arm_s``) and then carries more than
-    ``touchdown_fire_n`` for ``touchdown_fire_samples`` samples. The paper only says
+    ``touchdown_fire_n`` for ``touchdown_fire_samples`` samples (20 ms: a foot that lands on a
+    corner bounces for 10 ms at a few hundred N). The paper only says
     "detected through load cells"; at e_TS the lifting foot still carries 100-185 N.
+
+    ``landing_speed`` [m/s]: once the armed swing sole carries more than ``touchdown_arm_n``,
+    its downward velocity command is limited to this until the mode changes (paper: the P controller (17c) keeps
+    pushing toward the pointer, which is below the ground; the servo integrators wound up
+    against the floor in the 20 ms before e_SD and the robot vaulted off its feet).
 
     ``r_lift_from_stance``: ``r_lift = min(L_W/2, r_lift_fraction * d)`` with ``d`` the
     distance from the midpoint of the feet to the support sole, instead of the fixed 0.12 m.
@@ -185,7 +191,8 @@ class Deviations:
     touchdown_arm_n: float = 30.0
     touchdown_arm_s: float = 0.1
     touchdown_fire_n: float = 100.0
-    touchdown_fire_samples: int = 2
+    touchdown_fire_samples: int = 4
+    landing_speed: float | None = 0.05
     r_lift_from_stance: bool = True
     r_lift_fraction: float = 0.45
     rotator_zmp: str = "ct"
@@ -215,6 +222,7 @@ class Deviations:
             w_l_cap=None,
             w_l_tau=0.0,
             touchdown_hysteresis=False,
+            landing_speed=None,
             r_lift_from_stance=False,
             rotator_zmp="ct",
             rotator_ldot_max=None,

@@ -77,6 +77,7 @@ class Controller:
         self.v_gd = np.zeros(2)
         self.u = np.zeros(12)
         self.h_lower = 0.0
+        self.landing = False
         self.t_single = -math.inf
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
         self.momentum.reset()
@@ -99,6 +100,7 @@ class Controller:
     def step(self, s: SensorReading) -> ControlOutput:
         cfg, dev = self.cfg, self.cfg.dev
         e = self.est.update(s, self.mode.support)
+        self.estimate = e
         if not self.fell:
             tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
             if tilt > cfg.fall_tilt or e.com[2] < cfg.fall_com_height:
@@ -122,6 +124,7 @@ class Controller:
         )
         if tr.mode is not self.mode:
             self.mode = tr.mode
+            self.landing = False
             if tr.mode.single:
                 self.t_single = s.t
                 self.touchdown[tr.mode.other].reset()
@@ -155,6 +158,10 @@ class Controller:
         # Saturated P controllers (17b-d): R_B_ref = R_S_ref = I.
         w_bd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.R_B.T))
         v_sd = sat(cfg.p.v_lim, cfg.p.k_v * (refs.p_s_ref - e.sole[sw]))
+        if self.mode.single and dev.landing_speed is not None:
+            self.landing = self.landing or (self.touchdown[sw].armed and e.force[sw] > dev.touchdown_arm_n)
+            if self.landing:  # latched until the mode changes: no slamming after a bounce
+                v_sd[2] = max(v_sd[2], -dev.landing_speed)
         w_sd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.sole_R[sw].T))
 
         # PDIK (19)-(23).
