@@ -63,7 +63,9 @@ def _add_session_args(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="biped-teleop", description="Step-by-step teleoperation of a simulated biped.")
+    parser = argparse.ArgumentParser(
+        prog="biped-teleop", description="Step-by-step teleoperation of a simulated biped."
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("info", help="the robot: mass, height, feet, model errors")
     p.add_argument("--seed", type=int, default=0)

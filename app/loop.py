@@ -8,7 +8,7 @@ never reads the wall clock; a realtime server only decides *when* to call ``tick
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -31,9 +31,9 @@ class PointerSource(Protocol):
 class SessionConfig:
     """Everything that defines a run: controller, simulation and model-error settings."""
 
-    controller: ControllerConfig = ControllerConfig.default()
-    sim: SimConfig = SimConfig()
-    model_errors: ModelErrors = ModelErrors()
+    controller: ControllerConfig = field(default_factory=ControllerConfig.default)
+    sim: SimConfig = field(default_factory=SimConfig)
+    model_errors: ModelErrors = field(default_factory=ModelErrors)
 
 
 class Session:

@@ -23,7 +23,10 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     def half(seq: list) -> list:
         h: list = []
         for p in seq:
-            while len(h) >= 2 and (h[-1][0] - h[-2][0]) * (p[1] - h[-2][1]) - (h[-1][1] - h[-2][1]) * (p[0] - h[-2][0]) <= 0:
+            while (
+                len(h) >= 2
+                and (h[-1][0] - h[-2][0]) * (p[1] - h[-2][1]) - (h[-1][1] - h[-2][1]) * (p[0] - h[-2][0]) <= 0
+            ):
                 h.pop()
             h.append(p)
         return h
@@ -61,8 +64,8 @@ class RunMetrics:
     fall_reason: str | None = None
     foreign_contacts: list[str] = field(default_factory=list)
     swing_obstacle_contacts: int = 0
+    settle_s: float = 0.1  # the first instants settle the robot from the keyframe onto the floor
     _t_request: float | None = None
-    _skip_margin_until: float = -1.0
 
     def update(self, out: ControlOutput, support_polygon: np.ndarray | None, swing_hits: int) -> None:
         if not self.modes or self.modes[-1][1] != out.mode.value:
@@ -76,7 +79,7 @@ class RunMetrics:
             self._t_request = None
         elif out.event in ("e_SDL", "e_SDR"):
             self.steps += 1
-        if support_polygon is not None and len(support_polygon) >= 3 and not self.fell:
+        if support_polygon is not None and len(support_polygon) >= 3 and not self.fell and out.t >= self.settle_s:
             self.min_zmp_margin_m = min(self.min_zmp_margin_m, signed_margin(out.zmp, support_polygon))
         if out.mode.single and not self.fell:
             self.max_zmp_error_single_support_m = max(

@@ -56,10 +56,11 @@ def print_progress(t: float, total: float) -> None:
 
 
 def format_summary(s: dict) -> str:
+    fell = f"yes, at {s['fall_time_s']:.2f} s ({s['fall_reason']})" if s["fell"] else "no"
     lines = [
         f"track            {s['track']}",
         f"simulated        {s['duration_s']:.2f} s at {s['realtime_factor']}x realtime",
-        f"fell             {'yes, at %.2f s (%s)' % (s['fall_time_s'], s['fall_reason']) if s['fell'] else 'no'}",
+        f"fell             {fell}",
         f"steps            {s['steps']}",
         f"modes            {' '.join(m for _, m in s['modes'])}",
         f"time to lift     {', '.join(f'{x:.3f}' for x in s['time_to_lift_s']) or '-'} s",

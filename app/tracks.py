@@ -37,7 +37,9 @@ class PointerSample:
     position: tuple[float, float, float]
 
 
-def write_track(path: str | pathlib.Path, samples: Iterable[PointerSample], metadata: dict[str, str] | None = None) -> None:
+def write_track(
+    path: str | pathlib.Path, samples: Iterable[PointerSample], metadata: dict[str, str] | None = None
+) -> None:
     """Write pointer samples to an MCAP track (sorted by time)."""
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -45,7 +47,10 @@ def write_track(path: str | pathlib.Path, samples: Iterable[PointerSample], meta
         w = Writer(f)
         w.start(profile="", library="biped-teleop")
         schema = w.register_schema(name="Pointer", encoding="jsonschema", data=SCHEMA)
-        ch = {side: w.register_channel(topic=topic, message_encoding="json", schema_id=schema) for side, topic in CHANNEL.items()}
+        ch = {
+            side: w.register_channel(topic=topic, message_encoding="json", schema_id=schema)
+            for side, topic in CHANNEL.items()
+        }
         if metadata:
             w.add_metadata("track", metadata)
         for s in sorted(samples, key=lambda s: (s.t, s.side)):
@@ -78,7 +83,9 @@ def read_track(path: str | pathlib.Path, rejects: RejectCounter | None = None) -
     except TrackError:
         raise
     except Exception as exc:  # the mcap reader raises many kinds on a corrupt file
-        raise TrackError(f"track {path} is not a readable MCAP file ({exc.__class__.__name__}: {exc}); re-record it") from exc
+        raise TrackError(
+            f"track {path} is not a readable MCAP file ({exc.__class__.__name__}: {exc}); re-record it"
+        ) from exc
     out.sort(key=lambda s: s.t)
     return out
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from controller.config import G, BodyRotator, Deviations
+from controller.config import BodyRotator, Deviations, G
 from controller.rotations import sat_scalar
 
 

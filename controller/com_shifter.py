@@ -24,13 +24,15 @@ def ct_zmp(p: np.ndarray, a: np.ndarray, omega: float) -> np.ndarray:
     return p[:2] - a / (omega * omega)
 
 
-def simulate_cart_table(cfg: ComShifter, k_d: float, r_ref: float, t_end: float, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def simulate_cart_table(
+    cfg: ComShifter, k_d: float, r_ref: float, t_end: float, dt: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The cart-table model (24) with u2 = 0 under (25a), as in Fig. 6.
 
     Starts at rest at 0 and steps the reference to ``r_ref`` at t = 0; integrates exactly
     over each control period (constant acceleration). Returns time, CT-ZMP and COM.
     """
-    n = int(round(t_end / dt)) + 1
+    n = round(t_end / dt) + 1
     t = np.arange(n) * dt
     r_hat, p_out = np.empty(n), np.empty(n)
     p = v = 0.0

@@ -60,11 +60,21 @@ class Controller:
         self.kin = Kinematics(robot)
         self.est = Estimator(robot, self.kin, self.cfg.dt, d.zmp_filter_tau, d.com_velocity_tau)
         self.touchdown = {
-            s: TouchdownDetector(d.touchdown_hysteresis, d.touchdown_arm_n, d.touchdown_arm_s, d.touchdown_fire_n, d.touchdown_fire_samples)
+            s: TouchdownDetector(
+                d.touchdown_hysteresis,
+                d.touchdown_arm_n,
+                d.touchdown_arm_s,
+                d.touchdown_fire_n,
+                d.touchdown_fire_samples,
+            )
             for s in ("l", "r")
         }
         self.momentum = AngularMomentumIntegrator(d)
-        self.preview = PreviewController(self.cfg.com.h_g, self.cfg.dt, self.cfg.preview_n) if self.cfg.com_generator == "preview" else None
+        self.preview = (
+            PreviewController(self.cfg.com.h_g, self.cfg.dt, self.cfg.preview_n)
+            if self.cfg.com_generator == "preview"
+            else None
+        )
         self._w_a = np.zeros(8)
         self.reset()
 
@@ -119,7 +129,14 @@ class Controller:
             touchdown[sw] = self.touchdown[sw].update(e.force[sw], cfg.dt)
         tr = next_mode(
             self.mode,
-            ModeInputs(raised["l"], raised["r"], float(np.linalg.norm(e.zmp_filtered - r_ref_now)), r_lift, touchdown["l"], touchdown["r"]),
+            ModeInputs(
+                raised["l"],
+                raised["r"],
+                float(np.linalg.norm(e.zmp_filtered - r_ref_now)),
+                r_lift,
+                touchdown["l"],
+                touchdown["r"],
+            ),
             dev.abort_transfer,
         )
         if tr.mode is not self.mode:

@@ -23,9 +23,7 @@ LEG_JOINT_NAMES = tuple(
     for name in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 )
 ARM_JOINT_NAMES = tuple(
-    f"{side}_{name}"
-    for side in ("l", "r")
-    for name in ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow")
+    f"{side}_{name}" for side in ("l", "r") for name in ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow")
 )
 CELL_NAMES = ("fl", "fr", "rl", "rr")
 

@@ -25,7 +25,9 @@ def cart_table(z_c: float, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return a, b, c
 
 
-def solve_dare(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float, tol: float = 1e-12, max_iter: int = 200) -> np.ndarray:
+def solve_dare(
+    a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float, tol: float = 1e-12, max_iter: int = 200
+) -> np.ndarray:
     """Discrete algebraic Riccati equation ``P = A'PA - A'PB (R + B'PB)^-1 B'PA + Q``
     for a single input, by the structure-preserving doubling algorithm (numpy only)."""
     bb = np.outer(b, b) / r
@@ -42,7 +44,9 @@ def solve_dare(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float, tol: float
     raise RuntimeError("the Riccati iteration did not converge: check Q > 0 and R > 0")
 
 
-def preview_gains(z_c: float, dt: float, n: int, q: float = 1.0, r: float = 1e-6) -> tuple[float, np.ndarray, np.ndarray]:
+def preview_gains(
+    z_c: float, dt: float, n: int, q: float = 1.0, r: float = 1e-6
+) -> tuple[float, np.ndarray, np.ndarray]:
     """Integral gain G_I, state gain G_x (3) and preview gains G_p(1..N) of the book's (4.80)."""
     a, b, c = cart_table(z_c, dt)
     at = np.zeros((4, 4))  # augmented: [sum of ZMP error, x]

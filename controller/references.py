@@ -28,7 +28,9 @@ def zmp_reference(mode: Mode, p_l: np.ndarray, p_r: np.ndarray) -> np.ndarray:
     return (p_l if mode.support == "l" else p_r)[:2].copy()
 
 
-def swing_reference(mode: Mode, p_l: np.ndarray, p_r: np.ndarray, dev_l: np.ndarray | None, dev_r: np.ndarray | None) -> np.ndarray:
+def swing_reference(
+    mode: Mode, p_l: np.ndarray, p_r: np.ndarray, dev_l: np.ndarray | None, dev_r: np.ndarray | None
+) -> np.ndarray:
     """Eq. (15d): the swing pointer in SL/SR, the other (grounded) sole's own position else.
 
     A missing pointer (never received) holds the swing foot where it is.

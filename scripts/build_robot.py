@@ -298,7 +298,12 @@ def main() -> None:
     assert len(act) == nu_act
     ctrl = np.zeros(model.nu)
     for i in range(model.nu):
-        if model.actuator_gaintype[i] == mujoco.mjtGain.mjGAIN_FIXED and model.actuator_biastype[i] == mujoco.mjtBias.mjBIAS_AFFINE and model.actuator_dyntype[i] == mujoco.mjtDyn.mjDYN_NONE and model.actuator_biasprm[i, 1] != 0:
+        if (
+            model.actuator_gaintype[i] == mujoco.mjtGain.mjGAIN_FIXED
+            and model.actuator_biastype[i] == mujoco.mjtBias.mjBIAS_AFFINE
+            and model.actuator_dyntype[i] == mujoco.mjtDyn.mjDYN_NONE
+            and model.actuator_biasprm[i, 1] != 0
+        ):
             ctrl[i] = q[model.jnt_qposadr[model.actuator_trnid[i, 0]]]
     fmt = lambda v: " ".join(f"{x:.12g}" for x in v)  # noqa: E731
     key = f'<keyframe>\n    <key name="nominal" qpos="{fmt(q)}" act="{fmt(act)}" ctrl="{fmt(ctrl)}"/>\n  </keyframe>'

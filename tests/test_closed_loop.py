@@ -1,0 +1,61 @@
+"""Closed loop in the real simulator with the real controller, model errors and noise on."""
+
+from __future__ import annotations
+
+import pytest
+
+from app.paths import RECORDINGS
+from app.replay import replay
+
+
+@pytest.fixture(scope="module")
+def runs() -> dict[str, dict]:
+    names = ("stand_10s", "lift_hold_right", "steps_in_place_4", "walk_forward_6", "side_steps_2")
+    return {n: replay(RECORDINGS / f"{n}.mcap") for n in names}
+
+
+def _modes(summary: dict) -> list[str]:
+    return [m for _, m in summary["modes"]]
+
+
+def test_stands_ten_seconds_with_the_zmp_inside_the_feet(runs) -> None:
+    s = runs["stand_10s"]
+    assert not s["fell"] and s["duration_s"] >= 10.0
+    assert _modes(s) == ["D"]
+    assert s["min_zmp_margin_m"] > 0.03
+
+
+def test_lifts_a_foot_within_0_55_s_and_holds_it(runs) -> None:
+    s = runs["lift_hold_right"]
+    assert not s["fell"]
+    assert _modes(s) == ["D", "TL", "SL", "D"]
+    assert len(s["time_to_lift_s"]) == 1 and 0.2 < s["time_to_lift_s"][0] <= 0.55
+    sl = next(t for t, m in s["modes"] if m == "SL")
+    d = [t for t, m in s["modes"] if m == "D"][1]
+    assert d - sl > 3.0  # held on one leg for the whole hold
+
+
+def test_steps_in_place_with_the_mode_sequence_of_fig_4(runs) -> None:
+    s = runs["steps_in_place_4"]
+    assert not s["fell"] and s["steps"] == 4
+    assert _modes(s) == ["D", "TL", "SL", "D", "TR", "SR", "D", "TL", "SL", "D", "TR", "SR", "D"]
+    assert all(t <= 0.55 for t in s["time_to_lift_s"])
+    assert max(s["landing_error_m"]) < 0.02  # the foot lands where the pointer put it
+
+
+def test_walks_six_steps_forward(runs) -> None:
+    s = runs["walk_forward_6"]
+    assert not s["fell"] and s["steps"] == 6
+    assert _modes(s)[:7] == ["D", "TL", "SL", "D", "TR", "SR", "D"]
+    assert max(s["landing_error_m"][:4]) < 0.02
+
+
+def test_side_steps(runs) -> None:
+    s = runs["side_steps_2"]
+    assert not s["fell"] and s["steps"] == 2
+
+
+def test_replay_is_deterministic_bit_for_bit() -> None:
+    a = replay(RECORDINGS / "lift_hold_right.mcap")
+    b = replay(RECORDINGS / "lift_hold_right.mcap")
+    assert a["final_state_sha256"] == b["final_state_sha256"]

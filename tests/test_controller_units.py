@@ -1,0 +1,157 @@
+"""Each equation of the controller against its own numerical test (no simulator)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from controller.com_shifter import simulate_cart_table
+from controller.config import ComShifter
+from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
+from controller.pdik import chan_dubey_weights, pdik
+from controller.preview import PreviewController
+from controller.rotations import log_rotation, sat
+
+finite = st.floats(-1e6, 1e6, allow_nan=False)
+
+
+@given(st.floats(1e-3, 1e3), arrays(np.float64, st.integers(1, 6), elements=finite))
+def test_saturation_never_exceeds_its_bound_and_keeps_direction(limit: float, x: np.ndarray) -> None:
+    y = sat(limit, x)
+    assert np.linalg.norm(y) <= limit * (1 + 1e-12)
+    if np.linalg.norm(x) <= limit:
+        assert np.array_equal(y, x)
+    else:
+        assert np.allclose(y / np.linalg.norm(y), x / np.linalg.norm(x))
+
+
+@pytest.mark.parametrize(
+    ("R", "expected"),
+    [
+        (np.eye(3), [0, 0, 0]),
+        (np.diag([1.0, -1, -1]), [np.pi, 0, 0]),
+        (np.diag([-1.0, 1, -1]), [0, np.pi, 0]),
+        (np.diag([-1.0, -1, 1]), [0, 0, np.pi]),
+    ],
+)
+def test_rotation_log_special_cases_of_eq_40(R: np.ndarray, expected: list[float]) -> None:
+    assert np.allclose(log_rotation(R), expected)
+
+
+@settings(max_examples=200)
+@given(arrays(np.float64, 3, elements=st.floats(-3.1, 3.1)))
+def test_rotation_log_inverts_the_exponential(w: np.ndarray) -> None:
+    n = np.linalg.norm(w)
+    if n > 3.1:  # (40) returns angles in [0, pi]
+        w = w * (3.1 / n)
+    assert np.allclose(log_rotation(pin.exp3(w)), w, atol=1e-8)
+
+
+def _settle_time(t: np.ndarray, r: np.ndarray, target: float, tol: float) -> float:
+    outside = np.nonzero(np.abs(r - target) > tol)[0]
+    return float(t[outside[-1] + 1])
+
+
+def test_fig6_kd_of_eq_38_gives_no_ct_zmp_overshoot_and_the_fastest_settling() -> None:
+    cfg = ComShifter()
+    assert cfg.k_d == pytest.approx(14.75, abs=0.01)
+    target, dt = 0.21, 0.005
+    runs = {kd: simulate_cart_table(cfg, kd, target, 3.0, dt) for kd in (10.0, cfg.k_d, 20.0)}
+    overshoot = {kd: float(np.max(r) - target) for kd, (_, r, _) in runs.items()}
+    settle = {kd: _settle_time(t, r, target, 0.02 * target) for kd, (t, r, _) in runs.items()}
+    assert overshoot[10.0] == pytest.approx(0.074, abs=0.005)  # ERRATA.md table
+    assert overshoot[cfg.k_d] <= 1e-4 and overshoot[20.0] <= 1e-4
+    assert settle[cfg.k_d] == pytest.approx(0.77, abs=0.03)
+    assert settle[cfg.k_d] < settle[10.0] and settle[cfg.k_d] < settle[20.0]
+    t, r, p = runs[cfg.k_d]
+    assert t[np.argmax(np.abs(r - target) <= 0.12)] == pytest.approx(0.46, abs=0.02)
+    assert np.min(r) == pytest.approx(-0.06, abs=0.01)  # non-minimum phase: first away
+    assert np.all(np.diff(p) >= -1e-12)  # the COM itself moves monotonically
+
+
+def _random_problem(rng: np.random.Generator) -> tuple[np.ndarray, ...]:
+    j1, j2 = rng.normal(size=(6, 12)), rng.normal(size=(8, 12))
+    return j1, rng.normal(size=6), j2, rng.normal(size=8)
+
+
+def test_pdik_realises_the_high_priority_task_exactly_when_feasible() -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        j1, v1, j2, v2 = _random_problem(rng)
+        u = pdik(j1, v1, j2, v2, rng.uniform(0.001, 100, 8), rng.uniform(1, 50, 12))
+        assert np.allclose(j1 @ u, v1, atol=1e-9)
+
+
+def test_pdik_low_priority_improves_with_its_weight() -> None:
+    rng = np.random.default_rng(1)
+    j1, v1, j2, v2 = _random_problem(rng)
+    errs = [np.linalg.norm(j2 @ pdik(j1, v1, j2, v2, np.full(8, w), np.ones(12)) - v2) for w in (0.01, 1, 100)]
+    assert errs[0] > errs[1] > errs[2]
+
+
+def test_chan_dubey_weight_grows_toward_a_threshold_and_is_one_moving_back() -> None:
+    q_min, q_max = np.array([0.0]), np.array([1.0])
+    qs = np.array([0.5, 0.7, 0.9, 0.99])
+    w_out = [chan_dubey_weights(np.array([q]), np.array([1.0]), q_min, q_max)[0] for q in qs]
+    assert w_out[0] == pytest.approx(1.0)
+    assert all(a < b for a, b in itertools.pairwise(w_out))
+    assert chan_dubey_weights(np.array([0.99]), np.array([-1.0]), q_min, q_max)[0] == 1.0
+    assert chan_dubey_weights(np.array([1.2]), np.array([1.0]), q_min, q_max, outside=1e4)[0] == 1e4
+
+
+def _inputs(**kw) -> ModeInputs:
+    base = {
+        "left_raised": False,
+        "right_raised": False,
+        "zmp_error": 1.0,
+        "r_lift": 0.1,
+        "touchdown_left": False,
+        "touchdown_right": False,
+    }
+    base.update(kw)
+    return ModeInputs(**base)
+
+
+def test_mode_machine_follows_fig_4_and_ignores_what_a_mode_does_not_allow() -> None:
+    assert next_mode(Mode.D, _inputs(right_raised=True), True).mode is Mode.TL
+    assert next_mode(Mode.D, _inputs(left_raised=True), True).mode is Mode.TR
+    both = next_mode(Mode.D, _inputs(left_raised=True, right_raised=True), True)
+    assert both.mode is Mode.D and "both" in both.status
+    assert next_mode(Mode.TL, _inputs(right_raised=True, zmp_error=0.05), True).mode is Mode.SL
+    assert next_mode(Mode.TL, _inputs(right_raised=False), True).mode is Mode.D  # abort
+    assert next_mode(Mode.TL, _inputs(right_raised=False), False).mode is Mode.TL  # the paper
+    # support foot's pointer raised, or the support foot "touching down": ignored
+    assert next_mode(Mode.SL, _inputs(left_raised=True, touchdown_left=True), True).mode is Mode.SL
+    assert next_mode(Mode.SL, _inputs(touchdown_right=True), True).mode is Mode.D
+    assert next_mode(Mode.SR, _inputs(touchdown_left=True), True).event == "e_SDR"
+
+
+def test_touchdown_needs_an_unloaded_sole_first_and_a_sustained_load() -> None:
+    td = TouchdownDetector(True, arm_n=30, arm_s=0.1, fire_n=100, fire_samples=4)
+    assert not any(td.update(150.0, 0.005) for _ in range(50))  # still loaded after lift
+    for _ in range(20):
+        td.update(0.0, 0.005)
+    assert td.armed
+    assert [td.update(f, 0.005) for f in (300, 300, 0, 300, 300, 300, 300)] == [False] * 6 + [True]
+
+
+def test_preview_control_reaches_the_step_after_the_fifo_delay_with_no_steady_error() -> None:
+    dt, step_at = 0.005, 0.57
+    for n, lift_at in ((240, 1.20), (120, 0.60)):
+        pc = PreviewController(0.765, dt, n)
+        zmp = []
+        for k in range(int(4.0 / dt)):
+            ref = np.array([0.0, 0.0]) if k * dt < step_at else np.array([-0.21, 0.0])
+            pc.step(ref, np.zeros(2), np.zeros(2))
+            zmp.append(float(pc.c @ pc.x[0]))
+        t = np.arange(len(zmp)) * dt
+        zmp = np.array(zmp)
+        reached = t[np.argmax(np.abs(zmp + 0.21) <= 0.12)] - step_at
+        assert reached == pytest.approx(lift_at, abs=0.03)  # ERRATA.md: N T
+        assert abs(zmp[-1] + 0.21) < 1e-3
