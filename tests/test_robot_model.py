@@ -155,7 +155,6 @@ def test_model_errors_reproducible_and_seeded(exact: RobotModel) -> None:
 
 
 def test_model_errors_off(mj_model: mujoco.MjModel, exact: RobotModel) -> None:
-    ratio, offset, _ = link_errors(exact, exact)
     assert ModelErrors.off().seed is None
     np.testing.assert_array_equal(exact.mass_scale, 1.0)
     np.testing.assert_array_equal(exact.com_offset, 0.0)
