@@ -60,9 +60,11 @@ class Session:
         for side, p in self.source.poll(sim.time).items():
             ctl.set_pointer(side, p)
         prev_mode = ctl.mode
-        out = ctl.step(sim.sensors())
+        reading = sim.sensors()
+        support = self._support(reading)  # at the instant the controller senses
+        out = ctl.step(reading)
         sim.step(out.u)
-        self._measure(out, prev_mode)
+        self._measure(out, prev_mode, *support)
         self.last = out
         for fn in self.listeners:
             fn(self, out)
@@ -76,7 +78,21 @@ class Session:
             if m.fell and stop_after_fall is not None and self.sim.time >= m.fall_time_s + stop_after_fall:
                 break
 
-    def _measure(self, out: ControlOutput, prev_mode) -> None:
+    def _support(self, reading) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """True support polygon (soles whose mean force over the last period exceeds
+        ``SOLE_CONTACT_N``) and the load-cell ZMP placed with the true cell positions, so
+        the margin measures the sensors against the real feet, not the estimator's drift."""
+        sim = self.sim
+        loaded = [s for s in ("l", "r") if sim.mean_wrench(s)[0] > SOLE_CONTACT_N]
+        if not loaded:
+            return None, None
+        cells = {"l": reading.cells_left, "r": reading.cells_right}
+        pts = np.array([sim.data.site_xpos[i][:2] for s in loaded for i in sim.cell_site[s]])
+        forces = np.concatenate([cells[s] for s in loaded])
+        zmp = forces @ pts / forces.sum() if forces.sum() > SOLE_CONTACT_N else None
+        return convex_hull(pts), zmp
+
+    def _measure(self, out: ControlOutput, prev_mode, poly: np.ndarray | None, zmp: np.ndarray | None) -> None:
         sim, m = self.sim, self.metrics
         foreign = sim.foreign_contacts()
         if foreign and not m.fell:
@@ -85,15 +101,11 @@ class Session:
             m.record_fall(sim.time, f"contact {foreign[0][0]}/{foreign[0][1]}")
         elif out.fell and not m.fell:
             m.record_fall(sim.time, "torso tilt or COM height beyond the fall limits")
-        loaded = [s for s in ("l", "r") if sim.sole_wrench(s)[0] > SOLE_CONTACT_N]
-        poly = None
-        if loaded:
-            pts = np.array([sim.data.site_xpos[i][:2] for s in loaded for i in sim.cell_site[s]])
-            poly = convex_hull(pts)
         hits = 0
         if self._block_names:
             hits = sum(bool(sim.sole_touches(s) & self._block_names) for s in ("l", "r"))
-        m.update(out, poly, hits)
+        swing_loaded = out.mode.single and sim.mean_wrench(out.mode.other)[0] > SOLE_CONTACT_N
+        m.update(out, poly, zmp, hits, single_support=out.mode.single and not swing_loaded)
         if out.event in ("e_SDL", "e_SDR") and prev_mode.single:
             side = prev_mode.other
             target = self.controller.pointer[side]

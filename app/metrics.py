@@ -67,7 +67,16 @@ class RunMetrics:
     settle_s: float = 0.1  # the first instants settle the robot from the keyframe onto the floor
     _t_request: float | None = None
 
-    def update(self, out: ControlOutput, support_polygon: np.ndarray | None, swing_hits: int) -> None:
+    def update(
+        self,
+        out: ControlOutput,
+        support_polygon: np.ndarray | None,
+        zmp: np.ndarray | None,
+        swing_hits: int,
+        single_support: bool,
+    ) -> None:
+        """One control step: ``zmp`` is the load-cell ZMP against the true ``support_polygon``;
+        ``single_support`` is true while the swing sole really carries no load."""
         if not self.modes or self.modes[-1][1] != out.mode.value:
             self.modes.append([round(out.t, 4), out.mode.value])
         if out.event in ("e_DTL", "e_DTR"):
@@ -79,9 +88,10 @@ class RunMetrics:
             self._t_request = None
         elif out.event in ("e_SDL", "e_SDR"):
             self.steps += 1
-        if support_polygon is not None and len(support_polygon) >= 3 and not self.fell and out.t >= self.settle_s:
-            self.min_zmp_margin_m = min(self.min_zmp_margin_m, signed_margin(out.zmp, support_polygon))
-        if out.mode.single and not self.fell:
+        measurable = support_polygon is not None and zmp is not None and len(support_polygon) >= 3
+        if measurable and not self.fell and out.t >= self.settle_s:
+            self.min_zmp_margin_m = min(self.min_zmp_margin_m, signed_margin(zmp, support_polygon))
+        if single_support and not self.fell:
             self.max_zmp_error_single_support_m = max(
                 self.max_zmp_error_single_support_m, float(np.linalg.norm(out.zmp - out.zmp_ref))
             )

@@ -3,7 +3,9 @@
 Sensors (section V-A), which are all the controller sees:
 - joint encoders: exact joint angles;
 - four load cells per sole, 1000 N full scale, Gaussian noise of 0.5 % of full scale
-  (sigma = 5 N), clipped to full scale. The sole is a rigid plate on four equal cells, so
+  (sigma = 5 N), clipped to full scale. A reading is the mean over the control period's
+  five physics steps (an amplifier's anti-alias filter): a landing foot's contact force is
+  an impulse of 1 ms, which a bare sample would catch or miss at random. The sole is a rigid plate on four equal cells, so
   the cells share the sole's normal force and moments by the plate's statics wherever the
   contact is (on a block's edge too);
 - torso IMU: gyro with white noise (sigma 0.005 rad/s) and an attitude estimate whose
@@ -91,6 +93,9 @@ class Simulation:
     def reset(self) -> None:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("nominal").id)
         mujoco.mj_forward(self.model, self.data)
+        self._force_buf = np.zeros(6)
+        self.last_wrench = self.sole_wrenches()
+        self._mean_wrench = dict(self.last_wrench)
         self.rng = np.random.default_rng(self.cfg.seed)
         self.attitude_error = self.rng.normal(0.0, self.cfg.attitude_noise, 3) if self.cfg.noise else np.zeros(3)
 
@@ -112,33 +117,58 @@ class Simulation:
         d = self.data
         d.ctrl[self.pos_act] = u
         d.ctrl[self.vel_act] = u
-        mujoco.mj_step(self.model, d, nstep=self.cfg.substeps)
+        acc = {"l": np.zeros(3), "r": np.zeros(3)}
+        for _ in range(self.cfg.substeps):
+            mujoco.mj_step(self.model, d)
+            w = self.sole_wrenches()
+            acc["l"] += w["l"]
+            acc["r"] += w["r"]
+        self.last_wrench = w
+        self._mean_wrench = {side: v / self.cfg.substeps for side, v in acc.items()}
 
     # ------------------------------------------------------------------ sensing
-    def sole_wrench(self, side: str) -> tuple[float, float, float]:
-        """Normal force [N] and moments about the sole centre's x, y [N m], sole frame."""
+    def sole_wrenches(self) -> dict[str, np.ndarray]:
+        """Per sole: normal force [N] and moments about the sole centre's x, y [N m], in the
+        sole frame, from MuJoCo's contact forces now (one pass over the contacts)."""
         m, d = self.model, self.data
-        gid = self.sole_geom[side]
-        centre = d.site_xpos[self.sole_site[side]]
-        rot = d.site_xmat[self.sole_site[side]].reshape(3, 3)
-        f_world, m_world = np.zeros(3), np.zeros(3)
-        buf = np.zeros(6)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if c.geom1 != gid and c.geom2 != gid:
-                continue
+        n = d.ncon
+        out = {"l": np.zeros(3), "r": np.zeros(3)}
+        if n == 0:
+            return out
+        con = d.contact
+        g1, g2 = con.geom1, con.geom2
+        f_c = np.empty((n, 3))
+        buf = self._force_buf
+        for i in range(n):
             mujoco.mj_contactForce(m, d, i, buf)
-            f = c.frame.reshape(3, 3).T @ buf[:3]
-            if c.geom1 == gid:
-                f = -f
-            f_world += f
-            m_world += np.cross(c.pos - centre, f)
-        f_loc, m_loc = rot.T @ f_world, rot.T @ m_world
-        return float(f_loc[2]), float(m_loc[0]), float(m_loc[1])
+            f_c[i] = buf[:3]
+        f_w = np.einsum("nji,nj->ni", con.frame.reshape(n, 3, 3), f_c)  # frame^T f: on geom2
+        for side in ("l", "r"):
+            gid = self.sole_geom[side]
+            sign = (g2 == gid).astype(float) - (g1 == gid)
+            if not sign.any():
+                continue
+            f = f_w * sign[:, None]
+            centre = d.site_xpos[self.sole_site[side]]
+            rot = d.site_xmat[self.sole_site[side]].reshape(3, 3)
+            f_loc = rot.T @ f.sum(axis=0)
+            m_loc = rot.T @ np.cross(con.pos - centre, f).sum(axis=0)
+            out[side] = np.array([f_loc[2], m_loc[0], m_loc[1]])
+        return out
+
+    def sole_wrench(self, side: str) -> tuple[float, float, float]:
+        """Normal force [N] and moments about the sole centre's x, y [N m] of one sole now."""
+        fz, mx, my = self.sole_wrenches()[side]
+        return float(fz), float(mx), float(my)
+
+    def mean_wrench(self, side: str) -> np.ndarray:
+        """The sole's [normal force, moment x, moment y] averaged over the last period."""
+        return self._mean_wrench[side]
 
     def load_cells(self, side: str, noisy: bool = True) -> np.ndarray:
-        """The four cell forces [N] (fl, fr, rl, rr) of a rigid sole plate on equal cells."""
-        fz, mx, my = self.sole_wrench(side)
+        """The four cell forces [N] (fl, fr, rl, rr) of a rigid sole plate on equal cells,
+        averaged over the last control period."""
+        fz, mx, my = self._mean_wrench[side]
         a, b = self.sole_half
         xs = np.array([a, a, -a, -a])
         ys = np.array([b, -b, b, -b])
