@@ -62,9 +62,10 @@ class Session:
         prev_mode = ctl.mode
         reading = sim.sensors()
         support = self._support(reading)  # at the instant the controller senses
+        swing_loaded = {side: sim.mean_wrench(side)[0] > SOLE_CONTACT_N for side in ("l", "r")}
         out = ctl.step(reading)
         sim.step(out.u)
-        self._measure(out, prev_mode, *support)
+        self._measure(out, prev_mode, *support, swing_loaded)
         self.last = out
         for fn in self.listeners:
             fn(self, out)
@@ -92,7 +93,9 @@ class Session:
         zmp = forces @ pts / forces.sum() if forces.sum() > SOLE_CONTACT_N else None
         return convex_hull(pts), zmp
 
-    def _measure(self, out: ControlOutput, prev_mode, poly: np.ndarray | None, zmp: np.ndarray | None) -> None:
+    def _measure(
+        self, out: ControlOutput, prev_mode, poly: np.ndarray | None, zmp: np.ndarray | None, loaded: dict[str, bool]
+    ) -> None:
         sim, m = self.sim, self.metrics
         foreign = sim.foreign_contacts()
         if foreign and not m.fell:
@@ -104,8 +107,7 @@ class Session:
         hits = 0
         if self._block_names:
             hits = sum(bool(sim.sole_touches(s) & self._block_names) for s in ("l", "r"))
-        swing_loaded = out.mode.single and sim.mean_wrench(out.mode.other)[0] > SOLE_CONTACT_N
-        m.update(out, poly, zmp, hits, single_support=out.mode.single and not swing_loaded)
+        m.update(out, poly, zmp, hits, single_support=prev_mode.single and out.mode.single and not loaded[out.mode.other])
         if out.event in ("e_SDL", "e_SDR") and prev_mode.single:
             side = prev_mode.other
             target = self.controller.pointer[side]

@@ -104,10 +104,58 @@ def side_steps(n: int = 2, width: float = 0.1) -> TrackBuilder:
     return b
 
 
+def oscillate(b: TrackBuilder, side: str, axis: int, amplitude: float, speed: float, duration: float) -> TrackBuilder:
+    """Swing a pointer back and forth along ``axis`` with peak speed ``speed`` [m/s]."""
+    centre = b.pos[side].copy()
+    omega = speed / amplitude
+    n = max(1, round(duration * RATE_HZ))
+    for i in range(1, n + 1):
+        p = centre.copy()
+        p[axis] += amplitude * np.sin(omega * i / RATE_HZ)
+        b.pos[side] = p
+        b._emit()
+        b.t += 1.0 / RATE_HZ
+    return b
+
+
+def careless_fast_swing(speed: float = 1.0) -> TrackBuilder:
+    """Lift the right foot, swing it fast along x, then along y, then land it."""
+    b = TrackBuilder().hold(1.0)
+    b.move("r", (0.0, -0.16, 0.08), 0.25).hold(0.65)
+    oscillate(b, "r", 0, 0.15, speed, 3.0)
+    b.move("r", (0.0, -0.20, 0.08), 0.3)
+    oscillate(b, "r", 1, 0.05, speed * 0.5, 2.0)
+    b.move("r", (0.0, -0.16, 0.08), 0.3).move("r", (0.0, -0.16, -0.03), 0.4)
+    return b.hold(1.0)
+
+
+def careless_quick_steps(n: int = 4) -> TrackBuilder:
+    """Each next pointer raised right after the previous foot touches the ground."""
+    b = TrackBuilder().hold(1.0)
+    for i in range(n):
+        side = "r" if i % 2 == 0 else "l"
+        b.step(side, 0.1 * (i + 1), NOMINAL[side][1], wait=0.5, carry=0.5, pause=0.15)
+    return b.hold(1.5)
+
+
+def careless_out_of_reach() -> TrackBuilder:
+    """Drag the right pointer far out of reach, forward then sideways, and land it there."""
+    b = TrackBuilder().hold(1.0)
+    b.move("r", (0.0, -0.16, 0.08), 0.25).hold(0.65)
+    b.move("r", (1.5, -0.16, 0.10), 1.0).hold(1.0)
+    b.move("r", (0.3, -1.2, 0.10), 1.0).hold(1.0)
+    b.move("r", (1.0, -0.16, 0.10), 1.0)
+    b.move("r", (1.0, -0.16, -0.05), 0.5).hold(1.5)
+    return b
+
+
 SHIPPED = {
     "stand_10s": stand,
     "lift_hold_right": lift_and_hold,
     "steps_in_place_4": steps_in_place,
     "walk_forward_6": walk_forward,
     "side_steps_2": side_steps,
+    "careless_fast_swing": careless_fast_swing,
+    "careless_quick_steps": careless_quick_steps,
+    "careless_out_of_reach": careless_out_of_reach,
 }

@@ -144,8 +144,13 @@ class Deviations:
     corner bounces for 10 ms at a few hundred N). The paper only says
     "detected through load cells"; at e_TS the lifting foot still carries 100-185 N.
 
-    ``landing_speed`` [m/s]: once the armed swing sole carries more than ``touchdown_arm_n``,
-    its downward velocity command is limited to this until the mode changes (paper: the P controller (17c) keeps
+    ``swing_acc_max`` [m/s^2]: rate limit on the swing-foot velocity command v_Sd in
+    single support (paper: none; the pointer is usually already 5-7 cm up at e_TS, so (17c)
+    asks for 0.7 m/s in one control step and the reaction threw the ZMP to the toe).
+
+    ``landing_speed`` [m/s]: once the armed swing sole carries more than ``landing_n`` [N]
+    (six sigma of the summed cell noise, so noise alone never latches it), its downward
+    velocity command is limited to this until the mode changes (paper: the P controller (17c) keeps
     pushing toward the pointer, which is below the ground; the servo integrators wound up
     against the floor in the 20 ms before e_SD and the robot vaulted off its feet).
 
@@ -164,7 +169,8 @@ class Deviations:
     ``rotator_delay`` [s] after e_TS before it integrates (the shifter's own transient).
 
     ``reach_clamp``: the swing-foot target is clamped to ``reach_max`` [m] from the swing
-    hip; while clamped with the pointer below the foot the COM height target is lowered at
+    hip (``reach_lateral`` [m] sideways, the hip's abduction), kept out of the support
+    sole's footprint, and never crosses to the support foot's side; while clamped with the pointer below the foot the COM height target is lowered at
     ``reach_lower_rate`` [m/s] by at most ``reach_lower_max`` [m] so that the foot can
     still land, and restored in double support (paper: no rule; the foot hovers with a
     straight knee and the robot can be pulled over).
@@ -182,7 +188,7 @@ class Deviations:
     """
 
     grounded_foot_hard: bool = True
-    torso_weight_single: float | None = 10.0
+    torso_weight_single: float | None = 100.0
     w_s1: float | None = 100.0
     zmp_filter_tau: float = 0.03
     w_l_cap: float | None = 200.0
@@ -192,7 +198,9 @@ class Deviations:
     touchdown_arm_s: float = 0.1
     touchdown_fire_n: float = 100.0
     touchdown_fire_samples: int = 4
+    swing_acc_max: float | None = 4.0
     landing_speed: float | None = 0.05
+    landing_n: float = 60.0
     r_lift_from_stance: bool = True
     r_lift_fraction: float = 0.45
     rotator_zmp: str = "ct"
@@ -203,6 +211,7 @@ class Deviations:
     rotator_delay: float = 0.2
     reach_clamp: bool = True
     reach_max: float = 0.74
+    reach_lateral: float = 0.32
     reach_lower_rate: float = 0.1
     reach_lower_max: float = 0.10
     limit_weight_outside: float = 1e4
@@ -223,6 +232,7 @@ class Deviations:
             w_l_tau=0.0,
             touchdown_hysteresis=False,
             landing_speed=None,
+            swing_acc_max=None,
             r_lift_from_stance=False,
             rotator_zmp="ct",
             rotator_ldot_max=None,

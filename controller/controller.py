@@ -16,7 +16,7 @@ from controller.model import RobotModel
 from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.pdik import chan_dubey_weights, pdik
 from controller.preview import PreviewController
-from controller.references import References, clamp_to_reach, swing_reference, zmp_reference
+from controller.references import References, clamp_to_reach, keep_feet_apart, swing_reference, zmp_reference
 from controller.rotations import log_rotation, low_pass_alpha, sat, sat_scalar
 from controller.sensors import SensorReading
 
@@ -88,6 +88,7 @@ class Controller:
         self.u = np.zeros(12)
         self.h_lower = 0.0
         self.landing = False
+        self._v_sd = np.zeros(3)
         self.t_single = -math.inf
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
         self.momentum.reset()
@@ -109,7 +110,7 @@ class Controller:
     # ------------------------------------------------------------------ one control step
     def step(self, s: SensorReading) -> ControlOutput:
         cfg, dev = self.cfg, self.cfg.dev
-        e = self.est.update(s, self.mode.support)
+        e = self.est.update(s, self.mode.support if self.mode.single else None)
         self.estimate = e
         if not self.fell:
             tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
@@ -175,8 +176,11 @@ class Controller:
         # Saturated P controllers (17b-d): R_B_ref = R_S_ref = I.
         w_bd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.R_B.T))
         v_sd = sat(cfg.p.v_lim, cfg.p.k_v * (refs.p_s_ref - e.sole[sw]))
+        if self.mode.single and dev.swing_acc_max is not None:
+            v_sd = self._v_sd + sat(dev.swing_acc_max * cfg.dt, v_sd - self._v_sd)
+        self._v_sd = v_sd if self.mode.single else np.zeros(3)
         if self.mode.single and dev.landing_speed is not None:
-            self.landing = self.landing or (self.touchdown[sw].armed and e.force[sw] > dev.touchdown_arm_n)
+            self.landing = self.landing or (self.touchdown[sw].armed and e.force[sw] > dev.landing_n)
             if self.landing:  # latched until the mode changes: no slamming after a bounce
                 v_sd[2] = max(v_sd[2], -dev.landing_speed)
         w_sd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.sole_R[sw].T))
@@ -217,8 +221,11 @@ class Controller:
         clamped = False
         if mode.single and cfg.dev.reach_clamp:
             hip = self.kin.placement(f"{mode.other}_hip").translation + e.offset
-            pointer_below = p_s_ref[2] < e.sole[mode.other][2]
-            p_s_ref, clamped = clamp_to_reach(p_s_ref, hip, cfg.dev.reach_max)
+            pointer_below = p_s_ref[2] < e.sole[mode.other][2] - 0.01
+            side = 1.0 if mode.other == "l" else -1.0
+            rot = cfg.rotator
+            p_s_ref = keep_feet_apart(p_s_ref, e.sole[mode.support], side, rot.foot_length, rot.foot_width)
+            p_s_ref, clamped = clamp_to_reach(p_s_ref, hip, cfg.dev.reach_max, cfg.dev.reach_lateral)
             if clamped and pointer_below:
                 self.h_lower = min(cfg.dev.reach_lower_max, self.h_lower + cfg.dev.reach_lower_rate * cfg.dt)
         elif mode is Mode.D:

@@ -1,9 +1,11 @@
 """State estimation from the robot's sensors only: joint encoders, load cells, torso IMU.
 
-The torso attitude is the IMU's; the base position follows from leg kinematics with the
-support sole held at its last known world position (leg odometry). When the support foot
-changes, the new support sole is anchored where the old anchor placed it, so the estimate
-stays continuous. The measured ZMP is the centre of pressure of the load cells of the soles
+The torso attitude is the IMU's; the base position follows from leg kinematics with one
+sole, the anchor, held at its last known world position (leg odometry). In single support
+the anchor is the support sole; in double support it is the sole the load cells see
+carrying more (with hysteresis), because a sole that has just touched down, or is being
+unloaded, may still slide or rise. When the anchor changes, the new one is placed where
+the old anchor puts it, so the estimate stays continuous. The measured ZMP is the centre of pressure of the load cells of the soles
 that carry weight, as on the real robot.
 """
 
@@ -19,6 +21,7 @@ from controller.rotations import low_pass_alpha, quat_wxyz_to_matrix
 from controller.sensors import SensorReading
 
 MIN_FOOT_FORCE = 20.0  # a sole carrying less than this [N] is left out of the ZMP
+ANCHOR_HYSTERESIS = 1.5  # in double support the anchor moves to a sole carrying 1.5x more
 
 
 @dataclass
@@ -60,8 +63,16 @@ class Estimator:
         self._prev_q, self._zmp_f = None, None
         self._qdot[:] = 0.0
 
-    def update(self, s: SensorReading, support: str) -> Estimate:
+    def update(self, s: SensorReading, support: str | None) -> Estimate:
+        """``support``: the anchor sole in single support, None in double support (the
+        more loaded sole is then taken)."""
         robot, kin = self.robot, self.kin
+        if support is None:
+            fl, fr = float(np.sum(s.cells_left)), float(np.sum(s.cells_right))
+            current = fl if self.anchor_side == "l" else fr
+            other = fr if self.anchor_side == "l" else fl
+            flip = other > ANCHOR_HYSTERESIS * max(current, MIN_FOOT_FORCE)
+            support = ("r" if self.anchor_side == "l" else "l") if flip else self.anchor_side
         q = robot.q_from_sensors(s.q, s.imu_quat)
         kin.update(q)
         sole_k = {side: kin.placement(f"{side}_sole").translation for side in ("l", "r")}

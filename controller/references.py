@@ -42,11 +42,38 @@ def swing_reference(
     return (p_r if mode.other == "r" else p_l).copy()
 
 
-def clamp_to_reach(target_sole: np.ndarray, hip: np.ndarray, reach: float) -> tuple[np.ndarray, bool]:
-    """Clamp a sole target so that its ankle lies within ``reach`` [m] of the hip joint."""
+def clamp_to_reach(
+    target_sole: np.ndarray, hip: np.ndarray, reach: float, lateral: float = np.inf
+) -> tuple[np.ndarray, bool]:
+    """Clamp a sole target so that its ankle lies within ``reach`` [m] of the hip joint and
+    within ``lateral`` [m] of it sideways (the hip's abduction range).
+
+    The target's height is kept and its horizontal offset from the hip shortened, so a
+    pointer far away on (or below) the ground still lands the foot at the edge of reach;
+    only a target further below the hip than ``reach`` is pulled up.
+    """
     ankle = target_sole + np.array([0.0, 0.0, ANKLE_HEIGHT])
     d = ankle - hip
-    n = float(np.linalg.norm(d))
-    if n <= reach:
-        return target_sole, False
-    return hip + d * (reach / n) - np.array([0.0, 0.0, ANKLE_HEIGHT]), True
+    clamped = abs(d[1]) > lateral
+    d[1] = float(np.clip(d[1], -lateral, lateral))
+    if float(np.linalg.norm(d)) <= reach:
+        return hip + d - np.array([0.0, 0.0, ANKLE_HEIGHT]), clamped
+    if abs(d[2]) >= reach:
+        d = np.array([0.0, 0.0, np.copysign(reach, d[2])])
+    else:
+        horizontal = float(np.hypot(d[0], d[1]))
+        d[:2] *= np.sqrt(reach * reach - d[2] * d[2]) / horizontal
+    return hip + d - np.array([0.0, 0.0, ANKLE_HEIGHT]), True
+
+
+def keep_feet_apart(target_sole: np.ndarray, support_sole: np.ndarray, side: float, length: float, width: float) -> np.ndarray:
+    """Keep a swing target on its own side (``side`` +1 for the left foot, -1 for the
+    right) and out of the support sole's footprint plus 2 cm, so that the operator cannot
+    ask one foot to land on, or cross through, the other."""
+    out = target_sole.copy()
+    dy = side * (out[1] - support_sole[1])  # lateral distance toward the swing side
+    overlap_x = abs(out[0] - support_sole[0]) < length + 0.02
+    min_dy = width + 0.02 if overlap_x else 0.0
+    if dy < min_dy:
+        out[1] = support_sole[1] + side * min_dy
+    return out
