@@ -107,7 +107,9 @@ class Session:
         hits = 0
         if self._block_names:
             hits = sum(bool(sim.sole_touches(s) & self._block_names) for s in ("l", "r"))
-        m.update(out, poly, zmp, hits, single_support=prev_mode.single and out.mode.single and not loaded[out.mode.other])
+        m.update(
+            out, poly, zmp, hits, single_support=prev_mode.single and out.mode.single and not loaded[out.mode.other]
+        )
         if out.event in ("e_SDL", "e_SDR") and prev_mode.single:
             side = prev_mode.other
             target = self.controller.pointer[side]

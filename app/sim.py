@@ -5,9 +5,9 @@ Sensors (section V-A), which are all the controller sees:
 - four load cells per sole, 1000 N full scale, Gaussian noise of 0.5 % of full scale
   (sigma = 5 N), clipped to full scale. A reading is the mean over the control period's
   five physics steps (an amplifier's anti-alias filter): a landing foot's contact force is
-  an impulse of 1 ms, which a bare sample would catch or miss at random. The sole is a rigid plate on four equal cells, so
-  the cells share the sole's normal force and moments by the plate's statics wherever the
-  contact is (on a block's edge too);
+  an impulse of 1 ms, which a bare sample would catch or miss at random. The sole is a
+  rigid plate on four equal cells, so the cells share the sole's normal force and moments
+  by the plate's statics wherever the contact is (on a block's edge too);
 - torso IMU: gyro with white noise (sigma 0.005 rad/s) and an attitude estimate whose
   error is a slowly wandering rotation (first-order Gauss-Markov, sigma 0.002 rad per axis,
   correlation time 1 s), as the output of a fused AHRS behaves.

@@ -117,10 +117,13 @@ class Pdik:
 class Deviations:
     """The project's departures from the paper, each with its reason (all off = the paper).
 
-    ``grounded_foot_hard``: in D/TL/TR the grounded "S" foot's linear velocity goes to the
-    high-priority task (a hard contact constraint) instead of the low-priority v_Sd of
-    (19b) with w_S2: as printed, the competing torso task made the grounded foot slide and
-    the real COM velocity reached only about 60 % of the command (feasibility study, 2).
+    ``grounded_foot_hard``: in D/TL/TR the grounded "S" foot is a contact: its velocity and
+    angular velocity are held at zero in the high-priority task, instead of the low-priority
+    v_Sd of (19b) with w_S2 and the attitude P control (17d) toward R_S_ref = I. As printed,
+    the competing torso task made the grounded foot slide and the real COM velocity reached
+    only about 60 % of the command (feasibility study, 2); and once the robot's heading had
+    drifted by a few degrees, (17d) spun the grounded foot at omega_lim and tore the robot
+    out of its stance right after a touchdown (measured: careless_quick_steps, seed 2).
 
     ``torso_weight_single``: ``W_A,3-5`` in SL/SR (paper: eps). With eps the torso drifts
     until the robot falls (feasibility study, 4); a weight of 10 keeps it near upright.
@@ -170,7 +173,8 @@ class Deviations:
 
     ``reach_clamp``: the swing-foot target is clamped to ``reach_max`` [m] from the swing
     hip (``reach_lateral`` [m] sideways, the hip's abduction), kept out of the support
-    sole's footprint, and never crosses to the support foot's side; while clamped with the pointer below the foot the COM height target is lowered at
+    sole's footprint, and never crosses to the support foot's side; while clamped with the
+    pointer below the foot the COM height target is lowered at
     ``reach_lower_rate`` [m/s] by at most ``reach_lower_max`` [m] so that the foot can
     still land, and restored in double support (paper: no rule; the foot hovers with a
     straight knee and the robot can be pulled over).

@@ -128,18 +128,9 @@ class Controller:
         if self.mode.single:
             sw = self.mode.other
             touchdown[sw] = self.touchdown[sw].update(e.force[sw], cfg.dt)
-        tr = next_mode(
-            self.mode,
-            ModeInputs(
-                raised["l"],
-                raised["r"],
-                float(np.linalg.norm(e.zmp_filtered - r_ref_now)),
-                r_lift,
-                touchdown["l"],
-                touchdown["r"],
-            ),
-            dev.abort_transfer,
-        )
+        zmp_error = float(np.linalg.norm(e.zmp_filtered - r_ref_now))
+        inputs = ModeInputs(raised["l"], raised["r"], zmp_error, r_lift, touchdown["l"], touchdown["r"])
+        tr = next_mode(self.mode, inputs, dev.abort_transfer)
         if tr.mode is not self.mode:
             self.mode = tr.mode
             self.landing = False
@@ -184,9 +175,11 @@ class Controller:
             if self.landing:  # latched until the mode changes: no slamming after a bounce
                 v_sd[2] = max(v_sd[2], -dev.landing_speed)
         w_sd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.sole_R[sw].T))
+        hard = dev.grounded_foot_hard and not self.mode.single
+        if hard:  # a grounded foot is a contact: it keeps its position and attitude
+            v_sd, w_sd = np.zeros(3), np.zeros(3)
 
         # PDIK (19)-(23).
-        hard = dev.grounded_foot_hard and not self.mode.single
         rows1 = [js[3:6]] + ([js[0:3]] if hard else [])
         v1 = [self.v_gd, [v_gz], w_sd] + ([v_sd] if hard else [])
         j1 = np.vstack([j_com, kin.constrained(np.vstack(rows1), k)])

@@ -5,8 +5,8 @@ sole, the anchor, held at its last known world position (leg odometry). In singl
 the anchor is the support sole; in double support it is the sole the load cells see
 carrying more (with hysteresis), because a sole that has just touched down, or is being
 unloaded, may still slide or rise. When the anchor changes, the new one is placed where
-the old anchor puts it, so the estimate stays continuous. The measured ZMP is the centre of pressure of the load cells of the soles
-that carry weight, as on the real robot.
+the old anchor puts it, so the estimate stays continuous. The measured ZMP is the centre of
+pressure of the load cells of the soles that carry weight, as on the real robot.
 """
 
 from __future__ import annotations

@@ -66,7 +66,9 @@ def clamp_to_reach(
     return hip + d - np.array([0.0, 0.0, ANKLE_HEIGHT]), True
 
 
-def keep_feet_apart(target_sole: np.ndarray, support_sole: np.ndarray, side: float, length: float, width: float) -> np.ndarray:
+def keep_feet_apart(
+    target_sole: np.ndarray, support_sole: np.ndarray, side: float, length: float, width: float
+) -> np.ndarray:
     """Keep a swing target on its own side (``side`` +1 for the left foot, -1 for the
     right) and out of the support sole's footprint plus 2 cm, so that the operator cannot
     ask one foot to land on, or cross through, the other."""

@@ -10,7 +10,15 @@ from app.replay import replay
 
 @pytest.fixture(scope="module")
 def runs() -> dict[str, dict]:
-    names = ("stand_10s", "lift_hold_right", "steps_in_place_4", "walk_forward_6", "side_steps_2")
+    names = (
+        "stand_10s",
+        "lift_hold_right",
+        "steps_in_place_4",
+        "walk_forward_6",
+        "side_steps_2",
+        "careless_fast_swing",
+        "careless_out_of_reach",
+    )
     return {n: replay(RECORDINGS / f"{n}.mcap") for n in names}
 
 
@@ -47,12 +55,29 @@ def test_walks_six_steps_forward(runs) -> None:
     s = runs["walk_forward_6"]
     assert not s["fell"] and s["steps"] == 6
     assert _modes(s)[:7] == ["D", "TL", "SL", "D", "TR", "SR", "D"]
-    assert max(s["landing_error_m"][:4]) < 0.02
+    assert max(s["landing_error_m"]) < 0.03  # 0.2 m steps: odometry and reach cost a little
 
 
 def test_side_steps(runs) -> None:
     s = runs["side_steps_2"]
     assert not s["fell"] and s["steps"] == 2
+
+
+def test_survives_a_fast_swing_of_the_foot_in_single_support(runs) -> None:
+    s = runs["careless_fast_swing"]
+    assert not s["fell"] and s["steps"] == 1
+    assert s["min_zmp_margin_m"] > -0.02  # the ZMP stays on the foot, up to sensor noise
+
+
+def test_a_pointer_far_out_of_reach_still_lands_the_foot(runs) -> None:
+    s = runs["careless_out_of_reach"]
+    assert not s["fell"] and s["steps"] == 1  # landed at the edge of reach, knee bent
+
+
+@pytest.mark.xfail(strict=True, reason="a step requested right after touchdown can still fall (see issue notes)")
+def test_a_step_requested_right_after_touchdown_does_not_fall() -> None:
+    s = replay(RECORDINGS / "careless_quick_steps.mcap")
+    assert not s["fell"]
 
 
 def test_replay_is_deterministic_bit_for_bit() -> None:
