@@ -48,6 +48,18 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_scenario(args: argparse.Namespace) -> int:
+    from app.scenarios import run_scenario
+
+    metrics = run_scenario(args.n, args.out)
+    if args.json:
+        print(json.dumps(metrics))
+    else:
+        print(json.dumps(metrics, indent=2))
+        print(f"figures and metrics in {args.out}")
+    return 0
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """Until the browser app exists: a headless walk with its summary."""
     args.track = DEFAULT_WALK
@@ -79,6 +91,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="start the app (for now: a headless walk with its summary)")
     _add_session_args(p)
     p.set_defaults(func=cmd_run)
+    p = sub.add_parser("scenario", help="reproduce one of the paper's four scenarios: figures and metrics")
+    p.add_argument("n", type=int, choices=(1, 2, 3, 4))
+    p.add_argument("--out", default="out", help="folder for the PNG figures and metrics JSON")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_scenario)
     p = sub.add_parser("bench", help="time a control step, a physics step and a headless replay")
     p.add_argument("--seconds", type=float, default=6.0, help="simulated seconds to time")
     p.add_argument("--json", action="store_true")

@@ -149,6 +149,50 @@ def careless_out_of_reach() -> TrackBuilder:
     return b
 
 
+def scenario1_obstacle() -> TrackBuilder:
+    """Fig. 7: a right step over the two blocks, the left foot lifted high over them, then
+    the feet re-aligned (terrain ``scenario1``)."""
+    b = TrackBuilder().hold(1.0)
+    b.step("r", 0.38, -0.18, height=0.12, carry=1.0, wait=0.7)
+    b.step("l", 0.38, 0.16, height=0.16, carry=1.2, wait=0.7)
+    return b.step("r", 0.38, -0.16, height=0.05)
+
+
+def scenario2_lift(t_raise: float = 0.57) -> TrackBuilder:
+    """Figs. 9-10: from D, the right pointer crosses the lift threshold at ``t_raise``."""
+    b = TrackBuilder().hold(t_raise - 0.1)
+    return b.move("r", (0.0, -0.16, 0.07), 0.25).hold(3.0)
+
+
+def scenario3_switch(t_raise_left: float) -> TrackBuilder:
+    """Figs. 11-12: SL, the right foot lowered (e_SDL), then the left pointer raised so that
+    it crosses the lift threshold at about ``t_raise_left``."""
+    b = TrackBuilder().hold(0.1).move("r", (0.0, -0.16, 0.07), 0.25)
+    b.hold(max(0.0, 0.75 - b.t)).move("r", (0.0, -0.16, -0.03), 0.25)
+    b.hold(max(0.0, t_raise_left - 0.1 - b.t)).move("l", (0.0, 0.16, 0.07), 0.25)
+    return b.hold(4.5 - b.t)
+
+
+def scenario4_fast_swing(axis: int) -> TrackBuilder:
+    """Figs. 13-14: the lifted right foot swung fast back and forth along x (axis 0, 1 m/s)
+    or y (axis 1, 0.5 m/s, away from the support foot), then held."""
+    b = TrackBuilder().hold(1.0)
+    b.move("r", (0.0, -0.16 if axis == 0 else -0.22, 0.08), 0.25).hold(1.2)
+    oscillate(b, "r", axis, 0.15 if axis == 0 else 0.06, 1.0 if axis == 0 else 0.5, 3.0)
+    return b.hold(0.5)
+
+
+SCENARIO_TRACKS = {
+    "scenario1_obstacle": scenario1_obstacle,
+    "scenario2_lift": scenario2_lift,
+    "scenario3_switch_1.2s": lambda: scenario3_switch(1.2),
+    "scenario3_switch_1.7s": lambda: scenario3_switch(1.7),
+    "scenario3_switch_2.2s": lambda: scenario3_switch(2.2),
+    "scenario4_swing_x": lambda: scenario4_fast_swing(0),
+    "scenario4_swing_y": lambda: scenario4_fast_swing(1),
+}
+SCENARIO4_WINDOW = (2.75, 5.45)  # [s]: the fast swing, after its first 0.3 s
+
 SHIPPED = {
     "stand_10s": stand,
     "lift_hold_right": lift_and_hold,
@@ -158,4 +202,5 @@ SHIPPED = {
     "careless_fast_swing": careless_fast_swing,
     "careless_quick_steps": careless_quick_steps,
     "careless_out_of_reach": careless_out_of_reach,
+    **SCENARIO_TRACKS,
 }

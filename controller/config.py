@@ -216,7 +216,7 @@ class Deviations:
     reach_clamp: bool = True
     reach_max: float = 0.74
     reach_lateral: float = 0.32
-    reach_lower_rate: float = 0.1
+    reach_lower_rate: float = 0.2
     reach_lower_max: float = 0.10
     limit_weight_outside: float = 1e4
     limit_weight_max: float = 1e4

@@ -218,7 +218,8 @@ class Controller:
             side = 1.0 if mode.other == "l" else -1.0
             rot = cfg.rotator
             p_s_ref = keep_feet_apart(p_s_ref, e.sole[mode.support], side, rot.foot_length, rot.foot_width)
-            p_s_ref, clamped = clamp_to_reach(p_s_ref, hip, cfg.dev.reach_max, cfg.dev.reach_lateral)
+            drop = cfg.dev.reach_lower_max - self.h_lower if pointer_below else 0.0
+            p_s_ref, clamped = clamp_to_reach(p_s_ref, hip, cfg.dev.reach_max, cfg.dev.reach_lateral, drop)
             if clamped and pointer_below:
                 self.h_lower = min(cfg.dev.reach_lower_max, self.h_lower + cfg.dev.reach_lower_rate * cfg.dt)
         elif mode is Mode.D:

@@ -43,14 +43,15 @@ def swing_reference(
 
 
 def clamp_to_reach(
-    target_sole: np.ndarray, hip: np.ndarray, reach: float, lateral: float = np.inf
+    target_sole: np.ndarray, hip: np.ndarray, reach: float, lateral: float = np.inf, drop: float = 0.0
 ) -> tuple[np.ndarray, bool]:
     """Clamp a sole target so that its ankle lies within ``reach`` [m] of the hip joint and
     within ``lateral`` [m] of it sideways (the hip's abduction range).
 
-    The target's height is kept and its horizontal offset from the hip shortened, so a
-    pointer far away on (or below) the ground still lands the foot at the edge of reach;
-    only a target further below the hip than ``reach`` is pulled up.
+    The horizontal offset from the hip is shortened only as far as a hip lowered by
+    ``drop`` [m] (what the COM can still be lowered) would need; the target is then raised,
+    if need be, onto the reach of the hip as it is. So a far pointer held low makes the foot
+    hover above the furthest landing spot while the COM goes down, and then land there.
     """
     ankle = target_sole + np.array([0.0, 0.0, ANKLE_HEIGHT])
     d = ankle - hip
@@ -58,11 +59,14 @@ def clamp_to_reach(
     d[1] = float(np.clip(d[1], -lateral, lateral))
     if float(np.linalg.norm(d)) <= reach:
         return hip + d - np.array([0.0, 0.0, ANKLE_HEIGHT]), clamped
-    if abs(d[2]) >= reach:
-        d = np.array([0.0, 0.0, np.copysign(reach, d[2])])
-    else:
-        horizontal = float(np.hypot(d[0], d[1]))
-        d[:2] *= np.sqrt(reach * reach - d[2] * d[2]) / horizontal
+    low = d[2] + drop  # the same target seen from the lowered hip
+    horizontal = float(np.hypot(d[0], d[1]))
+    if abs(low) < reach and horizontal * horizontal + low * low > reach * reach:
+        d[:2] *= np.sqrt(reach * reach - low * low) / horizontal
+    elif abs(low) >= reach:
+        d[:2] = 0.0
+    horizontal = float(np.hypot(d[0], d[1]))
+    d[2] = max(d[2], -np.sqrt(max(reach * reach - horizontal * horizontal, 0.0)))
     return hip + d - np.array([0.0, 0.0, ANKLE_HEIGHT]), True
 
 

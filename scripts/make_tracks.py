@@ -7,5 +7,5 @@ from app.tracks import write_track
 if __name__ == "__main__":
     for name, make in SHIPPED.items():
         b = make()
-        write_track(RECORDINGS / f"{name}.mcap", b.samples, {"generator": f"app.trackgen.{make.__name__}"})
+        write_track(RECORDINGS / f"{name}.mcap", b.samples, {"generator": f"app.trackgen {name}"})
         print(f"recordings/{name}.mcap: {b.t:.1f} s, {len(b.samples)} samples")

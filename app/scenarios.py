@@ -1,0 +1,166 @@
+"""The paper's four scenarios (section V), headless, with figures and metrics.
+
+``biped-teleop scenario N [--out DIR] [--json]`` runs scenario N on its tracks in
+``recordings/`` (default configuration, model errors and sensor noise on), also runs the
+``paper`` configuration next to it, writes PNG figures and ``metrics.json`` to DIR, and
+returns the metrics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import pathlib
+from collections.abc import Callable
+
+import numpy as np
+
+from app.loop import Session, SessionConfig
+from app.paths import RECORDINGS
+from app.sim import SimConfig
+from app.telemetry import Telemetry
+from app.trackgen import SCENARIO4_WINDOW
+from app.tracks import TrackSource, read_track
+from controller import ControllerConfig
+from controller.model import ModelErrors
+
+CONFIGS: dict[str, Callable[[], ControllerConfig]] = {"default": ControllerConfig.default, "paper": ControllerConfig.paper}
+
+
+def run_track(name: str, cfg: ControllerConfig, seed: int = 0, terrain: str = "flat") -> tuple[Session, Telemetry]:
+    """One headless run of ``recordings/NAME.mcap`` with telemetry."""
+    source = TrackSource(read_track(RECORDINGS / f"{name}.mcap"))
+    session = Session(source, SessionConfig(cfg, SimConfig(terrain=terrain, seed=seed), ModelErrors(seed=seed)))
+    tel = Telemetry().attach(session)
+    session.run_until(source.duration + 0.3)
+    return session, tel
+
+
+def _lift_times(tel: Telemetry) -> list[float]:
+    out, pending = [], None
+    for t, e in tel.events:
+        if e in ("e_DTL", "e_DTR"):
+            pending = t
+        elif e == "e_TS" and pending is not None:
+            out.append(round(t - pending, 3))
+            pending = None
+    return out
+
+
+def scenario1(out: pathlib.Path, seed: int = 0) -> dict:
+    """Walking across an obstacle (Figs. 7-8)."""
+    from app.plots import plot_scenario1, snapshots
+
+    metrics = {}
+    for cname, make in CONFIGS.items():
+        s, tel = run_track("scenario1_obstacle", make(), seed, terrain="scenario1")
+        m = s.metrics.summary()
+        metrics[cname] = {k: m[k] for k in ("fell", "steps", "min_zmp_margin_m")}
+        metrics[cname]["swing_obstacle_contacts"] = m["swing_obstacle_contacts"]
+        if cname == "default":
+            plot_scenario1(tel, out / "scenario1_zmp_com.png")
+            snapshots("scenario1_obstacle", make(), "scenario1", [2.0, 3.3, 5.0, 6.5, 9.0], out / "scenario1_snapshots.png")
+    return metrics
+
+
+def _steady_error(tel: Telemetry, last_s: float = 1.0) -> float:
+    a = tel.arrays()
+    sel = (a["t"] > a["t"][-1] - last_s) & np.array([m in ("SL", "SR") for m in tel.mode])
+    if not sel.any():
+        return float("nan")
+    return float(np.linalg.norm(np.mean(a["zmp"][sel] - a["zmp_ref"][sel], axis=0)))
+
+
+def scenario2(out: pathlib.Path, seed: int = 0) -> dict:
+    """Lifting one foot: COM shifter against preview control N = 240 and 120 (Figs. 9-10)."""
+    from app.plots import plot_scenario2
+
+    variants = {
+        "com_shifter": ControllerConfig.default(),
+        "preview_240": ControllerConfig.default().with_(com_generator="preview", preview_n=240),
+        "preview_120": ControllerConfig.default().with_(com_generator="preview", preview_n=120),
+    }
+    runs = {name: run_track("scenario2_lift", cfg, seed)[1] for name, cfg in variants.items()}
+    paper = run_track("scenario2_lift", ControllerConfig.paper(), seed)[1]
+    metrics = {
+        "time_to_lift_s": {k: (_lift_times(t) or [None])[0] for k, t in runs.items()},
+        "steady_state_zmp_error_m": {k: round(_steady_error(t), 4) for k, t in runs.items()},
+        "paper_config": {"time_to_lift_s": (_lift_times(paper) or [None])[0], "fell": "SL" not in paper.mode},
+    }
+    plot_scenario2(runs, out / "scenario2_lift.png")
+    return metrics
+
+
+def scenario3(out: pathlib.Path, seed: int = 0) -> dict:
+    """Switching the support foot with three timings of e_DTR (Figs. 11-12)."""
+    from app.plots import plot_scenario3
+
+    metrics, runs = {}, {}
+    for timing in ("1.2s", "1.7s", "2.2s"):
+        per = {}
+        for cname, make in CONFIGS.items():
+            s, tel = run_track(f"scenario3_switch_{timing}", make(), seed)
+            lifts = _lift_times(tel)
+            per[cname] = {
+                "fell": s.metrics.fell,
+                "reached_SR": "SR" in tel.mode,
+                "e_DTR_to_e_TS_s": lifts[1] if len(lifts) > 1 else None,
+                "e_DTR_s": (tel.event_times("e_DTR") or [None])[0],
+            }
+            if cname == "default":
+                runs[timing] = tel
+        metrics[timing] = per
+    plot_scenario3(runs, out / "scenario3_switch.png")
+    return metrics
+
+
+def scenario4(out: pathlib.Path, seeds: tuple[int, ...] = (0, 1, 2)) -> dict:
+    """Fast swing in single support with the body rotator on and off (Figs. 13-14)."""
+    from app.plots import plot_scenario4
+
+    on = ControllerConfig.default()
+    off = on.with_(rotator=dataclasses.replace(on.rotator, enabled=False))
+    t0, t1 = SCENARIO4_WINDOW
+    metrics: dict = {}
+    for axis, label in ((0, "x"), (1, "y")):
+        errs: dict[str, list[np.ndarray]] = {"body_rotator_on": [], "body_rotator_off": []}
+        feet: dict[str, list[np.ndarray]] = {"body_rotator_on": [], "body_rotator_off": []}
+        fell = {"body_rotator_on": False, "body_rotator_off": False}
+        shown = {}
+        for seed in seeds:
+            for name, cfg in (("body_rotator_on", on), ("body_rotator_off", off)):
+                s, tel = run_track(f"scenario4_swing_{label}", cfg, seed)
+                a = tel.arrays()
+                sel = (a["t"] >= t0) & (a["t"] <= t1)
+                errs[name].append(a["zmp"][sel, axis] - a["zmp_ref"][sel, axis])
+                feet[name].append(np.array([p["r"][axis] for p, k in zip(tel.soles, sel, strict=True) if k]))
+                fell[name] = fell[name] or s.metrics.fell
+                if seed == seeds[0]:
+                    shown[name] = tel
+        diffs = []
+        for a, b in zip(feet["body_rotator_on"], feet["body_rotator_off"], strict=True):
+            n = min(len(a), len(b))
+            diffs.append(np.sqrt(np.mean((a[:n] - b[:n]) ** 2)))
+        metrics[f"swing_{label}"] = {
+            "zmp_error_rms_m": {k: round(float(np.sqrt(np.mean(np.concatenate(v) ** 2))), 4) for k, v in errs.items()},
+            "zmp_error_p99_m": {k: round(float(np.percentile(np.abs(np.concatenate(v)), 99)), 4) for k, v in errs.items()},
+            "fell": fell,
+            "foot_rms_difference_m": round(float(np.mean(diffs)), 4),
+            "seeds": list(seeds),
+        }
+        plot_scenario4(shown, axis, out / f"scenario4_swing_{label}.png")
+    return metrics
+
+
+SCENARIOS = {1: scenario1, 2: scenario2, 3: scenario3, 4: scenario4}
+
+
+def run_scenario(n: int, out: str | pathlib.Path) -> dict:
+    """Run scenario ``n``, write its figures and ``metrics.json`` under ``out``."""
+    if n not in SCENARIOS:
+        raise ValueError(f"there is no scenario {n}: choose 1, 2, 3 or 4")
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    metrics = {"scenario": n, **SCENARIOS[n](out)}
+    (out / f"scenario{n}_metrics.json").write_text(json.dumps(metrics, indent=2))
+    return metrics

@@ -1,0 +1,73 @@
+"""Ablation of the project's deviations from the paper: falls and ZMP error on the shipped
+tracks with each deviation switched back to the paper's choice alone, plus the paper's
+configuration. Prints a markdown table (python scripts/ablation.py [--seeds 0,1])."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from app.loop import SessionConfig
+from app.paths import RECORDINGS
+from app.replay import replay
+from app.sim import SimConfig
+from controller import ControllerConfig
+from controller.config import Deviations
+from controller.model import ModelErrors
+
+TRACKS = (
+    "lift_hold_right",
+    "steps_in_place_4",
+    "walk_forward_6",
+    "side_steps_2",
+    "careless_fast_swing",
+    "careless_quick_steps",
+    "careless_out_of_reach",
+)
+# Each ablation: a name and the Deviations fields that return to the paper's value.
+GROUPS = {
+    "grounded foot hard": ("grounded_foot_hard",),
+    "torso weight in single support": ("torso_weight_single",),
+    "swing weight w_S1": ("w_s1",),
+    "ZMP low-pass": ("zmp_filter_tau",),
+    "W_A,1-2 cap and low-pass": ("w_l_cap", "w_l_tau"),
+    "touchdown hysteresis": ("touchdown_hysteresis",),
+    "swing acceleration limit": ("swing_acc_max",),
+    "landing speed": ("landing_speed",),
+    "r_lift from stance": ("r_lift_from_stance",),
+    "reach clamp": ("reach_clamp",),
+    "Chan-Dubey outside/cap": ("limit_weight_outside", "limit_weight_max"),
+    "abort transfer": ("abort_transfer",),
+}
+
+
+def evaluate(cfg: ControllerConfig, seeds: list[int]) -> dict:
+    falls, steps, errs = 0, 0, []
+    for seed in seeds:
+        for t in TRACKS:
+            s = replay(RECORDINGS / f"{t}.mcap", SessionConfig(cfg, SimConfig(seed=seed), ModelErrors(seed=seed)))
+            falls += s["fell"]
+            steps += s["steps"]
+            errs.append(s["max_zmp_error_single_support_m"])
+    return {"runs": len(seeds) * len(TRACKS), "falls": falls, "steps": steps, "median_max_ss_zmp_error_m": float(np.median(errs))}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", default="0")
+    seeds = [int(s) for s in ap.parse_args().seeds.split(",")]
+    paper = Deviations.none()
+    rows = [("default (all deviations)", ControllerConfig.default())]
+    for name, fields in GROUPS.items():
+        rows.append((f"without: {name}", ControllerConfig.default().with_dev(**{f: getattr(paper, f) for f in fields})))
+    rows.append(("paper (no deviation, lift threshold 0)", ControllerConfig.paper()))
+    print("| configuration | runs | falls | completed steps | median of max single-support ZMP error [m] |")
+    print("|---|---|---|---|---|")
+    for name, cfg in rows:
+        r = evaluate(cfg, seeds)
+        print(f"| {name} | {r['runs']} | {r['falls']} | {r['steps']} | {r['median_max_ss_zmp_error_m']:.3f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
