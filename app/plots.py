@@ -12,13 +12,14 @@ import pathlib
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from app.telemetry import Telemetry  # noqa: E402
+from app.telemetry import Telemetry
 
 HALF = (0.15, 0.12)  # sole half length, half width [m]
-EVENT_STYLE = {"e_DTL": "tab:purple", "e_DTR": "tab:purple", "e_TS": "tab:red", "e_SDL": "tab:green", "e_SDR": "tab:green"}
+EVENT_STYLE = {"e_DTL": "tab:purple", "e_DTR": "tab:purple", "e_TS": "tab:red", "e_SDL": "tab:green"}
+EVENT_STYLE["e_SDR"] = "tab:green"
 
 
 def _support_extent(tel: Telemetry, axis: int) -> tuple[np.ndarray, np.ndarray]:

@@ -24,7 +24,10 @@ from app.tracks import TrackSource, read_track
 from controller import ControllerConfig
 from controller.model import ModelErrors
 
-CONFIGS: dict[str, Callable[[], ControllerConfig]] = {"default": ControllerConfig.default, "paper": ControllerConfig.paper}
+CONFIGS: dict[str, Callable[[], ControllerConfig]] = {
+    "default": ControllerConfig.default,
+    "paper": ControllerConfig.paper,
+}
 
 
 def run_track(name: str, cfg: ControllerConfig, seed: int = 0, terrain: str = "flat") -> tuple[Session, Telemetry]:
@@ -59,7 +62,8 @@ def scenario1(out: pathlib.Path, seed: int = 0) -> dict:
         metrics[cname]["swing_obstacle_contacts"] = m["swing_obstacle_contacts"]
         if cname == "default":
             plot_scenario1(tel, out / "scenario1_zmp_com.png")
-            snapshots("scenario1_obstacle", make(), "scenario1", [2.0, 3.3, 5.0, 6.5, 9.0], out / "scenario1_snapshots.png")
+            times = [2.0, 3.3, 5.0, 6.5, 9.0]
+            snapshots("scenario1_obstacle", make(), "scenario1", times, out / "scenario1_snapshots.png")
     return metrics
 
 
@@ -105,7 +109,7 @@ def scenario3(out: pathlib.Path, seed: int = 0) -> dict:
                 "fell": s.metrics.fell,
                 "reached_SR": "SR" in tel.mode,
                 "e_DTR_to_e_TS_s": lifts[1] if len(lifts) > 1 else None,
-                "e_DTR_s": (tel.event_times("e_DTR") or [None])[0],
+                "e_DTR_s": round(tel.event_times("e_DTR")[0], 3) if tel.event_times("e_DTR") else None,
             }
             if cname == "default":
                 runs[timing] = tel
@@ -143,7 +147,9 @@ def scenario4(out: pathlib.Path, seeds: tuple[int, ...] = (0, 1, 2)) -> dict:
             diffs.append(np.sqrt(np.mean((a[:n] - b[:n]) ** 2)))
         metrics[f"swing_{label}"] = {
             "zmp_error_rms_m": {k: round(float(np.sqrt(np.mean(np.concatenate(v) ** 2))), 4) for k, v in errs.items()},
-            "zmp_error_p99_m": {k: round(float(np.percentile(np.abs(np.concatenate(v)), 99)), 4) for k, v in errs.items()},
+            "zmp_error_p99_m": {
+                k: round(float(np.percentile(np.abs(np.concatenate(v)), 99)), 4) for k, v in errs.items()
+            },
             "fell": fell,
             "foot_rms_difference_m": round(float(np.mean(diffs)), 4),
             "seeds": list(seeds),

@@ -94,6 +94,7 @@ class Simulation:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("nominal").id)
         mujoco.mj_forward(self.model, self.data)
         self._force_buf = np.zeros(6)
+        self._force_rows = np.zeros((self.model.nconmax if self.model.nconmax > 0 else 1000, 3))
         self.last_wrench = self.sole_wrenches()
         self._mean_wrench = dict(self.last_wrench)
         self.rng = np.random.default_rng(self.cfg.seed)
@@ -137,22 +138,31 @@ class Simulation:
             return out
         con = d.contact
         g1, g2 = con.geom1, con.geom2
-        f_c = np.empty((n, 3))
+        f_c = self._force_rows[:n]
         buf = self._force_buf
         for i in range(n):
             mujoco.mj_contactForce(m, d, i, buf)
             f_c[i] = buf[:3]
-        f_w = np.einsum("nji,nj->ni", con.frame.reshape(n, 3, 3), f_c)  # frame^T f: on geom2
+        frames = con.frame.reshape(n, 3, 3)
+        f_w = (frames * f_c[:, :, None]).sum(axis=1)  # frame^T f: the force on geom2
+        pos = con.pos
         for side in ("l", "r"):
             gid = self.sole_geom[side]
             sign = (g2 == gid).astype(float) - (g1 == gid)
             if not sign.any():
                 continue
             f = f_w * sign[:, None]
-            centre = d.site_xpos[self.sole_site[side]]
+            r = pos - d.site_xpos[self.sole_site[side]]
+            moment = np.array(
+                [
+                    float(r[:, 1] @ f[:, 2] - r[:, 2] @ f[:, 1]),
+                    float(r[:, 2] @ f[:, 0] - r[:, 0] @ f[:, 2]),
+                    float(r[:, 0] @ f[:, 1] - r[:, 1] @ f[:, 0]),
+                ]
+            )
             rot = d.site_xmat[self.sole_site[side]].reshape(3, 3)
             f_loc = rot.T @ f.sum(axis=0)
-            m_loc = rot.T @ np.cross(con.pos - centre, f).sum(axis=0)
+            m_loc = rot.T @ moment
             out[side] = np.array([f_loc[2], m_loc[0], m_loc[1]])
         return out
 

@@ -51,6 +51,7 @@ class Estimator:
         self.vel_alpha = low_pass_alpha(dt, vel_tau)
         self.anchor_side = "l"
         self.anchor: np.ndarray | None = None
+        self._cell_frames = {side: [robot.frame[f"{side}_cell_{c}"] for c in CELL_NAMES] for side in ("l", "r")}
         self._prev_q: np.ndarray | None = None
         self._qdot = np.zeros(12)
         self._zmp = np.zeros(2)
@@ -93,13 +94,14 @@ class Estimator:
         self._prev_q = q_legs.copy()
 
         force, num, den = {}, np.zeros(2), 0.0
+        oMf = robot.data.oMf
         for side, cells in (("l", s.cells_left), ("r", s.cells_right)):
-            f = float(np.sum(cells))
+            f = float(cells.sum())
             force[side] = f
             if f < MIN_FOOT_FORCE:
                 continue
-            for c, fc in zip(CELL_NAMES, cells, strict=True):
-                num += fc * (kin.placement(f"{side}_cell_{c}").translation[:2] + offset[:2])
+            xy = np.array([oMf[i].translation[:2] for i in self._cell_frames[side]])
+            num += cells @ xy + f * offset[:2]
             den += f
         if den > 0.0:
             self._zmp = num / den

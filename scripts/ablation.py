@@ -50,7 +50,8 @@ def evaluate(cfg: ControllerConfig, seeds: list[int]) -> dict:
             falls += s["fell"]
             steps += s["steps"]
             errs.append(s["max_zmp_error_single_support_m"])
-    return {"runs": len(seeds) * len(TRACKS), "falls": falls, "steps": steps, "median_max_ss_zmp_error_m": float(np.median(errs))}
+    runs = len(seeds) * len(TRACKS)
+    return {"runs": runs, "falls": falls, "steps": steps, "median_max_ss_zmp_error_m": float(np.median(errs))}
 
 
 def main() -> None:
@@ -66,7 +67,8 @@ def main() -> None:
     print("|---|---|---|---|---|")
     for name, cfg in rows:
         r = evaluate(cfg, seeds)
-        print(f"| {name} | {r['runs']} | {r['falls']} | {r['steps']} | {r['median_max_ss_zmp_error_m']:.3f} |", flush=True)
+        err = r["median_max_ss_zmp_error_m"]
+        print(f"| {name} | {r['runs']} | {r['falls']} | {r['steps']} | {err:.3f} |", flush=True)
 
 
 if __name__ == "__main__":

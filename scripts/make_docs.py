@@ -6,22 +6,22 @@ import sys
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-from PIL import Image  # noqa: E402
+import mujoco
+import numpy as np
+from PIL import Image
 
-from app.loop import Session  # noqa: E402
-from app.paths import RECORDINGS, ROOT  # noqa: E402
-from app.scenarios import run_scenario  # noqa: E402
-from app.tracks import TrackSource, read_track  # noqa: E402
+from app.loop import Session
+from app.paths import RECORDINGS, ROOT
+from app.scenarios import run_scenario
+from app.tracks import TrackSource, read_track
 
 DOCS = ROOT / "docs"
 
 
-def walk_gif(path: pathlib.Path, track: str = "walk_forward_6", fps: int = 10) -> None:
+def walk_gif(path: pathlib.Path, track: str = "walk_forward_6", fps: int = 8) -> None:
     source = TrackSource(read_track(RECORDINGS / f"{track}.mcap"))
     s = Session(source)
-    r = mujoco.Renderer(s.sim.model, 300, 400)
+    r = mujoco.Renderer(s.sim.model, 240, 320)
     cam = mujoco.MjvCamera()
     frames = []
     while s.time < source.duration:
