@@ -169,7 +169,11 @@ class Deviations:
     ``rotator_gain`` scales (39a); ``rotator_ldot_max`` [N m] and ``rotator_l_max``
     [kg m^2/s] bound the rate and the integrated momentum; ``rotator_leak_tau`` [s] lets
     L_Gd decay toward zero (39c only zeroes the rate, so an accumulated L_Gd stays forever);
-    ``rotator_delay`` [s] after e_TS before it integrates (the shifter's own transient).
+    ``rotator_delay`` [s] after e_TS before it integrates (the shifter's own transient);
+    ``rotator_unsaturated_only``: no integration while the COM shifter's output is at
+    a_lim: right after a transfer from the far foot the saturated shifter's CT-ZMP error
+    made (39a) drive L_Gd to its bound in 0.1 s and the support foot rose off the floor
+    (careless_quick_steps: 3 of 5 seeds fell with it, 0 of 5 without any rate).
 
     ``reach_clamp``: the swing-foot target is clamped to ``reach_max`` [m] from the swing
     hip (``reach_lateral`` [m] sideways, the hip's abduction), kept out of the support
@@ -209,10 +213,11 @@ class Deviations:
     r_lift_fraction: float = 0.45
     rotator_zmp: str = "ct"
     rotator_gain: float = 1.0
-    rotator_ldot_max: float | None = 20.0
-    rotator_l_max: float | None = 2.0
+    rotator_ldot_max: float | None = 5.0
+    rotator_l_max: float | None = 0.5
     rotator_leak_tau: float | None = 0.5
     rotator_delay: float = 0.2
+    rotator_unsaturated_only: bool = True
     reach_clamp: bool = True
     reach_max: float = 0.74
     reach_lateral: float = 0.32
@@ -243,6 +248,7 @@ class Deviations:
             rotator_l_max=None,
             rotator_leak_tau=None,
             rotator_delay=0.0,
+            rotator_unsaturated_only=False,
             reach_clamp=False,
             limit_weight_outside=1.0,
             limit_weight_max=math.inf,

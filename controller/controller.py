@@ -156,7 +156,8 @@ class Controller:
         # Body rotator (39) and the weights W_A.
         rot = cfg.rotator
         rate = np.zeros(2)
-        if rot.enabled and self.mode.single and s.t - self.t_single >= dev.rotator_delay:
+        saturated = dev.rotator_unsaturated_only and max(abs(a[0]), abs(a[1])) >= 0.999 * cfg.com.a_lim
+        if rot.enabled and self.mode.single and s.t - self.t_single >= dev.rotator_delay and not saturated:
             zmp_src = ct_zmp(e.com, a, cfg.com.omega) if dev.rotator_zmp == "ct" else e.zmp_filtered
             rate = dev.rotator_gain * rotator_rate(self.robot.mass, refs.r_ref, zmp_src)
         l_gd = self.momentum.update(rate, cfg.dt)

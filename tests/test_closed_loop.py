@@ -74,10 +74,16 @@ def test_a_pointer_far_out_of_reach_still_lands_the_foot(runs) -> None:
     assert not s["fell"] and s["steps"] == 1  # landed at the edge of reach, knee bent
 
 
-@pytest.mark.xfail(strict=True, reason="a step requested right after touchdown can still fall (see issue notes)")
+@pytest.mark.xfail(strict=True, reason="a step requested right after touchdown still falls on 1 seed of 5 (README)")
 def test_a_step_requested_right_after_touchdown_does_not_fall() -> None:
-    s = replay(RECORDINGS / "careless_quick_steps.mcap")
-    assert not s["fell"]
+    from app.loop import SessionConfig
+    from app.sim import SimConfig
+    from controller.model import ModelErrors
+
+    for seed in range(5):
+        cfg = SessionConfig(sim=SimConfig(seed=seed), model_errors=ModelErrors(seed=seed))
+        s = replay(RECORDINGS / "careless_quick_steps.mcap", cfg)
+        assert not s["fell"], f"seed {seed}"
 
 
 def test_replay_is_deterministic_bit_for_bit() -> None:
