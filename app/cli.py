@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 from app.errors import AppError
@@ -49,6 +50,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_scenario(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "osmesa")  # snapshots render offscreen; before mujoco loads
     from app.scenarios import run_scenario
 
     metrics = run_scenario(args.n, args.out)

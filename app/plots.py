@@ -61,38 +61,37 @@ def plot_scenario1(tel: Telemetry, path: pathlib.Path) -> None:
     _save(fig, path)
 
 
-def plot_scenario2(runs: dict[str, Telemetry], path: pathlib.Path) -> None:
+def _lateral_panels(
+    runs: dict[str, Telemetry], path: pathlib.Path, title: str, events: tuple[str, ...], ct_zmp: bool
+) -> None:
+    """One panel per run: measured ZMP, its reference, (CT-ZMP) and COM along y."""
     fig, axes = plt.subplots(len(runs), 1, figsize=(8, 2.6 * len(runs)), sharex=True)
-    for ax, (name, tel) in zip(np.atleast_1d(axes), runs.items(), strict=True):
+    axes = np.atleast_1d(axes)
+    for ax, (name, tel) in zip(axes, runs.items(), strict=True):
         a = tel.arrays()
         ax.plot(a["t"], a["zmp"][:, 1], lw=0.8, label="r (measured ZMP)")
         ax.plot(a["t"], a["zmp_ref"][:, 1], "k--", lw=1, label="r_ref")
-        ax.plot(a["t"], a["ct_zmp"][:, 1], lw=1, label="CT-ZMP (26)")
+        if ct_zmp:
+            ax.plot(a["t"], a["ct_zmp"][:, 1], lw=1, label="CT-ZMP (26)")
         ax.plot(a["t"], a["com"][:, 1], lw=1.2, label="COM")
         ax.set_ylabel("y (paper's x) [m]")
-        ax.set_title(name.replace("_", " "), fontsize=9)
-        ax.set_xlim(0, 3.0)
-        _events(ax, tel, ("e_DTL", "e_TS"))
-    np.atleast_1d(axes)[0].legend(fontsize=7, loc="lower left")
-    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
-    fig.suptitle("Scenario 2 (Fig. 10): lifting one foot")
+        ax.set_title(name, fontsize=9)
+        _events(ax, tel, events)
+    axes[0].legend(fontsize=7, loc="lower left")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title)
     _save(fig, path)
+
+
+def plot_scenario2(runs: dict[str, Telemetry], path: pathlib.Path) -> None:
+    named = {name.replace("_", " "): tel for name, tel in runs.items()}
+    _lateral_panels(named, path, "Scenario 2 (Fig. 10): lifting one foot", ("e_DTL", "e_TS"), ct_zmp=True)
 
 
 def plot_scenario3(runs: dict[str, Telemetry], path: pathlib.Path) -> None:
-    fig, axes = plt.subplots(len(runs), 1, figsize=(8, 2.6 * len(runs)), sharex=True)
-    for ax, (name, tel) in zip(np.atleast_1d(axes), runs.items(), strict=True):
-        a = tel.arrays()
-        ax.plot(a["t"], a["zmp"][:, 1], lw=0.8, label="r")
-        ax.plot(a["t"], a["zmp_ref"][:, 1], "k--", lw=1, label="r_ref")
-        ax.plot(a["t"], a["com"][:, 1], lw=1.2, label="COM")
-        ax.set_ylabel("y [m]")
-        ax.set_title(f"e_DTR at about {name}", fontsize=9)
-        _events(ax, tel, ("e_SDL", "e_DTR", "e_TS"))
-    np.atleast_1d(axes)[0].legend(fontsize=7, loc="lower left")
-    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
-    fig.suptitle("Scenario 3 (Fig. 12): switching the support foot SL -> D -> TR -> SR")
-    _save(fig, path)
+    named = {f"e_DTR at about {name}": tel for name, tel in runs.items()}
+    title = "Scenario 3 (Fig. 12): switching the support foot SL -> D -> TR -> SR"
+    _lateral_panels(named, path, title, ("e_SDL", "e_DTR", "e_TS"), ct_zmp=False)
 
 
 def plot_scenario4(runs: dict[str, Telemetry], axis: int, path: pathlib.Path) -> None:

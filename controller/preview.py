@@ -10,8 +10,6 @@ reference reaches the head, and so the error term, N T later.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from controller.config import G
@@ -108,8 +106,3 @@ class PreviewController:
             self.x[axis] = self.a @ xs + self.b * jerk
             acc[axis] = self.x[axis][2]
         return acc
-
-    @staticmethod
-    def delay(n: int, dt: float) -> float:
-        """Time for a new reference to reach the head of the FIFO [s]."""
-        return n * dt if math.isfinite(dt) else math.inf

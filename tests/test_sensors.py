@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from app.metrics import convex_hull, signed_margin
 from app.sim import SimConfig, Simulation
 
 WEIGHT = 65.0 * 9.81
@@ -58,35 +59,6 @@ def cell_zmp(sim: Simulation, sides: str = "lr", noisy: bool = True) -> tuple[np
     return num[:2] / den, den
 
 
-def cross2(a: np.ndarray, b: np.ndarray) -> float:
-    return float(a[0] * b[1] - a[1] * b[0])
-
-
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise hull of 2-D points (monotone chain)."""
-    pts = sorted(map(tuple, points))
-
-    def half(seq: list) -> list:
-        out: list = []
-        for p in seq:
-            while len(out) >= 2 and cross2(np.subtract(out[-1], out[-2]), np.subtract(p, out[-2])) <= 0:
-                out.pop()
-            out.append(p)
-        return out
-
-    lower, upper = half(pts), half(pts[::-1])
-    return np.array(lower[:-1] + upper[:-1])
-
-
-def inside_margin(p: np.ndarray, hull: np.ndarray) -> float:
-    """Signed distance of p inside a CCW convex polygon (negative: outside)."""
-    dists = []
-    for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True):
-        e = b - a
-        dists.append(cross2(e, p - a) / np.linalg.norm(e))
-    return float(min(dists))
-
-
 def settled(cfg: SimConfig, seconds: float = 1.0) -> Simulation:
     sim = Simulation(cfg)
     for _ in range(round(seconds / sim.dt)):
@@ -109,8 +81,8 @@ def test_standing_cell_zmp_is_the_contact_cop() -> None:
         noisy_err.append(zmp - cop)
         totals.append(total)
         assert total_exact == pytest.approx(fn, rel=1e-3)
-        assert inside_margin(cop, hull) > 0.05, "the standing COP is well inside the support polygon"
-        assert inside_margin(zmp, hull) > 0.03
+        assert signed_margin(cop, hull) > 0.05, "the standing COP is well inside the support polygon"
+        assert signed_margin(zmp, hull) > 0.03
         # Noise of a weighted mean of 8 cells, sigma 5 N each.
         sigma = sim.cfg.cell_noise * sim.cfg.cell_full_scale
         predicted.append(sigma * np.sqrt(((corners - cop) ** 2).sum(axis=0)) / fn)

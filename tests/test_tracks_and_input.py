@@ -71,3 +71,15 @@ def test_a_corrupt_or_missing_track_gives_a_clear_error(tmp_path) -> None:
         read_track(tmp_path / "missing.mcap")
     r = subprocess.run([sys.executable, "-m", "app.cli", "replay", str(bad), "--json"], capture_output=True, text=True)
     assert r.returncode == 2 and "not a readable MCAP" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_support_polygon_margin_is_signed_distance_to_the_nearest_edge() -> None:
+    import numpy as np
+
+    from app.metrics import convex_hull, signed_margin
+
+    square = convex_hull(np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]], dtype=float))
+    assert len(square) == 4  # the interior point is not a vertex
+    assert signed_margin(np.array([0.5, 0.5]), square) == pytest.approx(0.5)
+    assert signed_margin(np.array([0.9, 0.5]), square) == pytest.approx(0.1)
+    assert signed_margin(np.array([1.2, 0.5]), square) == pytest.approx(-0.2)
