@@ -79,6 +79,8 @@ class Simulation:
         self.vel_act = np.array([act[f"{n}_vel"] for n in LEG_JOINT_NAMES])
         self.sole_geom = {s: m.geom(f"{s}_sole").id for s in ("l", "r")}
         self.sole_site = {s: m.site(f"{s}_sole").id for s in ("l", "r")}
+        self.foot_body = {s: m.body(f"{s}_foot").id for s in ("l", "r")}
+        self._root = m.body_rootid[self.foot_body["l"]]
         self.cell_site = {s: [m.site(f"{s}_cell_{c}").id for c in CELL_NAMES] for s in ("l", "r")}
         half = m.geom_size[self.sole_geom["l"]]
         self.sole_half = (float(half[0]), float(half[1]))
@@ -93,8 +95,6 @@ class Simulation:
     def reset(self) -> None:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("nominal").id)
         mujoco.mj_forward(self.model, self.data)
-        self._force_buf = np.zeros(6)
-        self._force_rows = np.zeros((self.model.nconmax if self.model.nconmax > 0 else 1000, 3))
         self.last_wrench = self.sole_wrenches()
         self._mean_wrench = dict(self.last_wrench)
         self.rng = np.random.default_rng(self.cfg.seed)
@@ -130,40 +130,26 @@ class Simulation:
     # ------------------------------------------------------------------ sensing
     def sole_wrenches(self) -> dict[str, np.ndarray]:
         """Per sole: normal force [N] and moments about the sole centre's x, y [N m], in the
-        sole frame, from MuJoCo's contact forces now (one pass over the contacts)."""
+        sole frame, from MuJoCo's contact forces now. ``cfrc_ext`` (filled by
+        ``mj_rnePostConstraint``) is the contact wrench on each foot body about the root
+        subtree's COM; only the soles of the feet collide."""
         m, d = self.model, self.data
-        n = d.ncon
-        out = {"l": np.zeros(3), "r": np.zeros(3)}
-        if n == 0:
-            return out
-        con = d.contact
-        g1, g2 = con.geom1, con.geom2
-        f_c = self._force_rows[:n]
-        buf = self._force_buf
-        for i in range(n):
-            mujoco.mj_contactForce(m, d, i, buf)
-            f_c[i] = buf[:3]
-        frames = con.frame.reshape(n, 3, 3)
-        f_w = (frames * f_c[:, :, None]).sum(axis=1)  # frame^T f: the force on geom2
-        pos = con.pos
-        for side in ("l", "r"):
-            gid = self.sole_geom[side]
-            sign = (g2 == gid).astype(float) - (g1 == gid)
-            if not sign.any():
-                continue
-            f = f_w * sign[:, None]
-            r = pos - d.site_xpos[self.sole_site[side]]
-            moment = np.array(
+        mujoco.mj_rnePostConstraint(m, d)
+        cx, cy, cz = d.subtree_com[self._root].tolist()
+        out = {}
+        for side in ("l", "r"):  # plain floats: numpy costs more than the arithmetic here
+            tx, ty, tz, fx, fy, fz = d.cfrc_ext[self.foot_body[side]].tolist()
+            px, py, pz = d.site_xpos[self.sole_site[side]].tolist()
+            rx, ry, rz = cx - px, cy - py, cz - pz
+            mx, my, mz = tx + ry * fz - rz * fy, ty + rz * fx - rx * fz, tz + rx * fy - ry * fx
+            r = d.site_xmat[self.sole_site[side]].tolist()  # row-major 3x3; local = R^T world
+            out[side] = np.array(
                 [
-                    float(r[:, 1] @ f[:, 2] - r[:, 2] @ f[:, 1]),
-                    float(r[:, 2] @ f[:, 0] - r[:, 0] @ f[:, 2]),
-                    float(r[:, 0] @ f[:, 1] - r[:, 1] @ f[:, 0]),
+                    r[2] * fx + r[5] * fy + r[8] * fz,
+                    r[0] * mx + r[3] * my + r[6] * mz,
+                    r[1] * mx + r[4] * my + r[7] * mz,
                 ]
             )
-            rot = d.site_xmat[self.sole_site[side]].reshape(3, 3)
-            f_loc = rot.T @ f.sum(axis=0)
-            m_loc = rot.T @ moment
-            out[side] = np.array([f_loc[2], m_loc[0], m_loc[1]])
         return out
 
     def sole_wrench(self, side: str) -> tuple[float, float, float]:
