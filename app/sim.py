@@ -80,6 +80,7 @@ class Simulation:
         self.sole_geom = {s: m.geom(f"{s}_sole").id for s in ("l", "r")}
         self.sole_site = {s: m.site(f"{s}_sole").id for s in ("l", "r")}
         self.foot_body = {s: m.body(f"{s}_foot").id for s in ("l", "r")}
+        self._sole_ids = set(self.sole_geom.values())
         self._root = m.body_rootid[self.foot_body["l"]]
         self.cell_site = {s: [m.site(f"{s}_cell_{c}").id for c in CELL_NAMES] for s in ("l", "r")}
         half = m.geom_size[self.sole_geom["l"]]
@@ -202,26 +203,26 @@ class Simulation:
     def sole_position(self, side: str) -> np.ndarray:
         return self.data.site_xpos[self.sole_site[side]].copy()
 
+    def _contact_pairs(self) -> list[tuple[int, int]]:
+        n = self.data.ncon
+        con = self.data.contact
+        return list(zip(con.geom1[:n].tolist(), con.geom2[:n].tolist(), strict=True))
+
     def foreign_contacts(self) -> list[tuple[str, str]]:
         """Contacts between the world and a robot geom other than the soles (a fall)."""
-        m, d = self.model, self.data
-        soles = set(self.sole_geom.values())
+        m, world, soles = self.model, self.world_geoms, self._sole_ids
         out = []
-        for i in range(d.ncon):
-            g1, g2 = d.contact[i].geom1, d.contact[i].geom2
-            if (g1 in self.world_geoms) == (g2 in self.world_geoms):
+        for g1, g2 in self._contact_pairs():
+            if (g1 in world) == (g2 in world):
                 continue
-            robot = g2 if g1 in self.world_geoms else g1
-            if robot not in soles:
+            if (g2 if g1 in world else g1) not in soles:
                 out.append((m.geom(g1).name, m.geom(g2).name))
         return out
 
     def sole_touches(self, side: str) -> set[str]:
         """Names of the world geoms this sole touches."""
-        d, gid = self.data, self.sole_geom[side]
-        out = set()
-        for i in range(d.ncon):
-            g1, g2 = d.contact[i].geom1, d.contact[i].geom2
+        gid, out = self.sole_geom[side], set()
+        for g1, g2 in self._contact_pairs():
             if gid in (g1, g2):
                 other = g2 if g1 == gid else g1
                 if other in self.world_geoms:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,16 +57,16 @@ def clamp_to_reach(
     ankle = target_sole + np.array([0.0, 0.0, ANKLE_HEIGHT])
     d = ankle - hip
     clamped = abs(d[1]) > lateral
-    d[1] = float(np.clip(d[1], -lateral, lateral))
-    if float(np.linalg.norm(d)) <= reach:
+    d[1] = min(max(float(d[1]), -lateral), lateral)
+    if math.sqrt(float(d @ d)) <= reach:
         return hip + d - np.array([0.0, 0.0, ANKLE_HEIGHT]), clamped
     low = d[2] + drop  # the same target seen from the lowered hip
-    horizontal = float(np.hypot(d[0], d[1]))
+    horizontal = math.hypot(d[0], d[1])
     if abs(low) < reach and horizontal * horizontal + low * low > reach * reach:
         d[:2] *= np.sqrt(reach * reach - low * low) / horizontal
     elif abs(low) >= reach:
         d[:2] = 0.0
-    horizontal = float(np.hypot(d[0], d[1]))
+    horizontal = math.hypot(d[0], d[1])
     d[2] = max(d[2], -np.sqrt(max(reach * reach - horizontal * horizontal, 0.0)))
     return hip + d - np.array([0.0, 0.0, ANKLE_HEIGHT]), True
 

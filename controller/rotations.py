@@ -11,7 +11,7 @@ _IDENTITY = np.eye(3)
 
 def sat(limit: float, x: np.ndarray) -> np.ndarray:
     """Saturation, eq. (18): ``limit * x / max(limit, ||x||)``; keeps the direction of ``x``."""
-    n = float(np.linalg.norm(x))
+    n = math.sqrt(float(x @ x))
     return x if n <= limit else x * (limit / n)
 
 
@@ -38,11 +38,13 @@ def log_rotation(R: np.ndarray, atol: float = 1e-12) -> np.ndarray:
     ``l = (R - R^T)^vee``. Near a half turn about another axis ``||l||`` vanishes; the axis
     is then taken from the diagonal of ``R`` (the general limit of (40)).
     """
-    l_vec = vee(R - R.T)
-    ln = float(np.linalg.norm(l_vec))
-    tr = float(R[0, 0] + R[1, 1] + R[2, 2])
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    lx, ly, lz = r21 - r12, r02 - r20, r10 - r01  # l = (R - R^T)^vee
+    ln = math.sqrt(lx * lx + ly * ly + lz * lz)
+    tr = r00 + r11 + r22
     if ln > 1e-9:
-        return math.atan2(ln, tr - 1.0) * l_vec / ln
+        k = math.atan2(ln, tr - 1.0) / ln
+        return np.array([k * lx, k * ly, k * lz])
     if tr > 0.0:  # R == I (up to rounding)
         return np.zeros(3)
     # Half turn: R = 2 a a^T - I; a from the largest diagonal entry, sign from l if any.
@@ -54,7 +56,9 @@ def log_rotation(R: np.ndarray, atol: float = 1e-12) -> np.ndarray:
 
 def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion ``[w, x, y, z]`` (normalised here)."""
-    w, x, y, z = q / np.linalg.norm(q)
+    w, x, y, z = q.tolist()
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
