@@ -21,6 +21,7 @@ from controller.controller import ControlOutput
 from controller.model import ModelErrors, RobotModel
 
 SOLE_CONTACT_N = 20.0  # a sole carrying more than this [N] is part of the support polygon
+ZMP_MIN_LOAD_N = 100.0  # below this total load (a bounce) the cells' ZMP is noise, not measured
 
 
 class PointerSource(Protocol):
@@ -90,7 +91,7 @@ class Session:
         cells = {"l": reading.cells_left, "r": reading.cells_right}
         pts = np.array([sim.data.site_xpos[i][:2] for s in loaded for i in sim.cell_site[s]])
         forces = np.concatenate([cells[s] for s in loaded])
-        zmp = forces @ pts / forces.sum() if forces.sum() > SOLE_CONTACT_N else None
+        zmp = forces @ pts / forces.sum() if forces.sum() > ZMP_MIN_LOAD_N else None
         return convex_hull(pts), zmp
 
     def _measure(

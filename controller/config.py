@@ -151,6 +151,12 @@ class Deviations:
     single support (paper: none; the pointer is usually already 5-7 cm up at e_TS, so (17c)
     asks for 0.7 m/s in one control step and the reaction threw the ZMP to the toe).
 
+    ``liftoff_clearance`` [m]: after e_TS the swing foot's horizontal velocity command is
+    scaled by how far the foot has risen since, up to this height (paper: none). An operator
+    who has already carried the pointer ahead asks (17c) for a mostly horizontal velocity at
+    lift; the foot, still carrying 70-130 N, was dragged along the floor and the robot fell
+    back onto it (careless_quick_steps, seed 4).
+
     ``landing_speed`` [m/s]: once the armed swing sole carries more than ``landing_n`` [N]
     (six sigma of the summed cell noise, so noise alone never latches it), its downward
     velocity command is limited to this until the mode changes (paper: the P controller (17c) keeps
@@ -207,6 +213,7 @@ class Deviations:
     touchdown_fire_n: float = 100.0
     touchdown_fire_samples: int = 4
     swing_acc_max: float | None = 4.0
+    liftoff_clearance: float | None = 0.03
     landing_speed: float | None = 0.05
     landing_n: float = 60.0
     r_lift_from_stance: bool = True
@@ -242,6 +249,7 @@ class Deviations:
             touchdown_hysteresis=False,
             landing_speed=None,
             swing_acc_max=None,
+            liftoff_clearance=None,
             r_lift_from_stance=False,
             rotator_zmp="ct",
             rotator_ldot_max=None,

@@ -89,6 +89,7 @@ class Controller:
         self.h_lower = 0.0
         self.landing = False
         self._v_sd = np.zeros(3)
+        self._z_liftoff, self._cleared = 0.0, True
         self.t_single = -math.inf
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
         self.momentum.reset()
@@ -136,6 +137,8 @@ class Controller:
             self.landing = False
             if tr.mode.single:
                 self.t_single = s.t
+                self._z_liftoff = float(e.sole[tr.mode.other][2])
+                self._cleared = False
                 self.touchdown[tr.mode.other].reset()
         refs = self._refs(e)
 
@@ -168,6 +171,10 @@ class Controller:
         # Saturated P controllers (17b-d): R_B_ref = R_S_ref = I.
         w_bd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.R_B.T))
         v_sd = sat(cfg.p.v_lim, cfg.p.k_v * (refs.p_s_ref - e.sole[sw]))
+        if self.mode.single and dev.liftoff_clearance is not None and not self._cleared:
+            risen = e.sole[sw][2] - self._z_liftoff
+            self._cleared = risen >= dev.liftoff_clearance
+            v_sd[:2] *= min(1.0, max(0.0, risen / dev.liftoff_clearance))
         if self.mode.single and dev.swing_acc_max is not None:
             v_sd = self._v_sd + sat(dev.swing_acc_max * cfg.dt, v_sd - self._v_sd)
         self._v_sd = v_sd if self.mode.single else np.zeros(3)

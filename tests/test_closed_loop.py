@@ -74,7 +74,6 @@ def test_a_pointer_far_out_of_reach_still_lands_the_foot(runs) -> None:
     assert not s["fell"] and s["steps"] == 1  # landed at the edge of reach, knee bent
 
 
-@pytest.mark.xfail(strict=True, reason="a step requested right after touchdown still falls on 1 seed of 5 (README)")
 def test_a_step_requested_right_after_touchdown_does_not_fall() -> None:
     from app.loop import SessionConfig
     from app.sim import SimConfig
