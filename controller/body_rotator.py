@@ -18,12 +18,17 @@ def rotator_rate(mass: float, r_ref: np.ndarray, zmp: np.ndarray) -> np.ndarray:
     return np.array([mg * (r_ref[1] - zmp[1]), -mg * (r_ref[0] - zmp[0])])
 
 
-def task_weights(cfg: BodyRotator, dev: Deviations, single: bool, zmp_error: np.ndarray, out: np.ndarray) -> np.ndarray:
+def task_weights(
+    cfg: BodyRotator, dev: Deviations, single: bool, zmp_error: np.ndarray, out: np.ndarray, rotating: bool = False
+) -> np.ndarray:
     """Diagonal of W_A (8) for v_d2 = [L_Gdxy, omega_Bd, v_Sd], eq. (39b) or (39d).
 
     ``zmp_error`` = ``r_ref - r`` (x, y) [m]. With x forward (this project), the roll
     momentum L_x moves the ZMP sideways (y), so the y error normalised by the foot width
     weighs L_x, and the x error by the foot length weighs L_y (see ERRATA.md on axes).
+    ``rotating``: the enabled rotator is integrating (39a) (SL/SR, past
+    ``Deviations.rotator_delay``); then ``Deviations.rotator_w_l_floor`` and
+    ``rotator_torso_pitch_weight`` apply. A disabled rotator never rotates: (39b) always.
     """
     if single or not cfg.enabled:  # disabled rotator: W_A always as (39b), section V-E
         wl1 = cfg.w_l * zmp_error[1] ** 2 / cfg.foot_width**2
@@ -33,6 +38,10 @@ def task_weights(cfg: BodyRotator, dev: Deviations, single: bool, zmp_error: np.
         out[0], out[1] = max(wl1, cfg.eps), max(wl2, cfg.eps)
         wb = cfg.eps if dev.torso_weight_single is None else dev.torso_weight_single
         out[2:5] = wb
+        if rotating and dev.rotator_w_l_floor is not None:
+            out[0:2] = np.maximum(out[0:2], dev.rotator_w_l_floor)
+        if rotating and dev.rotator_torso_pitch_weight is not None:
+            out[3] = dev.rotator_torso_pitch_weight
         out[5:8] = cfg.w_s1 if dev.w_s1 is None else dev.w_s1
     else:
         out[0:2] = cfg.eps

@@ -181,6 +181,22 @@ class Deviations:
     made (39a) drive L_Gd to its bound in 0.1 s and the support foot rose off the floor
     (careless_quick_steps: 3 of 5 seeds fell with it, 0 of 5 without any rate).
 
+    ``rotator_w_l_floor``: while the enabled rotator integrates (SL/SR after
+    ``rotator_delay``), ``W_A,1-2`` of (39b) is at least this (roll L_x, pitch L_y) (paper:
+    the (39b) weight alone, ``w_L e^2/L^2``, about 0.3-2 for the 1-2 cm errors of a fast
+    swing, against 100 for the torso: the L task of PDIK (19b) was hardly realised, so the
+    swing leg's own momentum went straight into the ZMP through the L_dot term of (2) and
+    the rotator on or off made no difference). With a floor the PDIK holds L_G near L_Gd
+    and the torso counter-rotates against the swing leg. Larger floors lose: above about
+    10 the L task competes with the swing foot (foot trajectories differ) and the torso
+    rotation pushes the leg joints onto their Chan-Dubey thresholds (23).
+    ``rotator_torso_pitch_weight``: ``W_A,4`` (torso pitch) while the rotator integrates,
+    instead of ``torso_weight_single`` (paper: eps, (39b)): the pitch is left free as in the
+    paper so the torso can counter-rotate against a fore-aft swing. Roll and yaw keep
+    ``torso_weight_single``: a free roll drifted by 0.2-0.3 rad after the lift transient
+    and put the hip-roll joints on their thresholds, which made a sideways swing worse.
+    Neither option applies with the rotator disabled ("off" of scenario 4: (39b) always).
+
     ``reach_clamp``: the swing-foot target is clamped to ``reach_max`` [m] from the swing
     hip (``reach_lateral`` [m] sideways, the hip's abduction), kept out of the support
     sole's footprint, and never crosses to the support foot's side; while clamped with the
@@ -225,6 +241,8 @@ class Deviations:
     rotator_leak_tau: float | None = 0.5
     rotator_delay: float = 0.2
     rotator_unsaturated_only: bool = True
+    rotator_w_l_floor: tuple[float, float] | None = (5.0, 3.0)
+    rotator_torso_pitch_weight: float | None = 0.001
     reach_clamp: bool = True
     reach_max: float = 0.74
     reach_lateral: float = 0.32
@@ -257,6 +275,8 @@ class Deviations:
             rotator_leak_tau=None,
             rotator_delay=0.0,
             rotator_unsaturated_only=False,
+            rotator_w_l_floor=None,
+            rotator_torso_pitch_weight=None,
             reach_clamp=False,
             limit_weight_outside=1.0,
             limit_weight_max=math.inf,

@@ -160,12 +160,13 @@ class Controller:
         rot = cfg.rotator
         rate = np.zeros(2)
         saturated = dev.rotator_unsaturated_only and max(abs(a[0]), abs(a[1])) >= 0.999 * cfg.com.a_lim
-        if rot.enabled and self.mode.single and s.t - self.t_single >= dev.rotator_delay and not saturated:
+        rotating = rot.enabled and self.mode.single and s.t - self.t_single >= dev.rotator_delay
+        if rotating and not saturated:
             zmp_src = ct_zmp(e.com, a, cfg.com.omega) if dev.rotator_zmp == "ct" else e.zmp_filtered
             rate = dev.rotator_gain * rotator_rate(self.robot.mass, refs.r_ref, zmp_src)
         l_gd = self.momentum.update(rate, cfg.dt)
         w_l_prev = self._w_a[0:2].copy()
-        w_a = task_weights(rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a)
+        w_a = task_weights(rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating)
         w_a[0:2] = w_l_prev + low_pass_alpha(cfg.dt, dev.w_l_tau) * (w_a[0:2] - w_l_prev)
 
         # Saturated P controllers (17b-d): R_B_ref = R_S_ref = I.

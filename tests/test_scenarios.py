@@ -43,7 +43,7 @@ def test_an_unknown_scenario_is_refused_with_the_choices(tmp_path) -> None:
 def s4(tmp_path_factory) -> dict:
     from app.scenarios import scenario4
 
-    return scenario4(tmp_path_factory.mktemp("s4"), seeds=(0,))
+    return scenario4(tmp_path_factory.mktemp("s4"), seeds=(0, 1, 2))
 
 
 def test_scenario4_fast_swings_do_not_fall_and_the_feet_move_alike(s4) -> None:
@@ -52,10 +52,17 @@ def test_scenario4_fast_swings_do_not_fall_and_the_feet_move_alike(s4) -> None:
         assert s4[axis]["foot_rms_difference_m"] < 0.02
 
 
-@pytest.mark.xfail(strict=True, reason="the body rotator does not yet halve the ZMP error (see README)")
+def test_scenario4_body_rotator_reduces_the_zmp_error_on_both_axes(s4) -> None:
+    for axis in ("swing_x", "swing_y"):
+        rms = s4[axis]["zmp_error_rms_m"]
+        assert rms["body_rotator_on"] < 0.8 * rms["body_rotator_off"], axis
+
+
+@pytest.mark.xfail(strict=True, reason="the rotator reaches 0.53 (x) and 0.75 (y) of the error, not 0.5 (README)")
 def test_scenario4_body_rotator_halves_the_zmp_error(s4) -> None:
-    rms = s4["swing_x"]["zmp_error_rms_m"]
-    assert rms["body_rotator_on"] <= 0.5 * rms["body_rotator_off"]
+    for axis in ("swing_x", "swing_y"):
+        rms = s4[axis]["zmp_error_rms_m"]
+        assert rms["body_rotator_on"] <= 0.5 * rms["body_rotator_off"], axis
 
 
 @pytest.mark.xfail(strict=True, reason="strides over the blocks exceed the swing leg's reach (see README)")
