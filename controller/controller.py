@@ -171,18 +171,7 @@ class Controller:
 
         # Saturated P controllers (17b-d): R_B_ref = R_S_ref = I.
         w_bd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.R_B.T))
-        v_sd = sat(cfg.p.v_lim, cfg.p.k_v * (refs.p_s_ref - e.sole[sw]))
-        if self.mode.single and dev.liftoff_clearance is not None and not self._cleared:
-            risen = e.sole[sw][2] - self._z_liftoff
-            self._cleared = risen >= dev.liftoff_clearance
-            v_sd[:2] *= min(1.0, max(0.0, risen / dev.liftoff_clearance))
-        if self.mode.single and dev.swing_acc_max is not None:
-            v_sd = self._v_sd + sat(dev.swing_acc_max * cfg.dt, v_sd - self._v_sd)
-        self._v_sd = v_sd if self.mode.single else np.zeros(3)
-        if self.mode.single and dev.landing_speed is not None:
-            self.landing = self.landing or (self.touchdown[sw].armed and e.force[sw] > dev.landing_n)
-            if self.landing:  # latched until the mode changes: no slamming after a bounce
-                v_sd[2] = max(v_sd[2], -dev.landing_speed)
+        v_sd = self._swing_velocity(sat(cfg.p.v_lim, cfg.p.k_v * (refs.p_s_ref - e.sole[sw])), e, sw)
         w_sd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.sole_R[sw].T))
         hard = dev.grounded_foot_hard and not self.mode.single
         if hard:  # a grounded foot is a contact: it keeps its position and attitude
@@ -206,6 +195,26 @@ class Controller:
         return self._output(s.t, e, tr.event, tr.status, refs, a, r_lift, l_gd, com_vel)
 
     # ------------------------------------------------------------------ helpers
+    def _swing_velocity(self, v_sd: np.ndarray, e: Estimate, sw: str) -> np.ndarray:
+        """(17c) shaped in single support by the lift-off clearance, the acceleration limit
+        and the landing speed (``Deviations``); unchanged in D/TL/TR."""
+        dev, dt = self.cfg.dev, self.cfg.dt
+        if not self.mode.single:
+            self._v_sd = np.zeros(3)
+            return v_sd
+        if dev.liftoff_clearance is not None and not self._cleared:
+            risen = e.sole[sw][2] - self._z_liftoff
+            self._cleared = risen >= dev.liftoff_clearance
+            v_sd[:2] *= min(1.0, max(0.0, risen / dev.liftoff_clearance))
+        if dev.swing_acc_max is not None:
+            v_sd = self._v_sd + sat(dev.swing_acc_max * dt, v_sd - self._v_sd)
+        if dev.landing_speed is not None:
+            self.landing = self.landing or (self.touchdown[sw].armed and e.force[sw] > dev.landing_n)
+            if self.landing:  # latched until the mode changes: no slamming after a bounce
+                v_sd[2] = max(v_sd[2], -dev.landing_speed)
+        self._v_sd = v_sd  # what was commanded: the next acceleration limit starts here
+        return v_sd
+
     def _raised(self, side: str, e: Estimate) -> bool:
         p = self.pointer[side]
         return p is not None and p[2] - e.sole[side][2] > self.cfg.modes.lift_height

@@ -34,11 +34,20 @@ GROUPS = {
     "W_A,1-2 cap and low-pass": ("w_l_cap", "w_l_tau"),
     "touchdown hysteresis": ("touchdown_hysteresis",),
     "swing acceleration limit": ("swing_acc_max",),
+    "lift-off clearance": ("liftoff_clearance",),
     "landing speed": ("landing_speed",),
     "r_lift from stance": ("r_lift_from_stance",),
     "reach clamp": ("reach_clamp",),
     "Chan-Dubey outside/cap": ("limit_weight_outside", "limit_weight_max"),
     "abort transfer": ("abort_transfer",),
+    "rotator bounds, leak, delay, gate": (
+        "rotator_ldot_max",
+        "rotator_l_max",
+        "rotator_leak_tau",
+        "rotator_delay",
+        "rotator_unsaturated_only",
+    ),
+    "rotator W_A,1-2 floor and free pitch": ("rotator_w_l_floor", "rotator_torso_pitch_weight"),
 }
 
 
