@@ -13,6 +13,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from controller.errors import ConfigError
+
 G = 9.81  # gravitational acceleration [m/s^2]
 
 
@@ -305,6 +307,22 @@ class ControllerConfig:
     preview_n: int = 240
     fall_tilt: float = 0.7
     fall_com_height: float = 0.45
+
+    def __post_init__(self) -> None:
+        choices = {
+            "com_generator": (self.com_generator, ("com_shifter", "preview")),
+            "dev.rotator_zmp": (self.dev.rotator_zmp, ("ct", "measured")),
+            "dev.com_velocity_source": (self.dev.com_velocity_source, ("desired", "measured")),
+        }
+        for name, (value, allowed) in choices.items():
+            if value not in allowed:
+                raise ConfigError(f"{name} = {value!r}: choose one of {allowed}")
+        if not self.com.k_p > self.com.omega**2:
+            raise ConfigError(f"com.k_p = {self.com.k_p} must exceed omega^2 = {self.com.omega**2:.2f} (eq. 38)")
+        if self.dt <= 0.0 or self.preview_n < 1:
+            raise ConfigError("dt must be positive and preview_n at least 1")
+        if len(self.pdik.q_min) != 12 or len(self.pdik.q_max) != 12:
+            raise ConfigError("pdik.q_min and pdik.q_max need one threshold per leg joint (12)")
 
     @classmethod
     def paper(cls) -> ControllerConfig:

@@ -80,8 +80,6 @@ class RobotModel:
         for side in ("l", "r"):
             for c in CELL_NAMES:
                 self.frame[f"{side}_cell_{c}"] = self._frame(f"{side}_cell_{c}")
-        self.joint_lower = self.model.lowerPositionLimit[7:].copy()
-        self.joint_upper = self.model.upperPositionLimit[7:].copy()
 
     def _frame(self, name: str) -> int:
         if not self.model.existFrame(name):

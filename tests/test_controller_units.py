@@ -155,3 +155,15 @@ def test_preview_control_reaches_the_step_after_the_fifo_delay_with_no_steady_er
         reached = t[np.argmax(np.abs(zmp + 0.21) <= 0.12)] - step_at
         assert reached == pytest.approx(lift_at, abs=0.03)  # ERRATA.md: N T
         assert abs(zmp[-1] + 0.21) < 1e-3
+
+
+def test_a_bad_configuration_is_refused_with_what_to_change() -> None:
+    from controller.config import ComShifter, ControllerConfig
+    from controller.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="choose one of"):
+        ControllerConfig(com_generator="mpc")
+    with pytest.raises(ConfigError, match=r"eq\. 38"):
+        ControllerConfig(com=ComShifter(k_p=5.0))
+    with pytest.raises(ConfigError, match="choose one of"):
+        ControllerConfig.default().with_dev(rotator_zmp="raw")
