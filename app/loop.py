@@ -19,6 +19,8 @@ from app.sim import SimConfig, Simulation
 from controller import Controller, ControllerConfig
 from controller.controller import ControlOutput
 from controller.model import ModelErrors, RobotModel
+from controller.modes import Mode
+from controller.sensors import SensorReading
 
 SOLE_CONTACT_N = 20.0  # a sole carrying more than this [N] is part of the support polygon
 ZMP_MIN_LOAD_N = 100.0  # below this total load (a bounce) the cells' ZMP is noise, not measured
@@ -80,7 +82,7 @@ class Session:
             if m.fell and stop_after_fall is not None and self.sim.time >= m.fall_time_s + stop_after_fall:
                 break
 
-    def _support(self, reading) -> tuple[np.ndarray | None, np.ndarray | None]:
+    def _support(self, reading: SensorReading) -> tuple[np.ndarray | None, np.ndarray | None]:
         """True support polygon (soles whose mean force over the last period exceeds
         ``SOLE_CONTACT_N``) and the load-cell ZMP placed with the true cell positions, so
         the margin measures the sensors against the real feet, not the estimator's drift."""
@@ -95,8 +97,14 @@ class Session:
         return convex_hull(pts), zmp
 
     def _measure(
-        self, out: ControlOutput, prev_mode, poly: np.ndarray | None, zmp: np.ndarray | None, loaded: dict[str, bool]
+        self,
+        out: ControlOutput,
+        prev_mode: Mode,
+        poly: np.ndarray | None,
+        zmp: np.ndarray | None,
+        loaded: dict[str, bool],
     ) -> None:
+        """Falls, support margin, single-support ZMP error, obstacle contacts, landings."""
         sim, m = self.sim, self.metrics
         foreign = sim.foreign_contacts()
         if foreign and not m.fell:
