@@ -18,6 +18,7 @@ same trajectory.
 from __future__ import annotations
 
 import hashlib
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -48,8 +49,8 @@ class SimConfig:
 
 
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
+    w1, x1, y1, z1 = a.tolist()
+    w2, x2, y2, z2 = b.tolist()
     return np.array(
         [
             w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
@@ -85,6 +86,11 @@ class Simulation:
         self.cell_site = {s: [m.site(f"{s}_cell_{c}").id for c in CELL_NAMES] for s in ("l", "r")}
         half = m.geom_size[self.sole_geom["l"]]
         self.sole_half = (float(half[0]), float(half[1]))
+        a, b = self.sole_half  # plate statics: cell share per unit moment
+        self._cell_x = np.array([a, a, -a, -a]) / (4 * a * a)
+        self._cell_y = np.array([b, -b, b, -b]) / (4 * b * b)
+        phi = math.exp(-self.dt / self.cfg.attitude_tau)
+        self._att_phi, self._att_drive = phi, self.cfg.attitude_noise * math.sqrt(1.0 - phi * phi)
         self.robot_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] != 0}
         self.world_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == 0}
         self.imu_site = m.site("imu").id
@@ -162,31 +168,31 @@ class Simulation:
         """The sole's [normal force, moment x, moment y] averaged over the last period."""
         return self._mean_wrench[side]
 
-    def load_cells(self, side: str, noisy: bool = True) -> np.ndarray:
+    def load_cells(self, side: str, noisy: bool = True, noise: np.ndarray | None = None) -> np.ndarray:
         """The four cell forces [N] (fl, fr, rl, rr) of a rigid sole plate on equal cells,
-        averaged over the last control period."""
+        averaged over the last control period; ``noise``: four standard normal draws (drawn
+        here when None and ``noisy``)."""
         fz, mx, my = self._mean_wrench[side]
-        a, b = self.sole_half
-        xs = np.array([a, a, -a, -a])
-        ys = np.array([b, -b, b, -b])
-        cells = fz / 4.0 - my * xs / (4 * a * a) + mx * ys / (4 * b * b)
+        cells = fz * 0.25 - my * self._cell_x + mx * self._cell_y
         if noisy and self.cfg.noise:
-            cells = cells + self.rng.normal(0.0, self.cfg.cell_noise * self.cfg.cell_full_scale, 4)
+            z = self.rng.standard_normal(4) if noise is None else noise
+            cells = cells + z * (self.cfg.cell_noise * self.cfg.cell_full_scale)
         fs = self.cfg.cell_full_scale
         return np.clip(cells, -fs, fs)
 
     def sensors(self) -> SensorReading:
         d, c = self.data, self.cfg
-        left, right = self.load_cells("l"), self.load_cells("r")
+        z = self.rng.standard_normal(14) if c.noise else None  # cells 8, gyro 3, attitude 3
+        left = self.load_cells("l", noise=None if z is None else z[0:4])
+        right = self.load_cells("r", noise=None if z is None else z[4:8])
         gyro = d.sensordata[self._gyro_adr : self._gyro_adr + 3].copy()
         quat = d.sensordata[self._quat_adr : self._quat_adr + 4].copy()
-        if c.noise:
-            gyro += self.rng.normal(0.0, c.gyro_noise, 3)
-            phi = np.exp(-self.dt / c.attitude_tau)
-            drive = self.rng.normal(0.0, c.attitude_noise * np.sqrt(1.0 - phi * phi), 3)
-            self.attitude_error = phi * self.attitude_error + drive
-            dq = np.concatenate([[1.0], 0.5 * self.attitude_error])
-            quat = _quat_mul(quat, dq / np.linalg.norm(dq))
+        if z is not None:
+            gyro += z[8:11] * c.gyro_noise
+            self.attitude_error = self._att_phi * self.attitude_error + z[11:14] * self._att_drive
+            ex, ey, ez = (0.5 * self.attitude_error).tolist()
+            n = math.sqrt(1.0 + ex * ex + ey * ey + ez * ez)
+            quat = _quat_mul(quat, np.array([1.0 / n, ex / n, ey / n, ez / n]))
         return SensorReading(
             t=self.time,
             q=d.qpos[self.q_adr].copy(),

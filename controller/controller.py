@@ -129,7 +129,7 @@ class Controller:
         if self.mode.single:
             sw = self.mode.other
             touchdown[sw] = self.touchdown[sw].update(e.force[sw], cfg.dt)
-        zmp_error = float(np.linalg.norm(e.zmp_filtered - r_ref_now))
+        zmp_error = math.hypot(*(e.zmp_filtered - r_ref_now).tolist())
         inputs = ModeInputs(raised["l"], raised["r"], zmp_error, r_lift, touchdown["l"], touchdown["r"])
         tr = next_mode(self.mode, inputs, dev.abort_transfer)
         if tr.mode is not self.mode:
@@ -223,7 +223,7 @@ class Controller:
         cfg = self.cfg
         if not cfg.dev.r_lift_from_stance:
             return cfg.modes.r_lift
-        d = 0.5 * float(np.linalg.norm(e.sole["l"][:2] - e.sole["r"][:2]))
+        d = 0.5 * math.hypot(*(e.sole["l"][:2] - e.sole["r"][:2]).tolist())
         return min(cfg.rotator.foot_width / 2.0, cfg.dev.r_lift_fraction * d)
 
     def _refs(self, e: Estimate) -> References:
