@@ -17,6 +17,7 @@ run: $(BIN)/biped-teleop
 test: $(BIN)/biped-teleop
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/hadolint Dockerfile
 	$(BIN)/pytest -q
 
 bench: $(BIN)/biped-teleop
