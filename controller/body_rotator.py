@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from controller.config import BodyRotator, Deviations, G
-from controller.rotations import sat_scalar
 
 
 def rotator_rate(mass: float, r_ref: np.ndarray, zmp: np.ndarray) -> np.ndarray:
@@ -64,7 +63,7 @@ class AngularMomentumIntegrator:
     def update(self, rate: np.ndarray, dt: float) -> np.ndarray:
         d = self.dev
         if d.rotator_ldot_max is not None:
-            rate = np.array([sat_scalar(d.rotator_ldot_max, float(x)) for x in rate])
+            rate = np.clip(rate, -d.rotator_ldot_max, d.rotator_ldot_max)  # (18) per component
         v = self.value + rate * dt
         if d.rotator_leak_tau is not None:
             v -= v * (dt / d.rotator_leak_tau)

@@ -28,13 +28,12 @@ def chan_dubey_weights(
     paper gives 1; ``outside`` replaces that for a joint moving further out. ``cap`` bounds
     the weight.
     """
-    w = np.ones_like(q)
     inside = (q > q_min) & (q < q_max)
     away = (q - 0.5 * (q_min + q_max)) * qdot > 0.0
-    sel = inside & away
+    denom = 4.0 * (q_max - q) * (q - q_min)
     rng = q_max - q_min
-    w[sel] = rng[sel] ** 2 / (4.0 * (q_max[sel] - q[sel]) * (q[sel] - q_min[sel]))
-    w[~inside & away] = outside
+    w_in = rng * rng / np.where(inside, denom, 1.0)
+    w = np.where(away, np.where(inside, w_in, outside), 1.0)
     return np.minimum(w, cap)
 
 
