@@ -16,13 +16,15 @@ DEFAULT_WALK = RECORDINGS / "walk_forward_6.mcap"
 
 def _session_config(args: argparse.Namespace):
     from app.loop import SessionConfig
-    from app.sim import SimConfig
     from controller import ControllerConfig
-    from controller.model import ModelErrors
 
     ctl = ControllerConfig.paper() if args.config == "paper" else ControllerConfig.default()
-    errors = ModelErrors(seed=args.seed) if not args.no_model_errors else ModelErrors.off()
-    return SessionConfig(controller=ctl, sim=SimConfig(terrain=args.terrain, seed=args.seed), model_errors=errors)
+    cfg = SessionConfig.seeded(ctl, args.seed, args.terrain)
+    if args.no_model_errors:
+        from controller.model import ModelErrors
+
+        cfg = SessionConfig(cfg.controller, cfg.sim, ModelErrors.off())
+    return cfg
 
 
 def cmd_info(args: argparse.Namespace) -> int:

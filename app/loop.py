@@ -7,6 +7,7 @@ never reads the wall clock; a realtime server only decides *when* to call ``tick
 
 from __future__ import annotations
 
+import pathlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -15,7 +16,9 @@ import numpy as np
 
 from app.metrics import RunMetrics, convex_hull
 from app.paths import ROBOT_XML
+from app.pointers import RejectCounter
 from app.sim import SimConfig, Simulation
+from app.tracks import TrackSource, read_track
 from controller import Controller, ControllerConfig
 from controller.controller import ControlOutput
 from controller.model import ModelErrors, RobotModel
@@ -38,6 +41,11 @@ class SessionConfig:
     sim: SimConfig = field(default_factory=SimConfig)
     model_errors: ModelErrors = field(default_factory=ModelErrors)
 
+    @classmethod
+    def seeded(cls, controller: ControllerConfig, seed: int = 0, terrain: str = "flat") -> SessionConfig:
+        """One seed for both the sensor noise and the model errors."""
+        return cls(controller, SimConfig(terrain=terrain, seed=seed), ModelErrors(seed=seed))
+
 
 class Session:
     """Simulation + controller + pointer source, advanced one control period per ``tick``."""
@@ -49,9 +57,15 @@ class Session:
         self.controller = Controller(self.robot, self.cfg.controller)
         self.source = source
         self.metrics = RunMetrics()
-        self.last: ControlOutput | None = None
         self.listeners: list[Callable[[Session, ControlOutput], None]] = []
         self._block_names = {b.name for b in self.sim.blocks}
+
+    @classmethod
+    def from_track(
+        cls, track: str | pathlib.Path, cfg: SessionConfig | None = None, rejects: RejectCounter | None = None
+    ) -> Session:
+        """A session driven by an MCAP pointer track; ``session.source.duration`` is its length."""
+        return cls(TrackSource(read_track(track, rejects)), cfg)
 
     @property
     def time(self) -> float:
@@ -69,7 +83,6 @@ class Session:
         out = ctl.step(reading)
         sim.step(out.u)
         self._measure(out, prev_mode, *support, swing_loaded)
-        self.last = out
         for fn in self.listeners:
             fn(self, out)
         return out
@@ -109,7 +122,6 @@ class Session:
         foreign = sim.foreign_contacts()
         if foreign and not m.fell:
             self.controller.declare_fall("a link other than the soles touched the ground")
-            m.foreign_contacts = [f"{a}/{b}" for a, b in foreign]
             m.record_fall(sim.time, f"contact {foreign[0][0]}/{foreign[0][1]}")
         elif out.fell and not m.fell:
             m.record_fall(sim.time, "torso tilt or COM height beyond the fall limits")

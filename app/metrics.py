@@ -62,7 +62,6 @@ class RunMetrics:
     fell: bool = False
     fall_time_s: float | None = None
     fall_reason: str | None = None
-    foreign_contacts: list[str] = field(default_factory=list)
     swing_obstacle_contacts: int = 0
     settle_s: float = 0.1  # the first instants settle the robot from the keyframe onto the floor
     _t_request: float | None = None

@@ -6,7 +6,6 @@ figure says which of ours it shows.
 
 from __future__ import annotations
 
-import os
 import pathlib
 
 import matplotlib
@@ -117,33 +116,32 @@ def plot_scenario4(runs: dict[str, Telemetry], axis: int, path: pathlib.Path) ->
     _save(fig, path)
 
 
-def snapshots(track: str, cfg, terrain: str, times: list[float], path: pathlib.Path, seed: int = 0) -> bool:
-    """Render the robot at ``times`` side by side (MuJoCo offscreen, osmesa); False when no
-    OpenGL is available (``apt-get install libosmesa6``)."""
-    os.environ.setdefault("MUJOCO_GL", "osmesa")
+def render_frames(session, times, size: tuple[int, int] = (360, 300), distance: float = 2.4):
+    """Advance ``session`` to each of ``times`` and yield an RGB frame of the robot (MuJoCo
+    offscreen, OSMesa: set ``MUJOCO_GL=osmesa`` before mujoco is imported). Raises when no
+    OpenGL context can be made."""
     import mujoco
 
-    from app.loop import Session, SessionConfig
-    from app.paths import RECORDINGS
-    from app.sim import SimConfig
-    from app.tracks import TrackSource, read_track
-    from controller.model import ModelErrors
-
-    source = TrackSource(read_track(RECORDINGS / f"{track}.mcap"))
-    session = Session(source, SessionConfig(cfg, SimConfig(terrain=terrain, seed=seed), ModelErrors(seed=seed)))
-    try:
-        renderer = mujoco.Renderer(session.sim.model, 360, 300)
-    except Exception:  # no OpenGL here: the figures without snapshots are still written
-        return False
-    frames = []
+    renderer = mujoco.Renderer(session.sim.model, *size)
     cam = mujoco.MjvCamera()
-    for t in times:
-        session.run_until(t, stop_after_fall=None)
-        cam.lookat[:] = [float(session.sim.com()[0]), 0.0, 0.6]
-        cam.distance, cam.azimuth, cam.elevation = 2.4, 135.0, -10.0
-        renderer.update_scene(session.sim.data, cam)
-        frames.append(renderer.render().copy())
-    renderer.close()
+    try:
+        for t in times:
+            session.run_until(t, stop_after_fall=None)
+            cam.lookat[:] = [float(session.sim.com()[0]), 0.0, 0.62]
+            cam.distance, cam.azimuth, cam.elevation = distance, 138.0, -11.0
+            renderer.update_scene(session.sim.data, cam)
+            yield renderer.render().copy()
+    finally:
+        renderer.close()
+
+
+def snapshots(session, times: list[float], path: pathlib.Path) -> bool:
+    """The robot at ``times`` side by side; False when no OpenGL is available
+    (``apt-get install libosmesa6``): the other figures are written all the same."""
+    try:
+        frames = list(render_frames(session, times))
+    except Exception:
+        return False
     fig, axes = plt.subplots(1, len(frames), figsize=(2.2 * len(frames), 2.8))
     for ax, img, t in zip(np.atleast_1d(axes), frames, times, strict=True):
         ax.imshow(img)

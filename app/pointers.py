@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 MAX_ABS_COORDINATE = 100.0  # [m]: beyond this a pointer is a broken device, not a target
-SIDES = ("l", "r")
 CHANNEL = {"l": "/pointer/left", "r": "/pointer/right"}
 SIDE_OF_CHANNEL = {v: k for k, v in CHANNEL.items()}
 

@@ -9,7 +9,6 @@ from collections.abc import Callable
 
 from app.loop import Session, SessionConfig
 from app.pointers import RejectCounter
-from app.tracks import TrackSource, read_track
 
 SETTLE_S = 0.5  # simulated after the last pointer sample, so the last step can finish
 
@@ -22,12 +21,10 @@ def replay(
 ) -> dict:
     """Run simulation and controller on ``track``; return the summary dictionary."""
     rejects = RejectCounter()
-    samples = read_track(track, rejects)
-    source = TrackSource(samples)
-    session = Session(source, cfg)
+    session = Session.from_track(track, cfg, rejects)
     if on_session is not None:
         on_session(session)
-    duration = source.duration + SETTLE_S
+    duration = session.source.duration + SETTLE_S
     t0 = time.perf_counter()
     next_report = 0.0
     while session.time < duration - 1e-9:

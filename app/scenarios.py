@@ -17,12 +17,9 @@ import numpy as np
 
 from app.loop import Session, SessionConfig
 from app.paths import RECORDINGS
-from app.sim import SimConfig
 from app.telemetry import Telemetry
 from app.trackgen import SCENARIO4_WINDOW
-from app.tracks import TrackSource, read_track
 from controller import ControllerConfig
-from controller.model import ModelErrors
 
 CONFIGS: dict[str, Callable[[], ControllerConfig]] = {
     "default": ControllerConfig.default,
@@ -32,10 +29,9 @@ CONFIGS: dict[str, Callable[[], ControllerConfig]] = {
 
 def run_track(name: str, cfg: ControllerConfig, seed: int = 0, terrain: str = "flat") -> tuple[Session, Telemetry]:
     """One headless run of ``recordings/NAME.mcap`` with telemetry."""
-    source = TrackSource(read_track(RECORDINGS / f"{name}.mcap"))
-    session = Session(source, SessionConfig(cfg, SimConfig(terrain=terrain, seed=seed), ModelErrors(seed=seed)))
+    session = Session.from_track(RECORDINGS / f"{name}.mcap", SessionConfig.seeded(cfg, seed, terrain))
     tel = Telemetry().attach(session)
-    session.run_until(source.duration + 0.3)
+    session.run_until(session.source.duration + 0.3)
     return session, tel
 
 
@@ -62,8 +58,9 @@ def scenario1(out: pathlib.Path, seed: int = 0) -> dict:
         metrics[cname]["swing_obstacle_contacts"] = m["swing_obstacle_contacts"]
         if cname == "default":
             plot_scenario1(tel, out / "scenario1_zmp_com.png")
-            times = [2.0, 3.3, 5.0, 6.5, 9.0]
-            snapshots("scenario1_obstacle", make(), "scenario1", times, out / "scenario1_snapshots.png")
+            track = RECORDINGS / "scenario1_obstacle.mcap"
+            fresh = Session.from_track(track, SessionConfig.seeded(make(), seed, "scenario1"))
+            snapshots(fresh, [2.0, 3.3, 5.0, 6.5, 9.0], out / "scenario1_snapshots.png")
     return metrics
 
 

@@ -36,7 +36,7 @@ class Telemetry:
         self.zmp_ref.append(out.zmp_ref.copy())
         self.ct_zmp.append(out.ct_zmp.copy())
         self.com.append(out.com.copy())
-        self.swing.append(session.sim.sole_position("r" if out.mode.other == "r" else "l"))
+        self.swing.append(session.sim.sole_position(out.mode.other))
         self.swing_ref.append(out.swing_ref.copy())
         self.soles.append({s: session.sim.sole_position(s) for s in ("l", "r")})
         if out.event:

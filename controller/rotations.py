@@ -1,4 +1,4 @@
-"""Small pure functions: saturation (18), skew/vee, rotation logarithm (40), quaternions."""
+"""Small pure functions: saturation (18), rotation logarithm (40), quaternions, filters."""
 
 from __future__ import annotations
 
@@ -18,16 +18,6 @@ def sat(limit: float, x: np.ndarray) -> np.ndarray:
 def sat_scalar(limit: float, x: float) -> float:
     """Eq. (18) for a scalar: clip ``x`` to ``[-limit, limit]``."""
     return limit if x > limit else -limit if x < -limit else x
-
-
-def skew(a: np.ndarray) -> np.ndarray:
-    """``[a x]``: the 3x3 skew-symmetric matrix with ``skew(a) @ b == cross(a, b)``."""
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-
-
-def vee(m: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`skew` for the skew part of ``m``: ``(m[2,1], m[0,2], m[1,0])``."""
-    return np.array([m[2, 1], m[0, 2], m[1, 0]])
 
 
 def log_rotation(R: np.ndarray, atol: float = 1e-12) -> np.ndarray:

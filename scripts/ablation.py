@@ -11,10 +11,8 @@ import numpy as np
 from app.loop import SessionConfig
 from app.paths import RECORDINGS
 from app.replay import replay
-from app.sim import SimConfig
 from controller import ControllerConfig
 from controller.config import Deviations
-from controller.model import ModelErrors
 
 TRACKS = (
     "lift_hold_right",
@@ -55,7 +53,7 @@ def evaluate(cfg: ControllerConfig, seeds: list[int]) -> dict:
     falls, steps, errs = 0, 0, []
     for seed in seeds:
         for t in TRACKS:
-            s = replay(RECORDINGS / f"{t}.mcap", SessionConfig(cfg, SimConfig(seed=seed), ModelErrors(seed=seed)))
+            s = replay(RECORDINGS / f"{t}.mcap", SessionConfig.seeded(cfg, seed))
             falls += s["fell"]
             steps += s["steps"]
             errs.append(s["max_zmp_error_single_support_m"])

@@ -76,11 +76,10 @@ def test_a_pointer_far_out_of_reach_still_lands_the_foot(runs) -> None:
 
 def test_a_step_requested_right_after_touchdown_does_not_fall() -> None:
     from app.loop import SessionConfig
-    from app.sim import SimConfig
-    from controller.model import ModelErrors
+    from controller import ControllerConfig
 
     for seed in range(5):
-        cfg = SessionConfig(sim=SimConfig(seed=seed), model_errors=ModelErrors(seed=seed))
+        cfg = SessionConfig.seeded(ControllerConfig.default(), seed)
         s = replay(RECORDINGS / "careless_quick_steps.mcap", cfg)
         assert not s["fell"], f"seed {seed}"
 
