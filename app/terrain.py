@@ -1,7 +1,9 @@
 """Terrains as data: a list of boxes added to the world of the robot's MJCF file.
 
-``flat`` is the bare floor; ``scenario1`` is the paper's course of Fig. 7 (two blocks, one
-in front of the other, in the path of both feet). Steps and stepping stones are more boxes.
+``flat`` is the bare floor; ``scenario1`` is the paper's course of Fig. 7: two blocks, a
+low one and a high one behind it, 9 cm in front of the left toe and reaching 1 cm into the
+right foot's lane, so that "the right foot was moved right-forward and the left foot was lifted
+high to avoid the obstacles" (Sec. V-B). Steps and stepping stones are more boxes.
 """
 
 from __future__ import annotations
@@ -25,8 +27,8 @@ class Block:
 TERRAINS: dict[str, tuple[Block, ...]] = {
     "flat": (),
     "scenario1": (
-        Block("block_low", 0.1725, 0.0, (0.0075, 0.40, 0.02), (0.55, 0.22, 0.18, 1.0)),
-        Block("block_high", 0.1875, 0.0, (0.0075, 0.40, 0.04), (0.95, 0.55, 0.15, 1.0)),
+        Block("block_low", 0.2475, 0.15, (0.0075, 0.20, 0.02), (0.55, 0.22, 0.18, 1.0)),
+        Block("block_high", 0.2625, 0.15, (0.0075, 0.20, 0.04), (0.95, 0.55, 0.15, 1.0)),
     ),
 }
 

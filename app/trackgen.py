@@ -150,12 +150,19 @@ def careless_out_of_reach() -> TrackBuilder:
 
 
 def scenario1_obstacle() -> TrackBuilder:
-    """Fig. 7: a right step over the two blocks, the left foot lifted high over them, then
-    the feet re-aligned (terrain ``scenario1``)."""
-    b = TrackBuilder().hold(1.0)
-    b.step("r", 0.38, -0.18, height=0.12, carry=1.0, wait=0.7)
-    b.step("l", 0.38, 0.16, height=0.16, carry=1.2, wait=0.7)
-    return b.step("r", 0.38, -0.16, height=0.05)
+    """Fig. 7 (terrain ``scenario1``): the right foot stepped right-forward, around the
+    blocks' end; the left foot raised, brought up to full height on its way forward, carried
+    over the blocks and lowered; then the right foot re-aligned beside it. Each trailing
+    foot is raised only a little before it moves forward: raising a flat sole high behind
+    the body takes more ankle dorsiflexion than the leg has."""
+    b = TrackBuilder().hold(1.0).move("r", (0.0, -0.16, 0.06), 0.25).hold(0.65)
+    b.move("r", (0.0, -0.24, 0.06), 0.4).move("r", (0.22, -0.24, 0.06), 0.6)
+    b.move("r", (0.22, -0.24, -0.03), 0.4).hold(0.9)
+    b.move("l", (0.0, 0.16, 0.05), 0.25).hold(0.7)
+    b.move("l", (0.08, 0.16, 0.15), 0.5).move("l", (0.44, 0.16, 0.15), 1.0)
+    b.move("l", (0.44, 0.16, -0.03), 0.5).hold(0.9)
+    b.move("r", (0.22, -0.24, 0.04), 0.25).hold(0.65).move("r", (0.46, -0.16, 0.10), 0.8)
+    return b.move("r", (0.46, -0.16, -0.03), 0.4).hold(0.9)
 
 
 def scenario2_lift(t_raise: float = 0.57) -> TrackBuilder:

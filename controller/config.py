@@ -128,9 +128,16 @@ class Deviations:
     out of its stance right after a touchdown (measured: careless_quick_steps, seed 2).
 
     ``torso_weight_single``: ``W_A,3-5`` in SL/SR (paper: eps). With eps the torso drifts
-    until the robot falls (feasibility study, 4); a weight of 10 keeps it near upright.
+    until the robot falls (feasibility study, 4); 10 keeps it near upright, 100 also
+    through the careless-operator tracks.
 
-    ``w_s1``: swing-foot weight in single support (paper 30). None keeps the paper's value.
+    ``w_s1``: swing-foot weight in single support (paper 30; None keeps it). Single support
+    leaves PDIK six free joint velocities for the eight rows of (19b) (L_G, the torso, the
+    swing foot), so the weights decide who gives way. At 100 the lifted foot drifted 3 cm
+    toward the support foot in the 0.4 s after e_TS (6 cm for a trailing foot) while the
+    COM was still arriving; 300: 1-2 cm, and every shipped landing within 2 cm. 1000 tracks
+    tighter still but the fast swings of scenario 4 then throw the ZMP further (RMS 30
+    against 27 mm with the rotator off). With the paper's 30 quick steps fall (ablation).
 
     ``zmp_filter_tau`` [s]: first-order low-pass of the load-cell ZMP used by e_TS and by
     the weights of (39b) (paper: the raw ZMP). One noisy sample fired e_TS early and the
@@ -201,11 +208,16 @@ class Deviations:
 
     ``reach_clamp``: the swing-foot target is clamped to ``reach_max`` [m] from the swing
     hip (``reach_lateral`` [m] sideways, the hip's abduction), kept out of the support
-    sole's footprint, and never crosses to the support foot's side; while clamped with the
-    pointer below the foot the COM height target is lowered at
+    sole's footprint, and never crosses to the support foot's side; while beyond reach with
+    the pointer below the foot the COM height target is lowered at
     ``reach_lower_rate`` [m/s] by at most ``reach_lower_max`` [m] so that the foot can
     still land, and restored in double support (paper: no rule; the foot hovers with a
-    straight knee and the robot can be pulled over).
+    straight knee and the robot can be pulled over). Reach is judged where the pointer
+    meets the support sole's level: judged at the pointer itself, 3 cm under the floor,
+    every 0.2 m step lowered the COM by 4 cm before touchdown; raising it again in D lifted
+    the landed foot 5-8 mm off the floor for 0.4 s, the robot stood on one sole that rocked
+    and slid 4 mm a step, and leg odometry carried that into the next landing (walk: 2.3 cm
+    off after six steps; 1.3 cm now, seed 0).
 
     ``limit_weight_outside``: Chan-Dubey weight for a joint beyond its threshold and moving
     further out (paper: 1, which frees a joint exactly when it should be held).
@@ -221,7 +233,7 @@ class Deviations:
 
     grounded_foot_hard: bool = True
     torso_weight_single: float | None = 100.0
-    w_s1: float | None = 100.0
+    w_s1: float | None = 300.0
     zmp_filter_tau: float = 0.03
     w_l_cap: float | None = 200.0
     w_l_tau: float = 0.1
@@ -247,7 +259,7 @@ class Deviations:
     rotator_torso_pitch_weight: float | None = 0.001
     reach_clamp: bool = True
     reach_max: float = 0.74
-    reach_lateral: float = 0.32
+    reach_lateral: float = 0.36
     reach_lower_rate: float = 0.2
     reach_lower_max: float = 0.10
     limit_weight_outside: float = 1e4

@@ -237,8 +237,12 @@ class Controller:
             rot = cfg.rotator
             p_s_ref = keep_feet_apart(p_s_ref, e.sole[mode.support], side, rot.foot_length, rot.foot_width)
             drop = cfg.dev.reach_lower_max - self.h_lower if pointer_below else 0.0
-            p_s_ref, clamped = clamp_to_reach(p_s_ref, hip, cfg.dev.reach_max, cfg.dev.reach_lateral, drop)
-            if clamped and pointer_below:
+            floor = float(e.sole[mode.support][2])
+            p_s_ref, sideways, beyond = clamp_to_reach(
+                p_s_ref, hip, cfg.dev.reach_max, cfg.dev.reach_lateral, drop, floor
+            )
+            clamped = sideways or beyond
+            if beyond and pointer_below:  # lowering the COM lengthens the reach, not the abduction
                 self.h_lower = min(cfg.dev.reach_lower_max, self.h_lower + cfg.dev.reach_lower_rate * cfg.dt)
         elif mode is Mode.D:
             self.h_lower = max(0.0, self.h_lower - cfg.dev.reach_lower_rate * cfg.dt)

@@ -44,22 +44,33 @@ def swing_reference(
 
 
 def clamp_to_reach(
-    target_sole: np.ndarray, hip: np.ndarray, reach: float, lateral: float = np.inf, drop: float = 0.0
-) -> tuple[np.ndarray, bool]:
-    """Clamp a sole target so that its ankle lies within ``reach`` [m] of the hip joint and
-    within ``lateral`` [m] of it sideways (the hip's abduction range).
+    target_sole: np.ndarray,
+    hip: np.ndarray,
+    reach: float,
+    lateral: float = np.inf,
+    drop: float = 0.0,
+    floor_z: float = -np.inf,
+) -> tuple[np.ndarray, bool, bool]:
+    """Clamp a sole target so that its ankle lies within ``lateral`` [m] of the hip joint
+    sideways (the hip's abduction range) and within ``reach`` [m] of it; returns the target
+    and whether each of the two clamps acted.
 
-    The horizontal offset from the hip is shortened only as far as a hip lowered by
-    ``drop`` [m] (what the COM can still be lowered) would need; the target is then raised,
-    if need be, onto the reach of the hip as it is. So a far pointer held low makes the foot
-    hover above the furthest landing spot while the COM goes down, and then land there.
+    Reach is judged for the target raised to ``floor_z`` [m] (the support sole's height): a
+    pointer pushed below the ground to land the foot is in reach when the ground under it
+    is, and is then returned as it is, so the foot keeps pressing down until touchdown.
+    Otherwise the horizontal offset from the hip is shortened only as far as a hip lowered
+    by ``drop`` [m] (what the COM can still be lowered) would need; the target is then
+    raised (or lowered), if need be, onto the reach of the hip as it is. So a far pointer held low makes
+    the foot hover above the furthest landing spot while the COM goes down, and then land
+    there.
     """
-    ankle = target_sole + np.array([0.0, 0.0, ANKLE_HEIGHT])
-    d = ankle - hip
-    clamped = abs(d[1]) > lateral
+    lift = np.array([0.0, 0.0, ANKLE_HEIGHT])
+    d = target_sole + lift - hip
+    sideways = abs(d[1]) > lateral
     d[1] = min(max(float(d[1]), -lateral), lateral)
-    if math.sqrt(float(d @ d)) <= reach:
-        return hip + d - np.array([0.0, 0.0, ANKLE_HEIGHT]), clamped
+    on_floor = max(float(d[2]), floor_z + ANKLE_HEIGHT - float(hip[2]))
+    if math.sqrt(float(d[0] ** 2 + d[1] ** 2 + on_floor**2)) <= reach:
+        return hip + d - lift, sideways, False
     low = d[2] + drop  # the same target seen from the lowered hip
     horizontal = math.hypot(d[0], d[1])
     if abs(low) < reach and horizontal * horizontal + low * low > reach * reach:
@@ -67,8 +78,9 @@ def clamp_to_reach(
     elif abs(low) >= reach:
         d[:2] = 0.0
     horizontal = math.hypot(d[0], d[1])
-    d[2] = max(d[2], -np.sqrt(max(reach * reach - horizontal * horizontal, 0.0)))
-    return hip + d - np.array([0.0, 0.0, ANKLE_HEIGHT]), True
+    vertical = math.sqrt(max(reach * reach - horizontal * horizontal, 0.0))
+    d[2] = min(max(float(d[2]), -vertical), vertical)
+    return hip + d - lift, sideways, True
 
 
 def keep_feet_apart(

@@ -55,12 +55,13 @@ def test_walks_six_steps_forward(runs) -> None:
     s = runs["walk_forward_6"]
     assert not s["fell"] and s["steps"] == 6
     assert _modes(s)[:7] == ["D", "TL", "SL", "D", "TR", "SR", "D"]
-    assert max(s["landing_error_m"]) < 0.03  # 0.2 m steps: odometry and reach cost a little
+    assert max(s["landing_error_m"]) < 0.02  # leg odometry over six steps included
 
 
 def test_side_steps(runs) -> None:
     s = runs["side_steps_2"]
     assert not s["fell"] and s["steps"] == 2
+    assert max(s["landing_error_m"]) < 0.02  # a 0.42 m stance is within the hip's abduction
 
 
 def test_survives_a_fast_swing_of_the_foot_in_single_support(runs) -> None:

@@ -16,6 +16,7 @@ from controller.config import ComShifter
 from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.pdik import chan_dubey_weights, pdik
 from controller.preview import PreviewController
+from controller.references import ANKLE_HEIGHT, clamp_to_reach
 from controller.rotations import log_rotation, sat
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)
@@ -116,6 +117,31 @@ def _inputs(**kw) -> ModeInputs:
     }
     base.update(kw)
     return ModeInputs(**base)
+
+
+HIP = np.array([0.0, -0.08, 0.72])
+
+
+@settings(max_examples=200, deadline=None)
+@given(arrays(np.float64, 3, elements=st.floats(-2.0, 2.0)), st.floats(0.0, 0.1))
+def test_a_clamped_target_is_within_reach_where_it_meets_the_floor(target: np.ndarray, drop: float) -> None:
+    out, _sideways, _beyond = clamp_to_reach(target, HIP, 0.74, 0.36, drop, floor_z=0.0)
+    ankle = out + np.array([0.0, 0.0, ANKLE_HEIGHT]) - HIP
+    ankle[2] = max(ankle[2], ANKLE_HEIGHT - HIP[2])  # a target below the floor stops on it
+    assert abs(ankle[1]) <= 0.36 + 1e-9
+    assert np.linalg.norm(ankle) <= 0.74 + 1e-9
+
+
+def test_a_pointer_below_the_ground_is_in_reach_when_the_ground_under_it_is() -> None:
+    below = np.array([0.2, -0.16, -0.03])  # pushed 3 cm into the floor to land the foot
+    out, sideways, beyond = clamp_to_reach(below, HIP, 0.74, 0.36, 0.1, floor_z=0.0)
+    assert np.allclose(out, below, atol=1e-12) and not sideways and not beyond  # keeps pressing down
+    far = np.array([0.8, -0.16, -0.03])
+    out, _, beyond = clamp_to_reach(far, HIP, 0.74, 0.36, 0.1, floor_z=0.0)
+    assert beyond and out[0] < 0.8  # beyond reach: shortened, and the COM may be lowered
+    wide = np.array([0.0, -0.6, 0.05])
+    out, sideways, beyond = clamp_to_reach(wide, HIP, 0.74, 0.36, 0.1, floor_z=0.0)
+    assert sideways and not beyond and out[1] == pytest.approx(HIP[1] - 0.36)
 
 
 def test_mode_machine_follows_fig_4_and_ignores_what_a_mode_does_not_allow() -> None:
