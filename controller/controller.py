@@ -76,6 +76,7 @@ class Controller:
             else None
         )
         self._w_a = np.zeros(8)
+        self._q_min, self._q_max = self.cfg.q_min, self.cfg.q_max  # arrays built once, not per step
         self.reset()
 
     def reset(self, anchor: np.ndarray | None = None) -> None:
@@ -180,16 +181,18 @@ class Controller:
         # PDIK (19)-(23).
         rows1 = [js[3:6]] + ([js[0:3]] if hard else [])
         v1 = [self.v_gd, [v_gz], w_sd] + ([v_sd] if hard else [])
-        j1 = np.vstack([j_com, kin.constrained(np.vstack(rows1), k)])
-        j2 = kin.constrained(np.vstack([mom[3:5], jb[3:6], js[0:3]]), k)
+        j1 = np.concatenate([j_com, kin.constrained(np.concatenate(rows1), k)])
+        j2 = kin.constrained(np.concatenate([mom[3:5], jb[3:6], js[0:3]]), k)
         v2 = np.concatenate([l_gd, w_bd, v_sd])
         w_a2 = w_a.copy()
         if hard:
             w_a2[5:8] = 0.0  # already a hard constraint
         q_legs = s.q[:12]
-        w_b = chan_dubey_weights(q_legs, self.u, cfg.q_min, cfg.q_max, dev.limit_weight_outside, dev.limit_weight_max)
+        w_b = chan_dubey_weights(
+            q_legs, self.u, self._q_min, self._q_max, dev.limit_weight_outside, dev.limit_weight_max
+        )
         u = pdik(j1, np.concatenate(v1), j2, v2, w_a2, w_b, cfg.pdik.damping)
-        if not np.all(np.isfinite(u)):
+        if not np.isfinite(u).all():
             u = np.zeros(12)
         self.u = u
         return self._output(s.t, e, tr.event, tr.status, refs, a, r_lift, l_gd, com_vel)

@@ -23,7 +23,8 @@ class Kinematics:
 
     def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
-        self._legs = robot.leg_v
+        # The leg joints are contiguous in v (RobotModel checks it): a slice, not a gather.
+        self._legs = slice(int(robot.leg_v[0]), int(robot.leg_v[-1]) + 1)
 
     def update(self, q: np.ndarray) -> None:
         """Forward kinematics, frame Jacobians and the centroidal map at ``q`` (base at 0)."""

@@ -9,6 +9,8 @@ Solves  min ||J_2 u - v_d2||^2_{W_A} + ||u||^2_{W_B}  s.t.  J_1 u = v_d1  (20) b
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
 
@@ -37,6 +39,14 @@ def chan_dubey_weights(
     return np.minimum(w, cap)
 
 
+@cache
+def _identity(n: int) -> np.ndarray:
+    """``I_n``, built once per size (read only: it is shared)."""
+    eye = np.eye(n)
+    eye.flags.writeable = False
+    return eye
+
+
 def pdik(
     j1: np.ndarray,
     v1: np.ndarray,
@@ -57,11 +67,11 @@ def pdik(
     j2w = j2 * s  # (22b)
     a = j1w @ j1w.T
     if damping:
-        a = a + damping * np.eye(a.shape[0])
+        a = a + damping * _identity(a.shape[0])
     j1w_pinv = np.linalg.solve(a, j1w).T  # (22c): J^T (J J^T)^-1
     x1 = j1w_pinv @ v1
     n = j1w.shape[1]
     jt = j2w - (j2w @ j1w_pinv) @ j1w  # (22d): J_2W (I - J_1W^+ J_1W)
     jtw = jt.T * w_a  # J~^T W_A
-    x2 = np.linalg.solve(jtw @ jt + np.eye(n), jtw @ (v2 - j2w @ x1))  # (22e)
+    x2 = np.linalg.solve(jtw @ jt + _identity(n), jtw @ (v2 - j2w @ x1))  # (22e)
     return s * (x1 + x2)
