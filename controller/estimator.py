@@ -51,6 +51,7 @@ class Estimator:
         self.vel_alpha = low_pass_alpha(dt, vel_tau)
         self.anchor_side = "l"
         self.anchor: np.ndarray | None = None
+        self._sole_frame = {side: robot.frame[f"{side}_sole"] for side in ("l", "r")}
         self._cell_frames = {side: [robot.frame[f"{side}_cell_{c}"] for c in CELL_NAMES] for side in ("l", "r")}
         self._prev_q: np.ndarray | None = None
         self._qdot = np.zeros(12)
@@ -68,15 +69,18 @@ class Estimator:
         """``support``: the anchor sole in single support, None in double support (the
         more loaded sole is then taken)."""
         robot, kin = self.robot, self.kin
+        force = {"l": float(s.cells_left.sum()), "r": float(s.cells_right.sum())}
         if support is None:
-            fl, fr = float(np.sum(s.cells_left)), float(np.sum(s.cells_right))
+            fl, fr = force["l"], force["r"]
             current = fl if self.anchor_side == "l" else fr
             other = fr if self.anchor_side == "l" else fl
             flip = other > ANCHOR_HYSTERESIS * max(current, MIN_FOOT_FORCE)
             support = ("r" if self.anchor_side == "l" else "l") if flip else self.anchor_side
         q = robot.q_from_sensors(s.q, s.imu_quat)
         kin.update(q)
-        sole_k = {side: kin.placement(f"{side}_sole").translation for side in ("l", "r")}
+        oMf = robot.data.oMf
+        sole_M = {side: oMf[frame] for side, frame in self._sole_frame.items()}
+        sole_k = {side: M.translation for side, M in sole_M.items()}
         if self.anchor is None:
             mid = 0.5 * (sole_k["l"] + sole_k["r"])
             self.anchor = sole_k[self.anchor_side] - np.array([mid[0], mid[1], min(sole_k["l"][2], sole_k["r"][2])])
@@ -85,7 +89,7 @@ class Estimator:
             self.anchor_side = support
             self.anchor = sole_k[support] + offset
         sole = {side: sole_k[side] + offset for side in ("l", "r")}
-        sole_R = {side: kin.placement(f"{side}_sole").rotation for side in ("l", "r")}
+        sole_R = {side: M.rotation for side, M in sole_M.items()}
         com = kin.com + offset
 
         q_legs = s.q[:12]
@@ -93,11 +97,9 @@ class Estimator:
             self._qdot += self.vel_alpha * ((q_legs - self._prev_q) / self.dt - self._qdot)
         self._prev_q = q_legs.copy()
 
-        force, num, den = {}, np.zeros(2), 0.0
-        oMf = robot.data.oMf
+        num, den = np.zeros(2), 0.0
         for side, cells in (("l", s.cells_left), ("r", s.cells_right)):
-            f = float(cells.sum())
-            force[side] = f
+            f = force[side]
             if f < MIN_FOOT_FORCE:
                 continue
             xy = np.array([oMf[i].translation[:2] for i in self._cell_frames[side]])
