@@ -27,6 +27,7 @@ import numpy as np
 from app.paths import ROBOT_XML
 from app.terrain import Block, add_terrain
 from controller.model import ARM_JOINT_NAMES, CELL_NAMES, LEG_JOINT_NAMES
+from controller.rotations import clip
 from controller.sensors import SensorReading
 
 
@@ -84,6 +85,9 @@ class Simulation:
         self._sole_ids = set(self.sole_geom.values())
         self._root = m.body_rootid[self.foot_body["l"]]
         self.cell_site = {s: [m.site(f"{s}_cell_{c}").id for c in CELL_NAMES] for s in ("l", "r")}
+        self._cell_sites_of = {
+            sides: np.array([i for s in sides for i in self.cell_site[s]]) for sides in (("l",), ("r",), ("l", "r"))
+        }
         half = m.geom_size[self.sole_geom["l"]]
         self.sole_half = (float(half[0]), float(half[1]))
         a, b = self.sole_half  # plate statics: cell share per unit moment
@@ -177,8 +181,7 @@ class Simulation:
         if noisy and self.cfg.noise:
             z = self.rng.standard_normal(4) if noise is None else noise
             cells = cells + z * (self.cfg.cell_noise * self.cfg.cell_full_scale)
-        fs = self.cfg.cell_full_scale
-        return np.clip(cells, -fs, fs)
+        return clip(cells, self.cfg.cell_full_scale)
 
     def sensors(self) -> SensorReading:
         d, c = self.data, self.cfg
@@ -195,7 +198,7 @@ class Simulation:
             quat = _quat_mul(quat, np.array([1.0 / n, ex / n, ey / n, ez / n]))
         return SensorReading(
             t=self.time,
-            q=d.qpos[self.q_adr].copy(),
+            q=d.qpos[self.q_adr],  # indexing by an array copies
             cells_left=left,
             cells_right=right,
             imu_quat=quat,
@@ -205,6 +208,10 @@ class Simulation:
     # ------------------------------------------------------------------ ground truth
     def com(self) -> np.ndarray:
         return self.data.subtree_com[1].copy()
+
+    def cell_xy(self, sides: tuple[str, ...]) -> np.ndarray:
+        """True world (x, y) of the load cells of ``sides`` (``("l",)``, ``("r",)`` or both), one row each."""
+        return self.data.site_xpos[self._cell_sites_of[sides], :2]
 
     def sole_position(self, side: str) -> np.ndarray:
         return self.data.site_xpos[self.sole_site[side]].copy()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from controller.config import BodyRotator, Deviations, G
+from controller.rotations import clip
 
 
 def rotator_rate(mass: float, r_ref: np.ndarray, zmp: np.ndarray) -> np.ndarray:
@@ -63,11 +64,11 @@ class AngularMomentumIntegrator:
     def update(self, rate: np.ndarray, dt: float) -> np.ndarray:
         d = self.dev
         if d.rotator_ldot_max is not None:
-            rate = np.clip(rate, -d.rotator_ldot_max, d.rotator_ldot_max)  # (18) per component
+            rate = clip(rate, d.rotator_ldot_max)  # (18) per component
         v = self.value + rate * dt
         if d.rotator_leak_tau is not None:
             v -= v * (dt / d.rotator_leak_tau)
         if d.rotator_l_max is not None:
-            v = np.clip(v, -d.rotator_l_max, d.rotator_l_max)
+            v = clip(v, d.rotator_l_max)
         self.value = v
         return v

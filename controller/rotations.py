@@ -20,6 +20,11 @@ def sat_scalar(limit: float, x: float) -> float:
     return limit if x > limit else -limit if x < -limit else x
 
 
+def clip(x: np.ndarray, limit: float) -> np.ndarray:
+    """``np.clip(x, -limit, limit)``, the same values without ``np.clip``'s Python overhead."""
+    return np.minimum(np.maximum(x, -limit), limit)
+
+
 def log_rotation(R: np.ndarray, atol: float = 1e-12) -> np.ndarray:
     """Rotation vector ``(ln R)^vee`` of eq. (40) [rad].
 
