@@ -78,11 +78,11 @@ class Session:
             ctl.set_pointer(side, p)
         prev_mode = ctl.mode
         reading = sim.sensors()
-        support = self._support(reading)  # at the instant the controller senses
-        swing_loaded = {side: sim.mean_wrench(side)[0] > SOLE_CONTACT_N for side in ("l", "r")}
+        loaded = {side: sim.mean_wrench(side)[0] > SOLE_CONTACT_N for side in ("l", "r")}
+        support = self._support(reading, loaded)  # at the instant the controller senses
         out = ctl.step(reading)
         sim.step(out.u)
-        self._measure(out, prev_mode, *support, swing_loaded)
+        self._measure(out, prev_mode, *support, loaded)
         for fn in self.listeners:
             fn(self, out)
         return out
@@ -95,18 +95,18 @@ class Session:
             if m.fell and stop_after_fall is not None and self.sim.time >= m.fall_time_s + stop_after_fall:
                 break
 
-    def _support(self, reading: SensorReading) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """True support polygon (soles whose mean force over the last period exceeds
+    def _support(self, reading: SensorReading, loaded: dict[str, bool]) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """True support polygon (the ``loaded`` soles: mean force over the last period above
         ``SOLE_CONTACT_N``) and the load-cell ZMP placed with the true cell positions, so
         the margin measures the sensors against the real feet, not the estimator's drift."""
-        sim = self.sim
-        loaded = [s for s in ("l", "r") if sim.mean_wrench(s)[0] > SOLE_CONTACT_N]
-        if not loaded:
+        sides = tuple(s for s in ("l", "r") if loaded[s])
+        if not sides:
             return None, None
         cells = {"l": reading.cells_left, "r": reading.cells_right}
-        pts = np.array([sim.data.site_xpos[i][:2] for s in loaded for i in sim.cell_site[s]])
-        forces = np.concatenate([cells[s] for s in loaded])
-        zmp = forces @ pts / forces.sum() if forces.sum() > ZMP_MIN_LOAD_N else None
+        pts = self.sim.cell_xy(sides)
+        forces = np.concatenate([cells[s] for s in sides])
+        total = forces.sum()
+        zmp = forces @ pts / total if total > ZMP_MIN_LOAD_N else None
         return convex_hull(pts), zmp
 
     def _measure(

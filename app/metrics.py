@@ -16,7 +16,7 @@ from controller.controller import ControlOutput
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain)."""
-    pts = sorted(map(tuple, points))
+    pts = sorted(np.asarray(points).tolist())  # plain floats: numpy scalars cost more than the arithmetic
     if len(pts) <= 2:
         return np.array(pts)
 
@@ -40,13 +40,13 @@ def signed_margin(point: np.ndarray, hull: np.ndarray) -> float:
     inside (the distance to the nearest edge line; outside, minus the largest violation)."""
     if len(hull) < 3:
         return -math.inf
+    px, py = float(point[0]), float(point[1])
+    corners = np.asarray(hull).tolist()  # plain floats: numpy scalars cost more than the arithmetic
     d = math.inf
-    for i in range(len(hull)):
-        a, b = hull[i], hull[(i + 1) % len(hull)]
-        e = b - a
-        n = math.hypot(e[0], e[1])
-        d = min(d, (e[0] * (point[1] - a[1]) - e[1] * (point[0] - a[0])) / n)
-    return d
+    for (ax, ay), (bx, by) in zip(corners, corners[1:] + corners[:1], strict=True):
+        ex, ey = bx - ax, by - ay
+        d = min(d, (ex * (py - ay) - ey * (px - ax)) / math.hypot(ex, ey))
+    return np.float64(d)  # a numpy scalar as before, so the summary rounds it the same way
 
 
 @dataclass
