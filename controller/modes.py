@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from functools import cached_property
 
 
 class Mode(enum.Enum):
@@ -27,17 +28,17 @@ class Mode(enum.Enum):
     SL = "SL"
     SR = "SR"
 
-    @property
+    @cached_property  # computed once per mode: the controller asks many times a step
     def support(self) -> str:
         """The support foot of (15d) and the constraint (10): left in D, TL, SL."""
         return "r" if self in (Mode.TR, Mode.SR) else "l"
 
-    @property
+    @cached_property
     def other(self) -> str:
         """The "S" foot of (15d): the swing foot in SL/SR, the other grounded foot else."""
         return "l" if self.support == "r" else "r"
 
-    @property
+    @cached_property
     def single(self) -> bool:
         return self in (Mode.SL, Mode.SR)
 
