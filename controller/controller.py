@@ -287,8 +287,8 @@ class Controller:
             a_gd=a,
             l_gd=np.zeros(2) if l_gd is None else l_gd.copy(),
             swing_ref=refs.p_s_ref,
-            swing=e.sole[sw].copy(),
-            sole={k: v.copy() for k, v in e.sole.items()},
+            swing=e.sole[sw],  # the estimate's sole positions are new arrays every step
+            sole=dict(e.sole),
             r_lift=r_lift,
             clamped=refs.clamped,
         )
