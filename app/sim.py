@@ -129,39 +129,42 @@ class Simulation:
         d = self.data
         d.ctrl[self.pos_act] = u
         d.ctrl[self.vel_act] = u
-        acc = {"l": np.zeros(3), "r": np.zeros(3)}
-        for _ in range(self.cfg.substeps):
+        n = self.cfg.substeps
+        acc = [0.0] * 6  # both soles' wrenches summed over the substeps, as plain floats
+        for _ in range(n):
             mujoco.mj_step(self.model, d)
-            w = self.sole_wrenches()
-            acc["l"] += w["l"]
-            acc["r"] += w["r"]
-        self.last_wrench = w
-        self._mean_wrench = {side: v / self.cfg.substeps for side, v in acc.items()}
+            w = self._wrench_floats()
+            acc = [a + b for a, b in zip(acc, w, strict=True)]
+        self.last_wrench = {"l": np.array(w[:3]), "r": np.array(w[3:])}
+        self._mean_wrench = {"l": np.array(acc[:3]) / n, "r": np.array(acc[3:]) / n}
 
     # ------------------------------------------------------------------ sensing
     def sole_wrenches(self) -> dict[str, np.ndarray]:
         """Per sole: normal force [N] and moments about the sole centre's x, y [N m], in the
-        sole frame, from MuJoCo's contact forces now. ``cfrc_ext`` (filled by
-        ``mj_rnePostConstraint``) is the contact wrench on each foot body about the root
-        subtree's COM; only the soles of the feet collide."""
+        sole frame, from MuJoCo's contact forces now."""
+        w = self._wrench_floats()
+        return {"l": np.array(w[:3]), "r": np.array(w[3:])}
+
+    def _wrench_floats(self) -> tuple[float, ...]:
+        """:meth:`sole_wrenches` as six plain floats, left sole then right: numpy costs more
+        than the arithmetic here. ``cfrc_ext`` (filled by ``mj_rnePostConstraint``) is the
+        contact wrench on each foot body about the root subtree's COM; only the soles collide."""
         m, d = self.model, self.data
         mujoco.mj_rnePostConstraint(m, d)
         cx, cy, cz = d.subtree_com[self._root].tolist()
-        out = {}
-        for side in ("l", "r"):  # plain floats: numpy costs more than the arithmetic here
+        out: list[float] = []
+        for side in ("l", "r"):
             tx, ty, tz, fx, fy, fz = d.cfrc_ext[self.foot_body[side]].tolist()
             px, py, pz = d.site_xpos[self.sole_site[side]].tolist()
             rx, ry, rz = cx - px, cy - py, cz - pz
             mx, my, mz = tx + ry * fz - rz * fy, ty + rz * fx - rx * fz, tz + rx * fy - ry * fx
             r = d.site_xmat[self.sole_site[side]].tolist()  # row-major 3x3; local = R^T world
-            out[side] = np.array(
-                [
-                    r[2] * fx + r[5] * fy + r[8] * fz,
-                    r[0] * mx + r[3] * my + r[6] * mz,
-                    r[1] * mx + r[4] * my + r[7] * mz,
-                ]
+            out += (
+                r[2] * fx + r[5] * fy + r[8] * fz,
+                r[0] * mx + r[3] * my + r[6] * mz,
+                r[1] * mx + r[4] * my + r[7] * mz,
             )
-        return out
+        return tuple(out)
 
     def sole_wrench(self, side: str) -> tuple[float, float, float]:
         """Normal force [N] and moments about the sole centre's x, y [N m] of one sole now."""
