@@ -14,6 +14,11 @@ import numpy as np
 from controller.controller import ControlOutput
 
 
+def _cross(o: list[float], a: list[float], p: list[float]) -> float:
+    """z of (a - o) x (p - o): positive when o, a, p turn counter-clockwise."""
+    return (a[0] - o[0]) * (p[1] - o[1]) - (a[1] - o[1]) * (p[0] - o[0])
+
+
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain)."""
     pts = sorted(np.asarray(points).tolist())  # plain floats: numpy scalars cost more than the arithmetic
@@ -23,16 +28,18 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     def half(seq: list) -> list:
         h: list = []
         for p in seq:
-            while (
-                len(h) >= 2
-                and (h[-1][0] - h[-2][0]) * (p[1] - h[-2][1]) - (h[-1][1] - h[-2][1]) * (p[0] - h[-2][0]) <= 0
-            ):
+            while len(h) >= 2 and _cross(h[-2], h[-1], p) <= 0:
                 h.pop()
             h.append(p)
         return h
 
     lower, upper = half(pts), half(pts[::-1])
     return np.array(lower[:-1] + upper[:-1])
+
+
+def _norm(x: np.ndarray) -> float:
+    """``np.linalg.norm`` of a real vector, as it computes it, without its Python overhead."""
+    return math.sqrt(x.dot(x))
 
 
 def signed_margin(point: np.ndarray, hull: np.ndarray) -> float:
@@ -91,9 +98,7 @@ class RunMetrics:
         if measurable and not self.fell and out.t >= self.settle_s:
             self.min_zmp_margin_m = min(self.min_zmp_margin_m, signed_margin(zmp, support_polygon))
         if single_support and not self.fell:
-            self.max_zmp_error_single_support_m = max(
-                self.max_zmp_error_single_support_m, float(np.linalg.norm(out.zmp - out.zmp_ref))
-            )
+            self.max_zmp_error_single_support_m = max(self.max_zmp_error_single_support_m, _norm(out.zmp - out.zmp_ref))
         self.swing_obstacle_contacts += swing_hits
 
     def record_landing(self, error: float) -> None:
