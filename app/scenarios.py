@@ -60,7 +60,7 @@ def scenario1(out: pathlib.Path, seed: int = 0) -> dict:
             plot_scenario1(tel, out / "scenario1_zmp_com.png")
             track = RECORDINGS / "scenario1_obstacle.mcap"
             fresh = Session.from_track(track, SessionConfig.seeded(make(), seed, "scenario1"))
-            snapshots(fresh, [2.0, 3.3, 5.0, 6.5, 9.0], out / "scenario1_snapshots.png")
+            snapshots(fresh, [2.3, 5.7, 6.2, 7.8, 9.3, 11.0], out / "scenario1_snapshots.png")
     return metrics
 
 

@@ -172,6 +172,14 @@ class Deviations:
     pushing toward the pointer, which is below the ground; the servo integrators wound up
     against the floor in the 20 ms before e_SD and the robot vaulted off its feet).
 
+    ``landing_approach_gain`` [1/s]: in single support the swing sole descends at most at
+    ``landing_speed + gain * h``, with h its height above the support sole (paper: (17c)
+    alone, which drives a sole toward a pointer 3 cm below the floor at 0.3 m/s on
+    contact: a 1500 N impact that unloaded both soles for 10 ms and put the load-cell ZMP
+    on the stance heel; with 10 the impact stays under 600 N, the landings of the shipped
+    tracks are 0.5 cm closer and the median ZMP margin 1 cm better, for touchdowns 0.06 s
+    later). Above 10 cm the foot moves as (17c) asks.
+
     ``r_lift_from_stance``: ``r_lift = min(L_W/2, r_lift_fraction * d)`` with ``d`` the
     distance from the midpoint of the feet to the support sole, instead of the fixed 0.12 m.
     The paper's rule is that r is inside the support foot at lift; its 0.12 m equals both
@@ -246,6 +254,7 @@ class Deviations:
     liftoff_clearance: float | None = 0.03
     landing_speed: float | None = 0.05
     landing_n: float = 60.0
+    landing_approach_gain: float | None = 10.0
     r_lift_from_stance: bool = True
     r_lift_fraction: float = 0.45
     rotator_zmp: str = "ct"
@@ -280,6 +289,7 @@ class Deviations:
             w_l_tau=0.0,
             touchdown_hysteresis=False,
             landing_speed=None,
+            landing_approach_gain=None,
             swing_acc_max=None,
             liftoff_clearance=None,
             r_lift_from_stance=False,

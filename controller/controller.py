@@ -211,6 +211,9 @@ class Controller:
             v_sd[:2] *= min(1.0, max(0.0, risen / dev.liftoff_clearance))
         if dev.swing_acc_max is not None:
             v_sd = self._v_sd + sat(dev.swing_acc_max * dt, v_sd - self._v_sd)
+        if dev.landing_approach_gain is not None and dev.landing_speed is not None:
+            height = max(0.0, float(e.sole[sw][2] - e.sole[self.mode.support][2]))
+            v_sd[2] = max(v_sd[2], -(dev.landing_speed + dev.landing_approach_gain * height))
         if dev.landing_speed is not None:
             self.landing = self.landing or (self.touchdown[sw].armed and e.force[sw] > dev.landing_n)
             if self.landing:  # latched until the mode changes: no slamming after a bounce

@@ -34,6 +34,7 @@ GROUPS = {
     "swing acceleration limit": ("swing_acc_max",),
     "lift-off clearance": ("liftoff_clearance",),
     "landing speed": ("landing_speed",),
+    "landing approach": ("landing_approach_gain",),
     "r_lift from stance": ("r_lift_from_stance",),
     "reach clamp": ("reach_clamp",),
     "Chan-Dubey outside/cap": ("limit_weight_outside", "limit_weight_max"),

@@ -1,4 +1,4 @@
-"""Regenerate the README's figures: scenario plots and the animated walk (docs/)."""
+"""Regenerate the README's figures: scenario plots and the animated obstacle course (docs/)."""
 
 import os
 import pathlib
@@ -9,16 +9,19 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 import numpy as np
 from PIL import Image
 
-from app.loop import Session
+from app.loop import Session, SessionConfig
 from app.paths import RECORDINGS, ROOT
 from app.plots import render_frames
 from app.scenarios import run_scenario
+from controller import ControllerConfig
 
 DOCS = ROOT / "docs"
 
 
-def walk_gif(path: pathlib.Path, track: str = "walk_forward_6", fps: int = 8) -> None:
-    s = Session.from_track(RECORDINGS / f"{track}.mcap")
+def course_gif(path: pathlib.Path, track: str = "scenario1_obstacle", fps: int = 8) -> None:
+    s = Session.from_track(
+        RECORDINGS / f"{track}.mcap", SessionConfig.seeded(ControllerConfig.default(), 0, "scenario1")
+    )
     times = np.arange(1, int(s.source.duration * fps) + 1) / fps
     frames = [Image.fromarray(f) for f in render_frames(s, times, size=(240, 320), distance=2.6)]
     frames[0].save(path, save_all=True, append_images=frames[1:], duration=1000 // fps, loop=0, optimize=True)
@@ -28,5 +31,5 @@ if __name__ == "__main__":
     DOCS.mkdir(exist_ok=True)
     for n in [int(a) for a in sys.argv[1:]] or [1, 2, 3, 4]:
         run_scenario(n, DOCS / "figures")
-    walk_gif(DOCS / "walk.gif")
+    course_gif(DOCS / "scenario1.gif")
     print("docs/ updated")
