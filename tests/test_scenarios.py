@@ -58,7 +58,7 @@ def test_scenario4_body_rotator_reduces_the_zmp_error_on_both_axes(s4) -> None:
     assert y["body_rotator_on"] < y["body_rotator_off"]  # the torso's roll is held: see README
 
 
-@pytest.mark.xfail(strict=True, reason="the rotator reaches 0.55 (x) and 0.86 (y) of the error, not 0.5 (README)")
+@pytest.mark.xfail(strict=True, reason="the rotator reaches 0.50 (x) and 0.84 (y) of the error, not 0.5 (README)")
 def test_scenario4_body_rotator_halves_the_zmp_error(s4) -> None:
     for axis in ("swing_x", "swing_y"):
         rms = s4[axis]["zmp_error_rms_m"]
