@@ -60,9 +60,9 @@ def clamp_to_reach(
     is, and is then returned as it is, so the foot keeps pressing down until touchdown.
     Otherwise the horizontal offset from the hip is shortened only as far as a hip lowered
     by ``drop`` [m] (what the COM can still be lowered) would need; the target is then
-    raised (or lowered), if need be, onto the reach of the hip as it is. So a far pointer held low makes
-    the foot hover above the furthest landing spot while the COM goes down, and then land
-    there.
+    moved vertically, if need be, onto the reach of the hip as it is. So a far pointer held
+    low makes the foot hover above the furthest landing spot while the COM goes down, and
+    then land there.
     """
     lift = np.array([0.0, 0.0, ANKLE_HEIGHT])
     d = target_sole + lift - hip

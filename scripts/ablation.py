@@ -51,15 +51,24 @@ GROUPS = {
 
 
 def evaluate(cfg: ControllerConfig, seeds: list[int]) -> dict:
-    falls, steps, errs = 0, 0, []
+    falls, steps, errs, margins, landings = 0, 0, [], [], []
     for seed in seeds:
         for t in TRACKS:
             s = replay(RECORDINGS / f"{t}.mcap", SessionConfig.seeded(cfg, seed))
             falls += s["fell"]
             steps += s["steps"]
             errs.append(s["max_zmp_error_single_support_m"])
-    runs = len(seeds) * len(TRACKS)
-    return {"runs": runs, "falls": falls, "steps": steps, "median_max_ss_zmp_error_m": float(np.median(errs))}
+            margins.append(s["min_zmp_margin_m"])
+            if t != "careless_out_of_reach":  # that one lands at reach, short of the pointer by design
+                landings += s["landing_error_m"]
+    return {
+        "runs": len(seeds) * len(TRACKS),
+        "falls": falls,
+        "steps": steps,
+        "median_max_ss_zmp_error_m": float(np.median(errs)),
+        "median_min_zmp_margin_m": float(np.median(margins)),
+        "p90_landing_error_m": float(np.percentile(landings, 90)) if landings else float("nan"),
+    }
 
 
 def main() -> None:
@@ -71,12 +80,18 @@ def main() -> None:
     for name, fields in GROUPS.items():
         rows.append((f"without: {name}", ControllerConfig.default().with_dev(**{f: getattr(paper, f) for f in fields})))
     rows.append(("paper (no deviation, lift threshold 0)", ControllerConfig.paper()))
-    print("| configuration | runs | falls | completed steps | median of max single-support ZMP error [m] |")
-    print("|---|---|---|---|---|")
+    print(
+        "| configuration | runs | falls | completed steps | median of max single-support ZMP error [m]"
+        " | median of min ZMP margin [m] | 90th percentile of landing error [cm] |"
+    )
+    print("|---|---|---|---|---|---|---|")
     for name, cfg in rows:
         r = evaluate(cfg, seeds)
-        err = r["median_max_ss_zmp_error_m"]
-        print(f"| {name} | {r['runs']} | {r['falls']} | {r['steps']} | {err:.3f} |", flush=True)
+        err, margin, landing = r["median_max_ss_zmp_error_m"], r["median_min_zmp_margin_m"], r["p90_landing_error_m"]
+        print(
+            f"| {name} | {r['runs']} | {r['falls']} | {r['steps']} | {err:.3f} | {margin:.3f} | {100 * landing:.1f} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":
