@@ -16,10 +16,12 @@ DEFAULT_WALK = RECORDINGS / "walk_forward_6.mcap"
 
 def _session_config(args: argparse.Namespace):
     from app.loop import SessionConfig
+    from app.tracks import read_track_metadata
     from controller import ControllerConfig
 
     ctl = ControllerConfig.paper() if args.config == "paper" else ControllerConfig.default()
-    cfg = SessionConfig.seeded(ctl, args.seed, args.terrain)
+    terrain = args.terrain or read_track_metadata(args.track).get("terrain", "flat")
+    cfg = SessionConfig.seeded(ctl, args.seed, terrain)
     if args.no_model_errors:
         from controller.model import ModelErrors
 
@@ -72,7 +74,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def _add_session_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", choices=("default", "paper"), default="default", help="controller configuration")
-    p.add_argument("--terrain", default="flat", help="terrain: flat or scenario1")
+    p.add_argument("--terrain", default=None, help="terrain: flat or scenario1 (default: the track's own, else flat)")
     p.add_argument("--seed", type=int, default=0, help="seed of sensor noise and model errors")
     p.add_argument("--no-model-errors", action="store_true", help="give the controller the exact model")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")

@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from app.errors import UnknownChoiceError
 from app.loop import Session, SessionConfig
 from app.paths import RECORDINGS
 from app.telemetry import Telemetry
@@ -161,7 +162,7 @@ SCENARIOS = {1: scenario1, 2: scenario2, 3: scenario3, 4: scenario4}
 def run_scenario(n: int, out: str | pathlib.Path) -> dict:
     """Run scenario ``n``, write its figures and ``metrics.json`` under ``out``."""
     if n not in SCENARIOS:
-        raise ValueError(f"there is no scenario {n}: choose 1, 2, 3 or 4")
+        raise UnknownChoiceError(f"there is no scenario {n}: choose 1, 2, 3 or 4")
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     metrics = {"scenario": n, **SCENARIOS[n](out)}

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import mujoco
 
+from app.errors import UnknownChoiceError
+
 
 @dataclass(frozen=True)
 class Block:
@@ -36,7 +38,7 @@ TERRAINS: dict[str, tuple[Block, ...]] = {
 def add_terrain(spec: mujoco.MjSpec, name: str) -> tuple[Block, ...]:
     """Add the blocks of terrain ``name`` to ``spec``'s world; returns them."""
     if name not in TERRAINS:
-        raise ValueError(f"unknown terrain {name!r}: choose one of {sorted(TERRAINS)}")
+        raise UnknownChoiceError(f"unknown terrain {name!r}: choose one of {sorted(TERRAINS)}")
     blocks = TERRAINS[name]
     for b in blocks:
         spec.worldbody.add_geom(

@@ -198,6 +198,7 @@ SCENARIO_TRACKS = {
     "scenario4_swing_x": lambda: scenario4_fast_swing(0),
     "scenario4_swing_y": lambda: scenario4_fast_swing(1),
 }
+TRACK_TERRAIN = {"scenario1_obstacle": "scenario1"}  # the others are written for flat ground
 SCENARIO4_WINDOW = (2.75, 5.45)  # [s]: the fast swing, after its first 0.3 s
 
 SHIPPED = {

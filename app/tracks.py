@@ -90,6 +90,24 @@ def read_track(path: str | pathlib.Path, rejects: RejectCounter | None = None) -
     return out
 
 
+def read_track_metadata(path: str | pathlib.Path) -> dict[str, str]:
+    """The ``track`` metadata record of a track (``generator``, ``terrain``); {} without one.
+
+    Raises :class:`TrackError` like :func:`read_track`.
+    """
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise TrackError(f"track {path} not found: pass an .mcap file (see recordings/)")
+    try:
+        with path.open("rb") as f:
+            records = [m.metadata for m in make_reader(f).iter_metadata() if m.name == "track"]
+    except Exception as exc:  # the mcap reader raises many kinds on a corrupt file
+        raise TrackError(
+            f"track {path} is not a readable MCAP file ({exc.__class__.__name__}: {exc}); re-record it"
+        ) from exc
+    return dict(records[0]) if records else {}
+
+
 class TrackSource:
     """Replays a track on simulation time: ``poll(t)`` gives each side's latest position."""
 

@@ -9,9 +9,10 @@ import sys
 import pytest
 
 from app.errors import TrackError
+from app.paths import RECORDINGS
 from app.pointers import InvalidPointer, RejectCounter, parse_position
 from app.trackgen import TrackBuilder
-from app.tracks import PointerSample, TrackSource, read_track, write_track
+from app.tracks import PointerSample, TrackSource, read_track, read_track_metadata, write_track
 
 
 def test_a_track_round_trips_and_replays_on_simulation_time(tmp_path) -> None:
@@ -71,6 +72,19 @@ def test_a_corrupt_or_missing_track_gives_a_clear_error(tmp_path) -> None:
         read_track(tmp_path / "missing.mcap")
     r = subprocess.run([sys.executable, "-m", "app.cli", "replay", str(bad), "--json"], capture_output=True, text=True)
     assert r.returncode == 2 and "not a readable MCAP" in r.stderr and "Traceback" not in r.stderr
+    with pytest.raises(TrackError, match="not a readable MCAP"):
+        read_track_metadata(bad)
+
+
+def test_a_shipped_track_names_its_terrain_and_an_unknown_terrain_is_refused(tmp_path) -> None:
+    assert read_track_metadata(RECORDINGS / "scenario1_obstacle.mcap")["terrain"] == "scenario1"
+    assert read_track_metadata(RECORDINGS / "walk_forward_6.mcap")["terrain"] == "flat"
+    bare = tmp_path / "bare.mcap"
+    write_track(bare, [PointerSample(0.0, "l", (0.0, 0.16, 0.0))])
+    assert read_track_metadata(bare) == {}  # a track without one replays on flat ground
+    cmd = [sys.executable, "-m", "app.cli", "replay", str(bare), "--terrain", "moon", "--json"]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 2 and "unknown terrain 'moon'" in r.stderr and "Traceback" not in r.stderr
 
 
 def test_support_polygon_margin_is_signed_distance_to_the_nearest_edge() -> None:
