@@ -16,12 +16,10 @@ DEFAULT_WALK = RECORDINGS / "walk_forward_6.mcap"
 
 def _session_config(args: argparse.Namespace):
     from app.loop import SessionConfig
-    from app.tracks import read_track_metadata
     from controller import ControllerConfig
 
     ctl = ControllerConfig.paper() if args.config == "paper" else ControllerConfig.default()
-    terrain = args.terrain or read_track_metadata(args.track).get("terrain", "flat")
-    cfg = SessionConfig.seeded(ctl, args.seed, terrain)
+    cfg = SessionConfig.seeded(ctl, args.seed, args.terrain)
     if args.no_model_errors:
         from controller.model import ModelErrors
 

@@ -7,6 +7,7 @@ never reads the wall clock; a realtime server only decides *when* to call ``tick
 
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,7 +19,7 @@ from app.metrics import RunMetrics, convex_hull
 from app.paths import ROBOT_XML
 from app.pointers import RejectCounter
 from app.sim import SimConfig, Simulation
-from app.tracks import TrackSource, read_track
+from app.tracks import TrackSource, read_track, read_track_metadata
 from controller import Controller, ControllerConfig
 from controller.controller import ControlOutput
 from controller.model import ModelErrors, RobotModel
@@ -42,8 +43,9 @@ class SessionConfig:
     model_errors: ModelErrors = field(default_factory=ModelErrors)
 
     @classmethod
-    def seeded(cls, controller: ControllerConfig, seed: int = 0, terrain: str = "flat") -> SessionConfig:
-        """One seed for both the sensor noise and the model errors."""
+    def seeded(cls, controller: ControllerConfig, seed: int = 0, terrain: str | None = None) -> SessionConfig:
+        """One seed for both the sensor noise and the model errors; ``terrain`` None: the
+        track's own (``Session.from_track``), else flat."""
         return cls(controller, SimConfig(terrain=terrain, seed=seed), ModelErrors(seed=seed))
 
 
@@ -64,7 +66,12 @@ class Session:
     def from_track(
         cls, track: str | pathlib.Path, cfg: SessionConfig | None = None, rejects: RejectCounter | None = None
     ) -> Session:
-        """A session driven by an MCAP pointer track; ``session.source.duration`` is its length."""
+        """A session driven by an MCAP pointer track; ``session.source.duration`` is its length.
+        Without a terrain in ``cfg``, the track's own (its ``track`` metadata) is built."""
+        cfg = cfg or SessionConfig()
+        if cfg.sim.terrain is None:
+            terrain = read_track_metadata(track).get("terrain", "flat")
+            cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, terrain=terrain))
         return cls(TrackSource(read_track(track, rejects)), cfg)
 
     @property

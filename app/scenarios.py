@@ -28,9 +28,9 @@ CONFIGS: dict[str, Callable[[], ControllerConfig]] = {
 }
 
 
-def run_track(name: str, cfg: ControllerConfig, seed: int = 0, terrain: str = "flat") -> tuple[Session, Telemetry]:
+def run_track(name: str, cfg: ControllerConfig, seed: int = 0) -> tuple[Session, Telemetry]:
     """One headless run of ``recordings/NAME.mcap`` with telemetry."""
-    session = Session.from_track(RECORDINGS / f"{name}.mcap", SessionConfig.seeded(cfg, seed, terrain))
+    session = Session.from_track(RECORDINGS / f"{name}.mcap", SessionConfig.seeded(cfg, seed))
     tel = Telemetry().attach(session)
     session.run_until(session.source.duration + 0.3)
     return session, tel
@@ -47,20 +47,28 @@ def _lift_times(tel: Telemetry) -> list[float]:
     return out
 
 
+def _beyond_blocks(session: Session) -> bool:
+    """Both soles wholly past the far face of the blocks (x)."""
+    far = max(b.x + b.half[0] for b in session.sim.blocks)
+    half_foot = session.controller.cfg.rotator.foot_length / 2.0
+    return all(session.sim.sole_position(side)[0] - half_foot > far for side in ("l", "r"))
+
+
 def scenario1(out: pathlib.Path, seed: int = 0) -> dict:
     """Walking across an obstacle (Figs. 7-8)."""
     from app.plots import plot_scenario1, snapshots
 
     metrics = {}
     for cname, make in CONFIGS.items():
-        s, tel = run_track("scenario1_obstacle", make(), seed, terrain="scenario1")
+        s, tel = run_track("scenario1_obstacle", make(), seed)
         m = s.metrics.summary()
         metrics[cname] = {k: m[k] for k in ("fell", "steps", "min_zmp_margin_m")}
         metrics[cname]["swing_obstacle_contacts"] = m["swing_obstacle_contacts"]
+        metrics[cname]["crossed"] = not m["fell"] and _beyond_blocks(s)
         if cname == "default":
             plot_scenario1(tel, out / "scenario1_zmp_com.png")
             track = RECORDINGS / "scenario1_obstacle.mcap"
-            fresh = Session.from_track(track, SessionConfig.seeded(make(), seed, "scenario1"))
+            fresh = Session.from_track(track, SessionConfig.seeded(make(), seed))
             snapshots(fresh, [2.3, 5.7, 6.2, 7.8, 9.3, 11.0], out / "scenario1_snapshots.png")
     return metrics
 

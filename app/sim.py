@@ -33,12 +33,12 @@ from controller.sensors import SensorReading
 
 @dataclass(frozen=True)
 class SimConfig:
-    """Simulation settings: ``terrain`` name, noise ``seed``, ``substeps`` physics steps
-    (1 ms each) per control period (5 ms), load-cell full scale [N] and noise [fraction of
-    full scale], gyro noise [rad/s], attitude noise [rad]. ``noise=False`` makes every
-    sensor exact (for tests of the sensor model itself)."""
+    """Simulation settings: ``terrain`` name (None: a track's own, else flat), noise
+    ``seed``, ``substeps`` physics steps (1 ms each) per control period (5 ms), load-cell
+    full scale [N] and noise [fraction of full scale], gyro noise [rad/s], attitude noise
+    [rad]. ``noise=False`` makes every sensor exact (for tests of the sensor model itself)."""
 
-    terrain: str = "flat"
+    terrain: str | None = None
     seed: int = 0
     substeps: int = 5
     cell_full_scale: float = 1000.0
@@ -68,7 +68,7 @@ class Simulation:
     def __init__(self, cfg: SimConfig | None = None) -> None:
         self.cfg = cfg or SimConfig()
         spec = mujoco.MjSpec.from_file(str(ROBOT_XML))
-        self.blocks: tuple[Block, ...] = add_terrain(spec, self.cfg.terrain)
+        self.blocks: tuple[Block, ...] = add_terrain(spec, self.cfg.terrain or "flat")
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         m = self.model

@@ -9,13 +9,14 @@ of each channel whose log time has come.
 from __future__ import annotations
 
 import bisect
+import contextlib
 import json
 import pathlib
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
-from mcap.reader import make_reader
+from mcap.reader import McapReader, make_reader
 from mcap.writer import Writer
 
 from app.errors import TrackError
@@ -60,32 +61,38 @@ def write_track(
         w.finish()
 
 
-def read_track(path: str | pathlib.Path, rejects: RejectCounter | None = None) -> list[PointerSample]:
-    """All valid pointer samples of a track; invalid messages are counted in ``rejects``.
-
-    Raises :class:`TrackError` when the file is missing or is not a readable MCAP file.
-    """
-    path = pathlib.Path(path)
+@contextlib.contextmanager
+def _reader(path: pathlib.Path) -> Iterator[McapReader]:
+    """An MCAP reader of ``path``; a missing or unreadable file is a :class:`TrackError`."""
     if not path.is_file():
         raise TrackError(f"track {path} not found: pass an .mcap file (see recordings/)")
-    out: list[PointerSample] = []
     try:
         with path.open("rb") as f:
-            for _schema, channel, message in make_reader(f).iter_messages(topics=list(CHANNEL.values())):
-                side = SIDE_OF_CHANNEL[channel.topic]
-                try:
-                    p = parse_position(message.data)
-                except InvalidPointer as exc:
-                    if rejects is not None:
-                        rejects.add(channel.topic, str(exc))
-                    continue
-                out.append(PointerSample(message.log_time * 1e-9, side, (float(p[0]), float(p[1]), float(p[2]))))
+            yield make_reader(f)
     except TrackError:
         raise
     except Exception as exc:  # the mcap reader raises many kinds on a corrupt file
         raise TrackError(
             f"track {path} is not a readable MCAP file ({exc.__class__.__name__}: {exc}); re-record it"
         ) from exc
+
+
+def read_track(path: str | pathlib.Path, rejects: RejectCounter | None = None) -> list[PointerSample]:
+    """All valid pointer samples of a track; invalid messages are counted in ``rejects``.
+
+    Raises :class:`TrackError` when the file is missing or is not a readable MCAP file.
+    """
+    out: list[PointerSample] = []
+    with _reader(pathlib.Path(path)) as reader:
+        for _schema, channel, message in reader.iter_messages(topics=list(CHANNEL.values())):
+            side = SIDE_OF_CHANNEL[channel.topic]
+            try:
+                p = parse_position(message.data)
+            except InvalidPointer as exc:
+                if rejects is not None:
+                    rejects.add(channel.topic, str(exc))
+                continue
+            out.append(PointerSample(message.log_time * 1e-9, side, (float(p[0]), float(p[1]), float(p[2]))))
     out.sort(key=lambda s: s.t)
     return out
 
@@ -95,16 +102,8 @@ def read_track_metadata(path: str | pathlib.Path) -> dict[str, str]:
 
     Raises :class:`TrackError` like :func:`read_track`.
     """
-    path = pathlib.Path(path)
-    if not path.is_file():
-        raise TrackError(f"track {path} not found: pass an .mcap file (see recordings/)")
-    try:
-        with path.open("rb") as f:
-            records = [m.metadata for m in make_reader(f).iter_metadata() if m.name == "track"]
-    except Exception as exc:  # the mcap reader raises many kinds on a corrupt file
-        raise TrackError(
-            f"track {path} is not a readable MCAP file ({exc.__class__.__name__}: {exc}); re-record it"
-        ) from exc
+    with _reader(pathlib.Path(path)) as reader:
+        records = [m.metadata for m in reader.iter_metadata() if m.name == "track"]
     return dict(records[0]) if records else {}
 
 

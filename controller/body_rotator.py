@@ -19,7 +19,13 @@ def rotator_rate(mass: float, r_ref: np.ndarray, zmp: np.ndarray) -> np.ndarray:
 
 
 def task_weights(
-    cfg: BodyRotator, dev: Deviations, single: bool, zmp_error: np.ndarray, out: np.ndarray, rotating: bool = False
+    cfg: BodyRotator,
+    dev: Deviations,
+    single: bool,
+    zmp_error: np.ndarray,
+    out: np.ndarray,
+    rotating: bool = False,
+    yielding: bool = False,
 ) -> np.ndarray:
     """Diagonal of W_A (8) for v_d2 = [L_Gdxy, omega_Bd, v_Sd], eq. (39b) or (39d).
 
@@ -28,7 +34,9 @@ def task_weights(
     weighs L_x, and the x error by the foot length weighs L_y (see ERRATA.md on axes).
     ``rotating``: the enabled rotator is integrating (39a) (SL/SR, past
     ``Deviations.rotator_delay``); then ``Deviations.rotator_w_l_floor`` and
-    ``rotator_torso_pitch_weight`` apply. A disabled rotator never rotates: (39b) always.
+    ``rotator_torso_pitch_weight`` apply; ``yielding``: rotating and past
+    ``Deviations.rotator_swing_delay``, when ``rotator_swing_weight`` applies. A disabled
+    rotator never rotates: (39b) always.
     """
     if single or not cfg.enabled:  # disabled rotator: W_A always as (39b), section V-E
         wl1 = cfg.w_l * zmp_error[1] ** 2 / cfg.foot_width**2
@@ -43,6 +51,8 @@ def task_weights(
         if rotating and dev.rotator_torso_pitch_weight is not None:
             out[3] = dev.rotator_torso_pitch_weight
         out[5:8] = cfg.w_s1 if dev.w_s1 is None else dev.w_s1
+        if yielding and dev.rotator_swing_weight is not None:
+            out[5:7] = dev.rotator_swing_weight  # the swing foot's horizontal rows (x, y)
     else:
         out[0:2] = cfg.eps
         out[2:5] = cfg.w_b

@@ -214,7 +214,18 @@ class Deviations:
     paper so the torso can counter-rotate against a fore-aft swing. Roll and yaw keep
     ``torso_weight_single``: a free roll drifted by 0.2-0.3 rad after the lift transient
     and put the hip-roll joints on their thresholds, which made a sideways swing worse.
-    Neither option applies with the rotator disabled ("off" of scenario 4: (39b) always).
+    ``rotator_swing_weight``: ``W_A,6-7`` (the swing foot's x and y rows) while the rotator
+    integrates, from ``rotator_swing_delay`` [s] after e_TS, instead of ``w_s1`` (paper: its
+    w_S1 = 30 throughout). At 300 the swing foot took all the free motion of PDIK and the
+    momentum task that the rotator drives was hardly realised (scenario 4, 5 seeds: 0.50 /
+    0.84 of the "off" error along x / y). Along x the free torso pitch realises L_y, so the
+    fore-aft rows need to yield less than the sideways ones, where the torso's roll is held:
+    (150, 70) gives 0.45 / 0.44 with the feet within 1.7 / 0.8 cm RMS of the "off" run;
+    (100, 100) 0.42 / 0.55; (150, 50) 0.45 / 0.39 but landings up to 1.9 cm off; below 100
+    the fore-aft swing differs by more than 2 cm. Not in the first 0.5 s: the COM is still
+    arriving, and a foot lifted behind the body drifted 5.7 cm instead of 2.6.
+    None of these options applies with the rotator disabled ("off" of scenario 4: (39b)
+    always).
 
     ``reach_clamp``: the swing-foot target is clamped to ``reach_max`` [m] from the swing
     hip (``reach_lateral`` [m] sideways, the hip's abduction), kept out of the support
@@ -268,6 +279,8 @@ class Deviations:
     rotator_unsaturated_only: bool = True
     rotator_w_l_floor: tuple[float, float] | None = (5.0, 3.0)
     rotator_torso_pitch_weight: float | None = 0.001
+    rotator_swing_weight: tuple[float, float] | None = (150.0, 70.0)
+    rotator_swing_delay: float = 0.5
     reach_clamp: bool = True
     reach_max: float = 0.74
     reach_lateral: float = 0.36
@@ -303,6 +316,7 @@ class Deviations:
             rotator_unsaturated_only=False,
             rotator_w_l_floor=None,
             rotator_torso_pitch_weight=None,
+            rotator_swing_weight=None,
             reach_clamp=False,
             limit_weight_outside=1.0,
             limit_weight_max=math.inf,

@@ -167,7 +167,8 @@ class Controller:
             rate = dev.rotator_gain * rotator_rate(self.robot.mass, refs.r_ref, zmp_src)
         l_gd = self.momentum.update(rate, cfg.dt)
         w_l_prev = self._w_a[0:2].copy()
-        w_a = task_weights(rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating)
+        yielding = rotating and s.t - self.t_single >= dev.rotator_swing_delay
+        w_a = task_weights(rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating, yielding)
         w_a[0:2] = w_l_prev + low_pass_alpha(cfg.dt, dev.w_l_tau) * (w_a[0:2] - w_l_prev)
 
         # Saturated P controllers (17b-d): R_B_ref = R_S_ref = I.

@@ -55,31 +55,29 @@ def clamp_to_reach(
     sideways (the hip's abduction range) and within ``reach`` [m] of it; returns the target
     and whether each of the two clamps acted.
 
-    Reach is judged for the target raised to ``floor_z`` [m] (the support sole's height): a
-    pointer pushed below the ground to land the foot is in reach when the ground under it
-    is, and is then returned as it is, so the foot keeps pressing down until touchdown.
-    Otherwise the horizontal offset from the hip is shortened only as far as a hip lowered
-    by ``drop`` [m] (what the COM can still be lowered) would need; the target is then
-    moved vertically, if need be, onto the reach of the hip as it is. So a far pointer held
-    low makes the foot hover above the furthest landing spot while the COM goes down, and
-    then land there.
+    Reach is judged where the target meets ``floor_z`` [m] (the support sole's height: the
+    ground is taken as flat): a pointer pushed below the ground to land the foot keeps its
+    depth, so the foot presses down until touchdown, as long as the ground under the foot is
+    in reach. Beyond reach the horizontal offset is shortened only as far as a hip lowered
+    by ``drop`` [m] (what the COM can still be lowered) would need, and the target is moved
+    onto the reach of the hip as it is: a far pointer held low makes the foot hover above
+    the furthest landing spot while the COM goes down, and then land there.
     """
     lift = np.array([0.0, 0.0, ANKLE_HEIGHT])
     d = target_sole + lift - hip
     sideways = abs(d[1]) > lateral
     d[1] = min(max(float(d[1]), -lateral), lateral)
     on_floor = max(float(d[2]), floor_z + ANKLE_HEIGHT - float(hip[2]))
-    if math.sqrt(float(d[0] ** 2 + d[1] ** 2 + on_floor**2)) <= reach:
+    horizontal = math.hypot(d[0], d[1])
+    if horizontal * horizontal + on_floor * on_floor <= reach * reach:
         return hip + d - lift, sideways, False
-    low = d[2] + drop  # the same target seen from the lowered hip
-    horizontal = math.hypot(d[0], d[1])
-    if abs(low) < reach and horizontal * horizontal + low * low > reach * reach:
-        d[:2] *= np.sqrt(reach * reach - low * low) / horizontal
-    elif abs(low) >= reach:
+    low = on_floor + drop  # the same spot seen from the lowered hip
+    if abs(low) >= reach:
         d[:2] = 0.0
-    horizontal = math.hypot(d[0], d[1])
-    vertical = math.sqrt(max(reach * reach - horizontal * horizontal, 0.0))
-    d[2] = min(max(float(d[2]), -vertical), vertical)
+    elif horizontal > 0.0:
+        d[:2] *= min(1.0, math.sqrt(reach * reach - low * low) / horizontal)
+    vertical = math.sqrt(max(reach * reach - float(d[0] ** 2 + d[1] ** 2), 0.0))
+    d[2] = -vertical if on_floor < -vertical else min(float(d[2]), vertical)
     return hip + d - lift, sideways, True
 
 

@@ -19,9 +19,7 @@ DOCS = ROOT / "docs"
 
 
 def course_gif(path: pathlib.Path, track: str = "scenario1_obstacle", fps: int = 8) -> None:
-    s = Session.from_track(
-        RECORDINGS / f"{track}.mcap", SessionConfig.seeded(ControllerConfig.default(), 0, "scenario1")
-    )
+    s = Session.from_track(RECORDINGS / f"{track}.mcap", SessionConfig.seeded(ControllerConfig.default(), 0))
     times = np.arange(1, int(s.source.duration * fps) + 1) / fps
     frames = [Image.fromarray(f) for f in render_frames(s, times, size=(240, 320), distance=2.6)]
     frames[0].save(path, save_all=True, append_images=frames[1:], duration=1000 // fps, loop=0, optimize=True)

@@ -85,6 +85,23 @@ def test_a_step_requested_right_after_touchdown_does_not_fall() -> None:
         assert not s["fell"], f"seed {seed}"
 
 
+def test_a_foot_lands_softly() -> None:
+    """The landing sole's load until e_SD (its first 20 ms on the ground) stays far below
+    the ~1200 N impact of a sole driven at the pointer 3 cm under the floor."""
+    from app.loop import Session
+
+    peak = {"load": 0.0}
+
+    def watch(session: Session, out) -> None:
+        if out.mode.single:
+            peak["load"] = max(peak["load"], float(session.sim.mean_wrench(out.mode.other)[0]))
+
+    session = Session.from_track(RECORDINGS / "steps_in_place_4.mcap")
+    session.listeners.append(watch)
+    session.run_until(session.source.duration)
+    assert session.metrics.steps == 4 and peak["load"] < 600.0  # the robot weighs 638 N
+
+
 def test_replay_is_deterministic_bit_for_bit() -> None:
     a = replay(RECORDINGS / "lift_hold_right.mcap")
     b = replay(RECORDINGS / "lift_hold_right.mcap")

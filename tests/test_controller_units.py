@@ -122,25 +122,58 @@ def _inputs(**kw) -> ModeInputs:
 HIP = np.array([0.0, -0.08, 0.72])
 
 
-@settings(max_examples=200, deadline=None)
-@given(arrays(np.float64, 3, elements=st.floats(-2.0, 2.0)), st.floats(0.0, 0.1))
+def _clamp(target: np.ndarray, drop: float = 0.0) -> tuple[np.ndarray, bool, bool]:
+    return clamp_to_reach(target, HIP, 0.74, 0.36, drop, floor_z=0.0)
+
+
+def _floor_distance(sole: np.ndarray) -> float:
+    """Hip to ankle where a sole target meets the floor (z = 0) [m]."""
+    ankle = sole + np.array([0.0, 0.0, ANKLE_HEIGHT]) - HIP
+    ankle[2] = max(ankle[2], ANKLE_HEIGHT - HIP[2])
+    return float(np.linalg.norm(ankle))
+
+
+targets = arrays(np.float64, 3, elements=st.floats(-2.0, 2.0))
+
+
+@settings(max_examples=300, deadline=None)
+@given(targets, st.floats(0.0, 0.1))
 def test_a_clamped_target_is_within_reach_where_it_meets_the_floor(target: np.ndarray, drop: float) -> None:
-    out, _sideways, _beyond = clamp_to_reach(target, HIP, 0.74, 0.36, drop, floor_z=0.0)
-    ankle = out + np.array([0.0, 0.0, ANKLE_HEIGHT]) - HIP
-    ankle[2] = max(ankle[2], ANKLE_HEIGHT - HIP[2])  # a target below the floor stops on it
-    assert abs(ankle[1]) <= 0.36 + 1e-9
-    assert np.linalg.norm(ankle) <= 0.74 + 1e-9
+    out, sideways, beyond = _clamp(target, drop)
+    assert abs(out[1] - HIP[1]) <= 0.36 + 1e-9 and _floor_distance(out) <= 0.74 + 1e-9
+    if not sideways and not beyond:
+        assert np.allclose(out, target, atol=1e-12)  # in reach: returned as it is
+    if beyond and _floor_distance(target) > 0.74 and drop == 0.0:
+        assert _floor_distance(out) == pytest.approx(0.74)  # shortened onto the reach, no shorter
+
+
+def _on_floor(sole: np.ndarray) -> np.ndarray:
+    return np.array([sole[0], sole[1], max(sole[2], 0.0)])  # where the sole stops
+
+
+@settings(max_examples=300, deadline=None)
+@given(targets, arrays(np.float64, 3, elements=st.floats(-1e-4, 1e-4)), st.floats(0.0, 0.1))
+def test_the_clamp_is_idempotent_and_continuous(target: np.ndarray, nudge: np.ndarray, drop: float) -> None:
+    out = _clamp(target)[0]
+    assert np.allclose(_clamp(out)[0], out, atol=1e-9)
+    moved = _on_floor(_clamp(target + nudge, drop)[0]) - _on_floor(_clamp(target, drop)[0])
+    assert np.linalg.norm(moved) <= 10.0 * np.linalg.norm(nudge) + 1e-9
 
 
 def test_a_pointer_below_the_ground_is_in_reach_when_the_ground_under_it_is() -> None:
     below = np.array([0.2, -0.16, -0.03])  # pushed 3 cm into the floor to land the foot
-    out, sideways, beyond = clamp_to_reach(below, HIP, 0.74, 0.36, 0.1, floor_z=0.0)
+    out, sideways, beyond = _clamp(below, 0.1)
     assert np.allclose(out, below, atol=1e-12) and not sideways and not beyond  # keeps pressing down
     far = np.array([0.8, -0.16, -0.03])
-    out, _, beyond = clamp_to_reach(far, HIP, 0.74, 0.36, 0.1, floor_z=0.0)
-    assert beyond and out[0] < 0.8  # beyond reach: shortened, and the COM may be lowered
+    out, _, beyond = _clamp(far, 0.1)
+    low = ANKLE_HEIGHT - HIP[2] + 0.1  # the floor seen from the hip lowered by 0.1 m
+    assert beyond and np.hypot(*(out - HIP)[:2]) == pytest.approx(np.sqrt(0.74**2 - low**2))
+    assert out[2] > -0.03  # the hip as it is cannot reach the floor there yet: the foot hovers
+    for drop in (0.0, 0.1):  # a pointer dragged forward across the edge of reach
+        path = [_on_floor(_clamp(np.array([x, -0.16, -0.03]), drop)[0]) for x in np.arange(0.30, 0.60, 0.001)]
+        assert np.max(np.linalg.norm(np.diff(path, axis=0), axis=1)) < 0.002  # no jump
     wide = np.array([0.0, -0.6, 0.05])
-    out, sideways, beyond = clamp_to_reach(wide, HIP, 0.74, 0.36, 0.1, floor_z=0.0)
+    out, sideways, beyond = _clamp(wide, 0.1)
     assert sideways and not beyond and out[1] == pytest.approx(HIP[1] - 0.36)
 
 

@@ -52,13 +52,6 @@ def test_scenario4_fast_swings_do_not_fall_and_the_feet_move_alike(s4) -> None:
         assert s4[axis]["foot_rms_difference_m"] < 0.02
 
 
-def test_scenario4_body_rotator_reduces_the_zmp_error_on_both_axes(s4) -> None:
-    x, y = (s4[axis]["zmp_error_rms_m"] for axis in ("swing_x", "swing_y"))
-    assert x["body_rotator_on"] < 0.6 * x["body_rotator_off"]
-    assert y["body_rotator_on"] < y["body_rotator_off"]  # the torso's roll is held: see README
-
-
-@pytest.mark.xfail(strict=True, reason="the rotator reaches 0.50 (x) and 0.84 (y) of the error, not 0.5 (README)")
 def test_scenario4_body_rotator_halves_the_zmp_error(s4) -> None:
     for axis in ("swing_x", "swing_y"):
         rms = s4[axis]["zmp_error_rms_m"]
@@ -68,7 +61,7 @@ def test_scenario4_body_rotator_halves_the_zmp_error(s4) -> None:
 def test_scenario1_crosses_the_obstacle_without_touching_it(tmp_path) -> None:
     m = run_scenario(1, tmp_path)
     assert not m["default"]["fell"] and m["default"]["steps"] == 3
-    assert m["default"]["swing_obstacle_contacts"] == 0
+    assert m["default"]["crossed"] and m["default"]["swing_obstacle_contacts"] == 0
     assert m["default"]["min_zmp_margin_m"] > -0.02  # inside the feet, up to the cells' noise
     for figure in ("scenario1_zmp_com.png", "scenario1_snapshots.png"):
         assert (tmp_path / figure).stat().st_size > 10_000

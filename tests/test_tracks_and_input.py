@@ -9,6 +9,7 @@ import sys
 import pytest
 
 from app.errors import TrackError
+from app.loop import Session
 from app.paths import RECORDINGS
 from app.pointers import InvalidPointer, RejectCounter, parse_position
 from app.trackgen import TrackBuilder
@@ -81,7 +82,10 @@ def test_a_shipped_track_names_its_terrain_and_an_unknown_terrain_is_refused(tmp
     assert read_track_metadata(RECORDINGS / "walk_forward_6.mcap")["terrain"] == "flat"
     bare = tmp_path / "bare.mcap"
     write_track(bare, [PointerSample(0.0, "l", (0.0, 0.16, 0.0))])
-    assert read_track_metadata(bare) == {}  # a track without one replays on flat ground
+    assert read_track_metadata(bare) == {}
+    assert Session.from_track(bare).sim.blocks == ()  # a track without one replays on flat ground
+    course = Session.from_track(RECORDINGS / "scenario1_obstacle.mcap")
+    assert {b.name for b in course.sim.blocks} == {"block_low", "block_high"}
     cmd = [sys.executable, "-m", "app.cli", "replay", str(bare), "--terrain", "moon", "--json"]
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 2 and "unknown terrain 'moon'" in r.stderr and "Traceback" not in r.stderr
