@@ -160,6 +160,14 @@ class Deviations:
     single support (paper: none; the pointer is usually already 5-7 cm up at e_TS, so (17c)
     asks for 0.7 m/s in one control step and the reaction threw the ZMP to the toe).
 
+    ``torso_acc_max`` [rad/s^2]: rate limit on the torso's angular velocity command
+    omega_Bd of (17b) (paper: none). While the rotator acts the torso pitch is free, and a
+    quick step ends with the torso up to 0.13 rad off upright; at touchdown its weight
+    returns and (17b) asked for omega_lim at once: the hip pitch commands jumped by
+    0.8 rad/s in one control step, both soles unloaded for 5 ms and the worst ZMP margin
+    of the shipped tracks over five seeds was -3.7 cm (careless_quick_steps); with 2 it is
+    -1.6 cm, and scenario 4 is unchanged.
+
     ``liftoff_clearance`` [m]: after e_TS the swing foot's horizontal velocity command is
     scaled by how far the foot has risen since, up to this height (paper: none). An operator
     who has already carried the pointer ahead asks (17c) for a mostly horizontal velocity at
@@ -264,6 +272,7 @@ class Deviations:
     touchdown_fire_n: float = 100.0
     touchdown_fire_samples: int = 4
     swing_acc_max: float | None = 4.0
+    torso_acc_max: float | None = 2.0
     liftoff_clearance: float | None = 0.03
     landing_speed: float | None = 0.05
     landing_n: float = 60.0
@@ -306,6 +315,7 @@ class Deviations:
             landing_speed=None,
             landing_approach_gain=None,
             swing_acc_max=None,
+            torso_acc_max=None,
             liftoff_clearance=None,
             r_lift_from_stance=False,
             rotator_zmp="ct",

@@ -90,6 +90,7 @@ class Controller:
         self.h_lower = 0.0
         self.landing = False
         self._v_sd = np.zeros(3)
+        self._w_bd = np.zeros(3)
         self._z_liftoff, self._cleared = 0.0, True
         self.t_single = -math.inf
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
@@ -173,6 +174,9 @@ class Controller:
 
         # Saturated P controllers (17b-d): R_B_ref = R_S_ref = I.
         w_bd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.R_B.T))
+        if dev.torso_acc_max is not None:  # no jump when the torso weight returns at touchdown
+            w_bd = self._w_bd + sat(dev.torso_acc_max * cfg.dt, w_bd - self._w_bd)
+        self._w_bd = w_bd
         v_sd = self._swing_velocity(sat(cfg.p.v_lim, cfg.p.k_v * (refs.p_s_ref - e.sole[sw])), e, sw)
         w_sd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.sole_R[sw].T))
         hard = dev.grounded_foot_hard and not self.mode.single

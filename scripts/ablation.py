@@ -32,6 +32,7 @@ GROUPS = {
     "W_A,1-2 cap and low-pass": ("w_l_cap", "w_l_tau"),
     "touchdown hysteresis": ("touchdown_hysteresis",),
     "swing acceleration limit": ("swing_acc_max",),
+    "torso acceleration limit": ("torso_acc_max",),
     "lift-off clearance": ("liftoff_clearance",),
     "landing speed": ("landing_speed",),
     "landing approach": ("landing_approach_gain",),
@@ -47,6 +48,7 @@ GROUPS = {
         "rotator_unsaturated_only",
     ),
     "rotator W_A,1-2 floor and free pitch": ("rotator_w_l_floor", "rotator_torso_pitch_weight"),
+    "rotator: the swing foot yields": ("rotator_swing_weight",),
 }
 
 
