@@ -183,10 +183,11 @@ class Deviations:
     ``landing_approach_gain`` [1/s]: in single support the swing sole descends at most at
     ``landing_speed + gain * h``, with h its height above the support sole (paper: (17c)
     alone, which drives a sole toward a pointer 3 cm below the floor at 0.3 m/s on
-    contact: a 1500 N impact that unloaded both soles for 10 ms and put the load-cell ZMP
-    on the stance heel; with 10 the impact stays under 600 N, the landings of the shipped
-    tracks are 0.5 cm closer and the median ZMP margin 1 cm better, for touchdowns 0.06 s
-    later). Above 10 cm the foot moves as (17c) asks.
+    contact: impacts up to 1250 N that unloaded both soles for 10 ms and put the
+    load-cell ZMP on the stance heel; with 10 the landing sole carries at most 280 N
+    before e_SD, for touchdowns 0.06 s later). Above 10 cm the foot moves as (17c) asks.
+    It needs ``landing_speed`` (its end speed), and it takes the ground as flat: a foot
+    stepping onto a block meets it faster, one stepping down is slowed early.
 
     ``r_lift_from_stance``: ``r_lift = min(L_W/2, r_lift_fraction * d)`` with ``d`` the
     distance from the midpoint of the feet to the support sole, instead of the fixed 0.12 m.
@@ -246,7 +247,11 @@ class Deviations:
     every 0.2 m step lowered the COM by 4 cm before touchdown; raising it again in D lifted
     the landed foot 5-8 mm off the floor for 0.4 s, the robot stood on one sole that rocked
     and slid 4 mm a step, and leg odometry carried that into the next landing (walk: 2.3 cm
-    off after six steps; 1.3 cm now, seed 0).
+    off after six steps; 1.0 cm now, seed 0). ``reach_lateral`` 0.36 m: at 0.32 the
+    side steps of 0.1 m (a 0.42 m stance) landed 2.4 cm inside their pointers; the hip-roll
+    thresholds of (23) still bound the abduction. The feet now follow the pointers to the
+    side, which also makes the sideways swing of scenario 4 a larger disturbance (RMS
+    error with the rotator off 12.7 mm at 0.32 and w_s1 100, 23.5 mm now, seed 0).
 
     ``limit_weight_outside``: Chan-Dubey weight for a joint beyond its threshold and moving
     further out (paper: 1, which frees a joint exactly when it should be held).
