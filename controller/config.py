@@ -202,8 +202,8 @@ class Deviations:
     [kg m^2/s] bound the rate and the integrated momentum (before the swing foot yielded,
     0.5 gave 0.55 of the "off" error along x in scenario 4, 1.0 gave 0.50, 1.5 no more;
     before the landing fixes 1.0 made quick steps fall on 1-2 of 5 seeds, now on none);
-    ``rotator_leak_tau`` [s] lets
-    L_Gd decay toward zero (39c only zeroes the rate, so an accumulated L_Gd stays forever);
+    ``rotator_leak_tau`` [s] lets L_Gd decay toward zero (39c only zeroes the rate, so an
+    accumulated L_Gd stays forever);
     ``rotator_delay`` [s] after e_TS before it integrates (the shifter's own transient);
     ``rotator_unsaturated_only``: no integration while the COM shifter's output is at
     a_lim: right after a transfer from the far foot the saturated shifter's CT-ZMP error
