@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from controller.config import BodyRotator, Deviations, G
+from controller.config import BodyRotator, G
+from controller.deviations import Deviations
 from controller.rotations import clip
 
 

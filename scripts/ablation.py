@@ -12,7 +12,7 @@ from app.loop import SessionConfig
 from app.paths import RECORDINGS
 from app.replay import replay
 from controller import ControllerConfig
-from controller.config import Deviations
+from controller.deviations import Deviations
 
 TRACKS = (
     "lift_hold_right",

@@ -1,0 +1,235 @@
+"""The project's departures from the paper, each a named field with its reason and measurement.
+
+:meth:`Deviations.none` is the paper exactly; :class:`controller.config.ControllerConfig`
+holds one instance, and the README's ablation switches each field back alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Deviations:
+    """The project's departures from the paper, each with its reason (all off = the paper).
+
+    ``grounded_foot_hard``: in D/TL/TR the grounded "S" foot is a contact: its velocity and
+    angular velocity are held at zero in the high-priority task, instead of the low-priority
+    v_Sd of (19b) with w_S2 and the attitude P control (17d) toward R_S_ref = I. As printed,
+    the competing torso task made the grounded foot slide and the real COM velocity reached
+    only about 60 % of the command (feasibility study, 2); and once the robot's heading had
+    drifted by a few degrees, (17d) spun the grounded foot at omega_lim and tore the robot
+    out of its stance right after a touchdown (measured: careless_quick_steps, seed 2).
+
+    ``torso_weight_single``: ``W_A,3-5`` in SL/SR (paper: eps). With eps the torso drifts
+    until the robot falls (feasibility study, 4); 10 keeps it near upright, 100 also
+    through the careless-operator tracks.
+
+    ``w_s1``: swing-foot weight in single support (paper 30; None keeps it). Single support
+    leaves PDIK six free joint velocities for the eight rows of (19b) (L_G, the torso, the
+    swing foot), so the weights decide who gives way. At 100 the lifted foot drifted 3 cm
+    toward the support foot in the 0.4 s after e_TS (6 cm for a trailing foot) while the
+    COM was still arriving; 300: 1-2 cm, and every shipped landing within 2 cm. 1000 tracks
+    tighter still but the fast swings of scenario 4 then throw the ZMP further (RMS 30
+    against 27 mm with the rotator off). With the paper's 30 quick steps fall (ablation).
+
+    ``zmp_filter_tau`` [s]: first-order low-pass of the load-cell ZMP used by e_TS and by
+    the weights of (39b) (paper: the raw ZMP). One noisy sample fired e_TS early and the
+    raw noise doubled the 99th-percentile ZMP error (feasibility study, 6 and second round).
+
+    ``w_l_cap``: upper bound on ``W_A,1-2`` (paper: none); a large error otherwise makes the
+    angular-momentum task override the COM-height and foot tasks at once.
+    ``w_l_tau`` [s]: first-order low-pass of ``W_A,1-2`` (paper: none). The weight follows
+    the measured ZMP, which answers the same control step: a weight that jumps between
+    steps makes the commanded momentum jump, which moves the ZMP, which moves the weight,
+    and the support leg chattered at the control rate until the robot fell.
+
+    ``touchdown_hysteresis``: e_SDL/e_SDR fire only after the swing sole was unloaded
+    (below ``touchdown_arm_n`` for ``touchdown_arm_s``) and then carries more than
+    ``touchdown_fire_n`` for ``touchdown_fire_samples`` samples (20 ms: a foot that lands on a
+    corner bounces for 10 ms at a few hundred N). The paper only says
+    "detected through load cells"; at e_TS the lifting foot still carries 100-185 N.
+
+    ``swing_acc_max`` [m/s^2]: rate limit on the swing-foot velocity command v_Sd in
+    single support (paper: none; the pointer is usually already 5-7 cm up at e_TS, so (17c)
+    asks for 0.7 m/s in one control step and the reaction threw the ZMP to the toe).
+
+    ``torso_acc_max`` [rad/s^2]: rate limit on the torso's angular velocity command
+    omega_Bd of (17b) (paper: none). While the rotator acts the torso pitch is free, and a
+    quick step ends with the torso up to 0.13 rad off upright; at touchdown its weight
+    returns and (17b) asked for omega_lim at once: the hip pitch commands jumped by
+    0.8 rad/s in one control step, both soles unloaded for 5 ms and the worst ZMP margin
+    of the shipped tracks over five seeds was -3.7 cm (careless_quick_steps); with 2 it is
+    -1.6 cm, and scenario 4 is unchanged.
+
+    ``liftoff_clearance`` [m]: after e_TS the swing foot's horizontal velocity command is
+    scaled by how far the foot has risen since, up to this height (paper: none). An operator
+    who has already carried the pointer ahead asks (17c) for a mostly horizontal velocity at
+    lift; the foot, still carrying 70-130 N, was dragged along the floor and the robot fell
+    back onto it (careless_quick_steps, seed 4).
+
+    ``landing_speed`` [m/s]: once the armed swing sole carries more than ``landing_n`` [N]
+    (six sigma of the summed cell noise, so noise alone never latches it), its downward
+    velocity command is limited to this until the mode changes (paper: the P controller (17c) keeps
+    pushing toward the pointer, which is below the ground; the servo integrators wound up
+    against the floor in the 20 ms before e_SD and the robot vaulted off its feet).
+
+    ``landing_approach_gain`` [1/s]: in single support the swing sole descends at most at
+    ``landing_speed + gain * h``, with h its height above the support sole (paper: (17c)
+    alone, which drives a sole toward a pointer 3 cm below the floor at 0.3 m/s on
+    contact: impacts up to 1250 N that unloaded both soles for 10 ms and put the
+    load-cell ZMP on the stance heel; with 10 the landing sole carries at most 280 N
+    before e_SD, for touchdowns 0.06 s later). Above 10 cm the foot moves as (17c) asks.
+    It needs ``landing_speed`` (its end speed), and it takes the ground as flat: a foot
+    stepping onto a block meets it faster, one stepping down is slowed early.
+
+    ``r_lift_from_stance``: ``r_lift = min(L_W/2, r_lift_fraction * d)`` with ``d`` the
+    distance from the midpoint of the feet to the support sole, instead of the fixed 0.12 m.
+    The paper's rule is that r is inside the support foot at lift; its 0.12 m equals both
+    L_W/2 and 0.57 d at its 0.42 m stance, and at a narrower stance a fixed 0.12 m fires
+    while the COM has barely moved.
+
+    ``rotator_zmp``: which ZMP error drives (39a): "ct" (the paper's CT-ZMP, which is only
+    the COM shifter's own transient and vanishes once it settles) or "measured" (the
+    load-cell ZMP, so the rotator acts on the real errors caused by the swing leg).
+    ``rotator_gain`` scales (39a); ``rotator_ldot_max`` [N m] and ``rotator_l_max``
+    [kg m^2/s] bound the rate and the integrated momentum (before the swing foot yielded,
+    0.5 gave 0.55 of the "off" error along x in scenario 4, 1.0 gave 0.50, 1.5 no more;
+    before the landing fixes 1.0 made quick steps fall on 1-2 of 5 seeds, now on none);
+    ``rotator_leak_tau`` [s] lets L_Gd decay toward zero (39c only zeroes the rate, so an
+    accumulated L_Gd stays forever);
+    ``rotator_delay`` [s] after e_TS before it integrates (the shifter's own transient);
+    ``rotator_unsaturated_only``: no integration while the COM shifter's output is at
+    a_lim: right after a transfer from the far foot the saturated shifter's CT-ZMP error
+    made (39a) drive L_Gd to its bound in 0.1 s and the support foot rose off the floor
+    (careless_quick_steps: 3 of 5 seeds fell with it, 0 of 5 without any rate).
+
+    ``rotator_w_l_floor``: while the enabled rotator integrates (SL/SR after
+    ``rotator_delay``), ``W_A,1-2`` of (39b) is at least this (roll L_x, pitch L_y) (paper:
+    the (39b) weight alone, ``w_L e^2/L^2``, about 0.3-2 for the 1-2 cm errors of a fast
+    swing, against 100 for the torso: the L task of PDIK (19b) was hardly realised, so the
+    swing leg's own momentum went straight into the ZMP through the L_dot term of (2) and
+    the rotator on or off made no difference). With a floor the PDIK holds L_G near L_Gd
+    and the torso counter-rotates against the swing leg. Larger floors lose: above about
+    10 the L task competes with the swing foot (foot trajectories differ) and the torso
+    rotation pushes the leg joints onto their Chan-Dubey thresholds (23).
+    ``rotator_torso_pitch_weight``: ``W_A,4`` (torso pitch) while the rotator integrates,
+    instead of ``torso_weight_single`` (paper: eps, (39b)): the pitch is left free as in the
+    paper so the torso can counter-rotate against a fore-aft swing. Roll and yaw keep
+    ``torso_weight_single``: a free roll drifted by 0.2-0.3 rad after the lift transient
+    and put the hip-roll joints on their thresholds, which made a sideways swing worse.
+    ``rotator_swing_weight``: ``W_A,6-7`` (the swing foot's x and y rows) while the rotator
+    integrates, from ``rotator_swing_delay`` [s] after e_TS, instead of ``w_s1`` (paper: its
+    w_S1 = 30 throughout). At 300 the swing foot took all the free motion of PDIK and the
+    momentum task that the rotator drives was hardly realised (scenario 4, 5 seeds: 0.50 /
+    0.84 of the "off" error along x / y). Along x the free torso pitch realises L_y, so the
+    fore-aft rows need to yield less than the sideways ones, where the torso's roll is held:
+    (150, 70) gives 0.45 / 0.44 with the feet within 1.7 / 0.8 cm RMS of the "off" run;
+    (100, 100) 0.42 / 0.55; (150, 50) 0.45 / 0.39 but landings up to 1.9 cm off; below 100
+    the fore-aft swing differs by more than 2 cm. Not in the first 0.5 s: the COM is still
+    arriving, and a foot lifted behind the body drifted 5.7 cm instead of 2.6.
+    None of these options applies with the rotator disabled ("off" of scenario 4: (39b)
+    always).
+
+    ``reach_clamp``: the swing-foot target is clamped to ``reach_max`` [m] from the swing
+    hip (``reach_lateral`` [m] sideways, the hip's abduction), kept out of the support
+    sole's footprint, and never crosses to the support foot's side; while beyond reach with
+    the pointer below the foot the COM height target is lowered at
+    ``reach_lower_rate`` [m/s] by at most ``reach_lower_max`` [m] so that the foot can
+    still land, and restored in double support (paper: no rule; the foot hovers with a
+    straight knee and the robot can be pulled over). Reach is judged where the pointer
+    meets the support sole's level: judged at the pointer itself, 3 cm under the floor,
+    every 0.2 m step lowered the COM by 4 cm before touchdown; raising it again in D lifted
+    the landed foot 5-8 mm off the floor for 0.4 s, the robot stood on one sole that rocked
+    and slid 4 mm a step, and leg odometry carried that into the next landing (walk: 2.3 cm
+    off after six steps; 1.0 cm now, seed 0). ``reach_lateral`` 0.36 m: at 0.32 the
+    side steps of 0.1 m (a 0.42 m stance) landed 2.4 cm inside their pointers; the hip-roll
+    thresholds of (23) still bound the abduction. The feet now follow the pointers to the
+    side, which also makes the sideways swing of scenario 4 a larger disturbance (RMS
+    error with the rotator off 12.7 mm at 0.32 and w_s1 100, 23.5 mm now, seed 0).
+
+    ``limit_weight_outside``: Chan-Dubey weight for a joint beyond its threshold and moving
+    further out (paper: 1, which frees a joint exactly when it should be held).
+    ``limit_weight_max``: cap on (23), which is infinite at the threshold.
+
+    ``abort_transfer``: in TL/TR, lowering the raised pointer again returns to D (paper: the
+    transfer always completes). The foot is still on the ground, so the operator can undo.
+
+    ``com_velocity_source``: the COM velocity in (37): "measured" (kinematics and joint
+    encoder differences, low-passed with ``com_velocity_tau``) or "desired" (the shifter's
+    own integrated v_Gd). The paper writes the actual ``p_dot_G``.
+    """
+
+    grounded_foot_hard: bool = True
+    torso_weight_single: float | None = 100.0
+    w_s1: float | None = 300.0
+    zmp_filter_tau: float = 0.03
+    w_l_cap: float | None = 200.0
+    w_l_tau: float = 0.1
+    touchdown_hysteresis: bool = True
+    touchdown_arm_n: float = 30.0
+    touchdown_arm_s: float = 0.1
+    touchdown_fire_n: float = 100.0
+    touchdown_fire_samples: int = 4
+    swing_acc_max: float | None = 4.0
+    torso_acc_max: float | None = 2.0
+    liftoff_clearance: float | None = 0.03
+    landing_speed: float | None = 0.05
+    landing_n: float = 60.0
+    landing_approach_gain: float | None = 10.0
+    r_lift_from_stance: bool = True
+    r_lift_fraction: float = 0.45
+    rotator_zmp: str = "ct"
+    rotator_gain: float = 1.0
+    rotator_ldot_max: float | None = 5.0
+    rotator_l_max: float | None = 1.0
+    rotator_leak_tau: float | None = 0.5
+    rotator_delay: float = 0.2
+    rotator_unsaturated_only: bool = True
+    rotator_w_l_floor: tuple[float, float] | None = (5.0, 3.0)
+    rotator_torso_pitch_weight: float | None = 0.001
+    rotator_swing_weight: tuple[float, float] | None = (150.0, 70.0)
+    rotator_swing_delay: float = 0.5
+    reach_clamp: bool = True
+    reach_max: float = 0.74
+    reach_lateral: float = 0.36
+    reach_lower_rate: float = 0.2
+    reach_lower_max: float = 0.10
+    limit_weight_outside: float = 1e4
+    limit_weight_max: float = 1e4
+    abort_transfer: bool = True
+    com_velocity_source: str = "desired"
+    com_velocity_tau: float = 0.01
+
+    @classmethod
+    def none(cls) -> Deviations:
+        """The paper exactly: every deviation off."""
+        return cls(
+            grounded_foot_hard=False,
+            torso_weight_single=None,
+            w_s1=None,
+            zmp_filter_tau=0.0,
+            w_l_cap=None,
+            w_l_tau=0.0,
+            touchdown_hysteresis=False,
+            landing_speed=None,
+            landing_approach_gain=None,
+            swing_acc_max=None,
+            torso_acc_max=None,
+            liftoff_clearance=None,
+            r_lift_from_stance=False,
+            rotator_zmp="ct",
+            rotator_ldot_max=None,
+            rotator_l_max=None,
+            rotator_leak_tau=None,
+            rotator_delay=0.0,
+            rotator_unsaturated_only=False,
+            rotator_w_l_floor=None,
+            rotator_torso_pitch_weight=None,
+            rotator_swing_weight=None,
+            reach_clamp=False,
+            limit_weight_outside=1.0,
+            limit_weight_max=math.inf,
+            abort_transfer=False,
+        )
