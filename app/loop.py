@@ -94,13 +94,23 @@ class Session:
             fn(self, out)
         return out
 
-    def run_until(self, t_end: float, stop_after_fall: float | None = 0.5) -> None:
-        """Tick until simulation time ``t_end`` (or ``stop_after_fall`` s after a fall)."""
+    def run_until(
+        self,
+        t_end: float,
+        stop_after_fall: float | None = 0.5,
+        progress: Callable[[float, float], None] | None = None,
+    ) -> None:
+        """Tick until simulation time ``t_end`` (or ``stop_after_fall`` s after a fall);
+        ``progress(t, t_end)`` is called once a simulated second."""
+        next_report = self.sim.time
         while self.sim.time < t_end - 1e-9:
             self.tick()
             m = self.metrics
             if m.fell and stop_after_fall is not None and self.sim.time >= m.fall_time_s + stop_after_fall:
                 break
+            if progress is not None and self.sim.time >= next_report:
+                progress(self.sim.time, t_end)
+                next_report += 1.0
 
     def _support(self, reading: SensorReading, loaded: dict[str, bool]) -> tuple[np.ndarray | None, np.ndarray | None]:
         """True support polygon (the ``loaded`` soles: mean force over the last period above

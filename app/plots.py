@@ -15,8 +15,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from app.telemetry import Telemetry
+from controller.config import BodyRotator
 
-HALF = (0.15, 0.12)  # sole half length, half width [m]
+HALF = (BodyRotator.foot_length / 2.0, BodyRotator.foot_width / 2.0)  # sole half length, width [m]
 EVENT_STYLE = {"e_DTL": "tab:purple", "e_DTR": "tab:purple", "e_TS": "tab:red", "e_SDL": "tab:green"}
 EVENT_STYLE["e_SDR"] = "tab:green"
 

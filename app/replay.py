@@ -26,14 +26,7 @@ def replay(
         on_session(session)
     duration = session.source.duration + SETTLE_S
     t0 = time.perf_counter()
-    next_report = 0.0
-    while session.time < duration - 1e-9:
-        session.tick()
-        if session.metrics.fell and session.time >= session.metrics.fall_time_s + SETTLE_S:
-            break
-        if progress is not None and session.time >= next_report:
-            progress(session.time, duration)
-            next_report += 1.0
+    session.run_until(duration, stop_after_fall=SETTLE_S, progress=progress)
     wall = time.perf_counter() - t0
     out = {"track": str(track), "duration_s": round(session.time, 4)}
     out.update(session.metrics.summary())

@@ -36,17 +36,6 @@ def run_track(name: str, cfg: ControllerConfig, seed: int = 0) -> tuple[Session,
     return session, tel
 
 
-def _lift_times(tel: Telemetry) -> list[float]:
-    out, pending = [], None
-    for t, e in tel.events:
-        if e in ("e_DTL", "e_DTR"):
-            pending = t
-        elif e == "e_TS" and pending is not None:
-            out.append(round(t - pending, 3))
-            pending = None
-    return out
-
-
 def _beyond_blocks(session: Session) -> bool:
     """Both soles wholly past the far face of the blocks (x)."""
     far = max(b.x + b.half[0] for b in session.sim.blocks)
@@ -90,12 +79,16 @@ def scenario2(out: pathlib.Path, seed: int = 0) -> dict:
         "preview_240": ControllerConfig.default().with_(com_generator="preview", preview_n=240),
         "preview_120": ControllerConfig.default().with_(com_generator="preview", preview_n=120),
     }
-    runs = {name: run_track("scenario2_lift", cfg, seed)[1] for name, cfg in variants.items()}
-    paper = run_track("scenario2_lift", ControllerConfig.paper(), seed)[1]
+    sessions = {name: run_track("scenario2_lift", cfg, seed) for name, cfg in variants.items()}
+    runs = {name: tel for name, (_, tel) in sessions.items()}
+    paper, paper_tel = run_track("scenario2_lift", ControllerConfig.paper(), seed)
     metrics = {
-        "time_to_lift_s": {k: (_lift_times(t) or [None])[0] for k, t in runs.items()},
+        "time_to_lift_s": {k: (s.metrics.time_to_lift_s or [None])[0] for k, (s, _) in sessions.items()},
         "steady_state_zmp_error_m": {k: round(_steady_error(t), 4) for k, t in runs.items()},
-        "paper_config": {"time_to_lift_s": (_lift_times(paper) or [None])[0], "fell": "SL" not in paper.mode},
+        "paper_config": {
+            "time_to_lift_s": (paper.metrics.time_to_lift_s or [None])[0],
+            "fell": "SL" not in paper_tel.mode,
+        },
     }
     plot_scenario2(runs, out / "scenario2_lift.png")
     return metrics
@@ -110,7 +103,7 @@ def scenario3(out: pathlib.Path, seed: int = 0) -> dict:
         per = {}
         for cname, make in CONFIGS.items():
             s, tel = run_track(f"scenario3_switch_{timing}", make(), seed)
-            lifts = _lift_times(tel)
+            lifts = s.metrics.time_to_lift_s
             per[cname] = {
                 "fell": s.metrics.fell,
                 "reached_SR": "SR" in tel.mode,

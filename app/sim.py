@@ -106,8 +106,7 @@ class Simulation:
     def reset(self) -> None:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("nominal").id)
         mujoco.mj_forward(self.model, self.data)
-        self.last_wrench = self.sole_wrenches()
-        self._mean_wrench = dict(self.last_wrench)
+        self._mean_wrench = self.sole_wrenches()
         self.rng = np.random.default_rng(self.cfg.seed)
         self.attitude_error = self.rng.normal(0.0, self.cfg.attitude_noise, 3) if self.cfg.noise else np.zeros(3)
 
@@ -135,7 +134,6 @@ class Simulation:
             mujoco.mj_step(self.model, d)
             w = self._wrench_floats()
             acc = [a + b for a, b in zip(acc, w, strict=True)]
-        self.last_wrench = {"l": np.array(w[:3]), "r": np.array(w[3:])}
         self._mean_wrench = {"l": np.array(acc[:3]) / n, "r": np.array(acc[3:]) / n}
 
     # ------------------------------------------------------------------ sensing

@@ -20,7 +20,6 @@ class Telemetry:
     zmp_ref: list[np.ndarray] = field(default_factory=list)
     ct_zmp: list[np.ndarray] = field(default_factory=list)
     com: list[np.ndarray] = field(default_factory=list)
-    swing: list[np.ndarray] = field(default_factory=list)
     swing_ref: list[np.ndarray] = field(default_factory=list)
     soles: list[dict[str, np.ndarray]] = field(default_factory=list)
     events: list[tuple[float, str]] = field(default_factory=list)
@@ -36,14 +35,13 @@ class Telemetry:
         self.zmp_ref.append(out.zmp_ref.copy())
         self.ct_zmp.append(out.ct_zmp.copy())
         self.com.append(out.com.copy())
-        self.swing.append(session.sim.sole_position(out.mode.other))
         self.swing_ref.append(out.swing_ref.copy())
         self.soles.append({s: session.sim.sole_position(s) for s in ("l", "r")})
         if out.event:
             self.events.append((out.t, out.event))
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {k: np.array(getattr(self, k)) for k in ("t", "zmp", "zmp_ref", "ct_zmp", "com", "swing", "swing_ref")}
+        return {k: np.array(getattr(self, k)) for k in ("t", "zmp", "zmp_ref", "ct_zmp", "com", "swing_ref")}
 
     def event_times(self, name: str) -> list[float]:
         return [t for t, e in self.events if e == name]
