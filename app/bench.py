@@ -7,8 +7,8 @@ import time
 
 import numpy as np
 
-from app.loop import Session
 from app.paths import RECORDINGS
+from app.recording.replay import session_from_track
 
 
 def _stats(us: list[float]) -> dict[str, float]:
@@ -19,7 +19,7 @@ def _stats(us: list[float]) -> dict[str, float]:
 def run_bench(seconds: float = 6.0, track: str | None = None) -> dict:
     """Time the control step (sensing to u_d), the physics period and a whole replay."""
     track = track or RECORDINGS / "lift_hold_right.mcap"
-    session = Session.from_track(track)
+    session = session_from_track(track)
     sim, ctl, source = session.sim, session.controller, session.source
     control, physics = [], []
     while sim.time < seconds:
@@ -33,7 +33,7 @@ def run_bench(seconds: float = 6.0, track: str | None = None) -> dict:
         t2 = time.perf_counter()
         control.append((t1 - t0) * 1e6)
         physics.append((t2 - t1) * 1e6 / sim.cfg.substeps)
-    replay = Session.from_track(track)
+    replay = session_from_track(track)
     t0 = time.perf_counter()
     replay.run_until(seconds)
     wall = time.perf_counter() - t0

@@ -15,7 +15,7 @@ DEFAULT_WALK = RECORDINGS / "walk_forward_6.mcap"
 
 
 def _session_config(args: argparse.Namespace):
-    from app.loop import SessionConfig
+    from app.session.loop import SessionConfig
     from controller import ControllerConfig
 
     ctl = ControllerConfig.paper() if args.config == "paper" else ControllerConfig.default()
@@ -36,7 +36,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from app.replay import format_summary, print_progress, replay
+    from app.recording.replay import format_summary, print_progress, replay
 
     summary = replay(args.track, _session_config(args), progress=None if args.json else print_progress)
     print(json.dumps(summary) if args.json else format_summary(summary))
@@ -53,7 +53,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def cmd_scenario(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "osmesa")  # snapshots render offscreen; before mujoco loads
-    from app.scenarios import run_scenario
+    from app.paper.scenarios import run_scenario
 
     metrics = run_scenario(args.n, args.out)
     if args.json:

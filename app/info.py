@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from app.paths import ROBOT_XML
-from app.sim import SimConfig
+from app.sim.simulation import SimConfig
 from controller.model import ARM_JOINT_NAMES, CELL_NAMES, LEG_JOINT_NAMES, ModelErrors, RobotModel
 
 # The swing step used to judge the reach of the legs (the stance / hip-width choice).

@@ -8,9 +8,9 @@ import argparse
 
 import numpy as np
 
-from app.loop import SessionConfig
 from app.paths import RECORDINGS
-from app.replay import replay
+from app.recording.replay import replay
+from app.session.loop import SessionConfig
 from controller import ControllerConfig
 from controller.deviations import Deviations
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from app.paths import RECORDINGS
-from app.replay import replay
+from app.recording.replay import replay
 
 
 @pytest.fixture(scope="module")
@@ -76,7 +76,7 @@ def test_a_pointer_far_out_of_reach_still_lands_the_foot(runs) -> None:
 
 
 def test_a_step_requested_right_after_touchdown_does_not_fall() -> None:
-    from app.loop import SessionConfig
+    from app.session.loop import SessionConfig
     from controller import ControllerConfig
 
     for seed in range(5):
@@ -88,7 +88,8 @@ def test_a_step_requested_right_after_touchdown_does_not_fall() -> None:
 def test_a_foot_lands_softly() -> None:
     """The landing sole's load until e_SD (its first 20 ms on the ground) stays far below
     the ~1200 N impact of a sole driven at the pointer 3 cm under the floor."""
-    from app.loop import Session
+    from app.recording.replay import session_from_track
+    from app.session.loop import Session
 
     peak = {"load": 0.0}
 
@@ -96,7 +97,7 @@ def test_a_foot_lands_softly() -> None:
         if out.mode.single:
             peak["load"] = max(peak["load"], float(session.sim.mean_wrench(out.mode.other)[0]))
 
-    session = Session.from_track(RECORDINGS / "steps_in_place_4.mcap")
+    session = session_from_track(RECORDINGS / "steps_in_place_4.mcap")
     session.listeners.append(watch)
     session.run_until(session.source.duration)
     assert session.metrics.steps == 4 and peak["load"] < 600.0  # the robot weighs 638 N

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from app.scenarios import run_scenario
+from app.paper.scenarios import run_scenario
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +41,7 @@ def test_an_unknown_scenario_is_refused_with_the_choices(tmp_path) -> None:
 
 @pytest.fixture(scope="module")
 def s4(tmp_path_factory) -> dict:
-    from app.scenarios import scenario4
+    from app.paper.scenarios import scenario4
 
     return scenario4(tmp_path_factory.mktemp("s4"), seeds=(0, 1, 2))
 

@@ -15,8 +15,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from app.metrics import convex_hull, signed_margin
-from app.sim import SimConfig, Simulation
+from app.session.metrics import convex_hull, signed_margin
+from app.sim.simulation import SimConfig, Simulation
 
 WEIGHT = 65.0 * 9.81
 ZERO = np.zeros(12)

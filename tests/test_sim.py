@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from app.info import robot_info
-from app.sim import SimConfig, Simulation
-from app.terrain import TERRAINS
+from app.sim.simulation import SimConfig, Simulation
+from app.sim.terrain import TERRAINS
 from controller.model import LEG_JOINT_NAMES
 
 ZERO = np.zeros(12)

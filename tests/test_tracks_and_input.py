@@ -9,11 +9,12 @@ import sys
 import pytest
 
 from app.errors import TrackError
-from app.loop import Session
 from app.paths import RECORDINGS
-from app.pointers import InvalidPointer, RejectCounter, parse_position
-from app.trackgen import TrackBuilder
-from app.tracks import PointerSample, TrackSource, read_track, read_track_metadata, write_track
+from app.recording.replay import session_from_track
+from app.recording.trackgen import TrackBuilder
+from app.recording.tracks import read_track, read_track_metadata, write_track
+from app.session.pointers import InvalidPointer, RejectCounter, parse_position
+from app.session.sources import PointerSample, SampleSource
 
 
 def test_a_track_round_trips_and_replays_on_simulation_time(tmp_path) -> None:
@@ -22,7 +23,7 @@ def test_a_track_round_trips_and_replays_on_simulation_time(tmp_path) -> None:
     write_track(path, b.samples)
     samples = read_track(path)
     assert len(samples) == len(b.samples)
-    src = TrackSource(samples)
+    src = SampleSource(samples)
     assert set(src.poll(0.0)) == {"l", "r"}
     assert src.poll(10.0)["r"].tolist() == pytest.approx([0.1, -0.16, 0.05])
     assert src.poll(-1.0) == {}
@@ -83,8 +84,8 @@ def test_a_shipped_track_names_its_terrain_and_an_unknown_terrain_is_refused(tmp
     bare = tmp_path / "bare.mcap"
     write_track(bare, [PointerSample(0.0, "l", (0.0, 0.16, 0.0))])
     assert read_track_metadata(bare) == {}
-    assert Session.from_track(bare).sim.blocks == ()  # a track without one replays on flat ground
-    course = Session.from_track(RECORDINGS / "scenario1_obstacle.mcap")
+    assert session_from_track(bare).sim.blocks == ()  # a track without one replays on flat ground
+    course = session_from_track(RECORDINGS / "scenario1_obstacle.mcap")
     assert {b.name for b in course.sim.blocks} == {"block_low", "block_high"}
     cmd = [sys.executable, "-m", "app.cli", "replay", str(bare), "--terrain", "moon", "--json"]
     r = subprocess.run(cmd, capture_output=True, text=True)
@@ -94,7 +95,7 @@ def test_a_shipped_track_names_its_terrain_and_an_unknown_terrain_is_refused(tmp
 def test_support_polygon_margin_is_signed_distance_to_the_nearest_edge() -> None:
     import numpy as np
 
-    from app.metrics import convex_hull, signed_margin
+    from app.session.metrics import convex_hull, signed_margin
 
     square = convex_hull(np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]], dtype=float))
     assert len(square) == 4  # the interior point is not a vertex

@@ -2,15 +2,30 @@
 
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 import sys
 import time
 from collections.abc import Callable
 
-from app.loop import Session, SessionConfig
-from app.pointers import RejectCounter
+from app.recording.tracks import read_track, read_track_metadata
+from app.session.loop import Session, SessionConfig
+from app.session.pointers import RejectCounter
+from app.session.sources import SampleSource
 
 SETTLE_S = 0.5  # simulated after the last pointer sample, so the last step can finish
+
+
+def session_from_track(
+    track: str | pathlib.Path, cfg: SessionConfig | None = None, rejects: RejectCounter | None = None
+) -> Session:
+    """A session driven by an MCAP pointer track; ``session.source.duration`` is its length.
+    Without a terrain in ``cfg``, the track's own (its ``track`` metadata) is built."""
+    cfg = cfg or SessionConfig()
+    if cfg.sim.terrain is None:
+        terrain = read_track_metadata(track).get("terrain", "flat")
+        cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, terrain=terrain))
+    return Session(SampleSource(read_track(track, rejects)), cfg)
 
 
 def replay(
@@ -21,7 +36,7 @@ def replay(
 ) -> dict:
     """Run simulation and controller on ``track``; return the summary dictionary."""
     rejects = RejectCounter()
-    session = Session.from_track(track, cfg, rejects)
+    session = session_from_track(track, cfg, rejects)
     if on_session is not None:
         on_session(session)
     duration = session.source.duration + SETTLE_S

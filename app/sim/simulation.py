@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 
 from app.paths import ROBOT_XML
-from app.terrain import Block, add_terrain
+from app.sim.terrain import Block, add_terrain
 from controller.model import ARM_JOINT_NAMES, CELL_NAMES, LEG_JOINT_NAMES
 from controller.rotations import clip
 from controller.sensors import SensorReading

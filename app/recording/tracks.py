@@ -2,25 +2,23 @@
 
 Each message is JSON ``{"position": [x, y, z]}`` (world frame, metres, sole centres) with
 ``log_time`` = simulation time in nanoseconds from the start of the run. A track is
-replayed by :class:`TrackSource`, which gives, at any simulation time, the latest message
-of each channel whose log time has come.
+replayed by :class:`app.session.sources.SampleSource`, which gives, at any simulation time,
+the latest message of each channel whose log time has come.
 """
 
 from __future__ import annotations
 
-import bisect
 import contextlib
 import json
 import pathlib
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass
 
-import numpy as np
 from mcap.reader import McapReader, make_reader
 from mcap.writer import Writer
 
 from app.errors import TrackError
-from app.pointers import CHANNEL, SIDE_OF_CHANNEL, InvalidPointer, RejectCounter, parse_position
+from app.session.pointers import CHANNEL, SIDE_OF_CHANNEL, InvalidPointer, RejectCounter, parse_position
+from app.session.sources import PointerSample
 
 SCHEMA = json.dumps(
     {
@@ -29,13 +27,6 @@ SCHEMA = json.dumps(
         "required": ["position"],
     }
 ).encode()
-
-
-@dataclass(frozen=True)
-class PointerSample:
-    t: float  # [s]
-    side: str  # "l" or "r"
-    position: tuple[float, float, float]
 
 
 def write_track(
@@ -105,20 +96,3 @@ def read_track_metadata(path: str | pathlib.Path) -> dict[str, str]:
     with _reader(pathlib.Path(path)) as reader:
         records = [m.metadata for m in reader.iter_metadata() if m.name == "track"]
     return dict(records[0]) if records else {}
-
-
-class TrackSource:
-    """Replays a track on simulation time: ``poll(t)`` gives each side's latest position."""
-
-    def __init__(self, samples: list[PointerSample]) -> None:
-        self.times = {s: [x.t for x in samples if x.side == s] for s in ("l", "r")}
-        self.pos = {s: [np.array(x.position) for x in samples if x.side == s] for s in ("l", "r")}
-        self.duration = max((x.t for x in samples), default=0.0)
-
-    def poll(self, t: float) -> dict[str, np.ndarray]:
-        out = {}
-        for side in ("l", "r"):
-            i = bisect.bisect_right(self.times[side], t + 1e-12) - 1
-            if i >= 0:
-                out[side] = self.pos[side][i]
-        return out

@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from app.telemetry import Telemetry
+from app.session.telemetry import Telemetry
 from controller.config import BodyRotator
 
 HALF = (BodyRotator.foot_length / 2.0, BodyRotator.foot_width / 2.0)  # sole half length, width [m]

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app.tracks import PointerSample
+from app.session.sources import PointerSample
 
 RATE_HZ = 50.0  # a handheld device streams at about this rate
 NOMINAL = {"l": (0.0, 0.16, 0.0), "r": (0.0, -0.16, 0.0)}

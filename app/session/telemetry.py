@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app.loop import Session
+from app.session.loop import Session
 from controller.controller import ControlOutput
 
 

@@ -16,10 +16,11 @@ from collections.abc import Callable
 import numpy as np
 
 from app.errors import UnknownChoiceError
-from app.loop import Session, SessionConfig
 from app.paths import RECORDINGS
-from app.telemetry import Telemetry
-from app.trackgen import SCENARIO4_WINDOW
+from app.recording.replay import session_from_track
+from app.recording.trackgen import SCENARIO4_WINDOW
+from app.session.loop import Session, SessionConfig
+from app.session.telemetry import Telemetry
 from controller import ControllerConfig
 
 CONFIGS: dict[str, Callable[[], ControllerConfig]] = {
@@ -30,7 +31,7 @@ CONFIGS: dict[str, Callable[[], ControllerConfig]] = {
 
 def run_track(name: str, cfg: ControllerConfig, seed: int = 0) -> tuple[Session, Telemetry]:
     """One headless run of ``recordings/NAME.mcap`` with telemetry."""
-    session = Session.from_track(RECORDINGS / f"{name}.mcap", SessionConfig.seeded(cfg, seed))
+    session = session_from_track(RECORDINGS / f"{name}.mcap", SessionConfig.seeded(cfg, seed))
     tel = Telemetry().attach(session)
     session.run_until(session.source.duration + 0.3)
     return session, tel
@@ -45,7 +46,7 @@ def _beyond_blocks(session: Session) -> bool:
 
 def scenario1(out: pathlib.Path, seed: int = 0) -> dict:
     """Walking across an obstacle (Figs. 7-8)."""
-    from app.plots import plot_scenario1, snapshots
+    from app.paper.plots import plot_scenario1, snapshots
 
     metrics = {}
     for cname, make in CONFIGS.items():
@@ -57,7 +58,7 @@ def scenario1(out: pathlib.Path, seed: int = 0) -> dict:
         if cname == "default":
             plot_scenario1(tel, out / "scenario1_zmp_com.png")
             track = RECORDINGS / "scenario1_obstacle.mcap"
-            fresh = Session.from_track(track, SessionConfig.seeded(make(), seed))
+            fresh = session_from_track(track, SessionConfig.seeded(make(), seed))
             snapshots(fresh, [2.3, 5.7, 6.2, 7.8, 9.3, 11.0], out / "scenario1_snapshots.png")
     return metrics
 
@@ -72,7 +73,7 @@ def _steady_error(tel: Telemetry, last_s: float = 1.0) -> float:
 
 def scenario2(out: pathlib.Path, seed: int = 0) -> dict:
     """Lifting one foot: COM shifter against preview control N = 240 and 120 (Figs. 9-10)."""
-    from app.plots import plot_scenario2
+    from app.paper.plots import plot_scenario2
 
     variants = {
         "com_shifter": ControllerConfig.default(),
@@ -96,7 +97,7 @@ def scenario2(out: pathlib.Path, seed: int = 0) -> dict:
 
 def scenario3(out: pathlib.Path, seed: int = 0) -> dict:
     """Switching the support foot with three timings of e_DTR (Figs. 11-12)."""
-    from app.plots import plot_scenario3
+    from app.paper.plots import plot_scenario3
 
     metrics, runs = {}, {}
     for timing in ("1.2s", "1.7s", "2.2s"):
@@ -119,7 +120,7 @@ def scenario3(out: pathlib.Path, seed: int = 0) -> dict:
 
 def scenario4(out: pathlib.Path, seeds: tuple[int, ...] = (0, 1, 2)) -> dict:
     """Fast swing in single support with the body rotator on and off (Figs. 13-14)."""
-    from app.plots import plot_scenario4
+    from app.paper.plots import plot_scenario4
 
     on = ControllerConfig.default()
     off = on.with_(rotator=dataclasses.replace(on.rotator, enabled=False))

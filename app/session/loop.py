@@ -1,25 +1,22 @@
 """The one simulation loop: simulation, controller and a pointer source, on simulation time.
 
-A headless replay, the browser and a Zenoh device feed all drive the same :class:`Session`:
-anything with ``poll(t) -> {"l": position, "r": position}`` is a pointer source. The loop
-never reads the wall clock; a realtime server only decides *when* to call ``tick``.
+A headless replay, the browser and a Zenoh device feed all drive the same :class:`Session`
+through a :class:`~app.session.sources.PointerSource`. The session knows no file format and
+no transport, and never reads the wall clock; a realtime server only decides *when* to call
+``tick``.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import pathlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
-from app.metrics import RunMetrics, convex_hull
 from app.paths import ROBOT_XML
-from app.pointers import RejectCounter
-from app.sim import SimConfig, Simulation
-from app.tracks import TrackSource, read_track, read_track_metadata
+from app.session.metrics import RunMetrics, convex_hull
+from app.session.sources import PointerSource
+from app.sim.simulation import SimConfig, Simulation
 from controller import Controller, ControllerConfig
 from controller.controller import ControlOutput
 from controller.model import ModelErrors, RobotModel
@@ -28,10 +25,6 @@ from controller.sensors import SensorReading
 
 SOLE_CONTACT_N = 20.0  # a sole carrying more than this [N] is part of the support polygon
 ZMP_MIN_LOAD_N = 100.0  # below this total load (a bounce) the cells' ZMP is noise, not measured
-
-
-class PointerSource(Protocol):
-    def poll(self, t: float) -> dict[str, np.ndarray]: ...
 
 
 @dataclass(frozen=True)
@@ -45,7 +38,7 @@ class SessionConfig:
     @classmethod
     def seeded(cls, controller: ControllerConfig, seed: int = 0, terrain: str | None = None) -> SessionConfig:
         """One seed for both the sensor noise and the model errors; ``terrain`` None: the
-        track's own (``Session.from_track``), else flat."""
+        track's own (``app.recording.replay.session_from_track``), else flat."""
         return cls(controller, SimConfig(terrain=terrain, seed=seed), ModelErrors(seed=seed))
 
 
@@ -61,18 +54,6 @@ class Session:
         self.metrics = RunMetrics()
         self.listeners: list[Callable[[Session, ControlOutput], None]] = []
         self._block_names = {b.name for b in self.sim.blocks}
-
-    @classmethod
-    def from_track(
-        cls, track: str | pathlib.Path, cfg: SessionConfig | None = None, rejects: RejectCounter | None = None
-    ) -> Session:
-        """A session driven by an MCAP pointer track; ``session.source.duration`` is its length.
-        Without a terrain in ``cfg``, the track's own (its ``track`` metadata) is built."""
-        cfg = cfg or SessionConfig()
-        if cfg.sim.terrain is None:
-            terrain = read_track_metadata(track).get("terrain", "flat")
-            cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, terrain=terrain))
-        return cls(TrackSource(read_track(track, rejects)), cfg)
 
     @property
     def time(self) -> float:
