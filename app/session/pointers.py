@@ -1,61 +1,150 @@
 """Pointer messages: validation of what devices, the browser or a track send.
 
 A pointer message is ``{"position": [x, y, z]}`` in the world frame, metres: the sole
-centre the operator asks for. Anything else (not JSON, no position, not three finite
-numbers, absurdly far away) is rejected with a reason, counted, and never reaches the
-controller; the robot keeps the last good position.
+centre the operator asks for, with optional ``"yaw"`` [rad] (the foot's heading),
+``"seq"`` (int) and ``"stamp"`` (sender time [s]). Anything else (not JSON, too large, no
+position, not three finite numbers, absurdly far away) is rejected with a reason, counted,
+and never reaches the controller; the robot keeps the last good position. A live source
+also clamps a good position into the :class:`Workspace` around the robot.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import threading
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 MAX_ABS_COORDINATE = 100.0  # [m]: beyond this a pointer is a broken device, not a target
+MAX_PAYLOAD_BYTES = 4096  # a pointer message is about 60 bytes; anything this large is garbage
 CHANNEL = {"l": "/pointer/left", "r": "/pointer/right"}
 SIDE_OF_CHANNEL = {v: k for k, v in CHANNEL.items()}
+SIDE_NAME = {"l": "left", "r": "right"}
+SIDE_OF_NAME = {v: k for k, v in SIDE_NAME.items()}
+
+POINTER_SCHEMA: dict = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "Pointer",
+    "description": "Where the operator wants one sole centre, world frame (x forward, y left, z up) [m].",
+    "type": "object",
+    "properties": {
+        "position": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+        "yaw": {"type": "number", "description": "heading of the foot about z [rad]"},
+        "seq": {"type": "integer", "description": "sender's sequence number"},
+        "stamp": {"type": "number", "description": "sender's clock [s]"},
+    },
+    "required": ["position"],
+}
 
 
 class InvalidPointer(ValueError):
     """A pointer message that cannot be used; ``str()`` says why."""
 
 
-def parse_position(payload: bytes | str | dict) -> np.ndarray:
-    """The position of a pointer message, or :class:`InvalidPointer` saying what is wrong."""
+@dataclass(frozen=True)
+class PointerMessage:
+    """A validated pointer message."""
+
+    position: np.ndarray  # [m], world frame
+    yaw: float | None = None  # [rad]
+    seq: int | None = None
+    stamp: float | None = None  # sender's clock [s]
+
+
+def _number(v: object) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def parse_pointer(payload: bytes | str | dict) -> PointerMessage:
+    """The validated content of a pointer message, or :class:`InvalidPointer` saying what is wrong."""
     if isinstance(payload, bytes | str):
+        if len(payload) > MAX_PAYLOAD_BYTES:
+            raise InvalidPointer(f"message of {len(payload)} bytes, over {MAX_PAYLOAD_BYTES}: send one small object")
         try:
             payload = json.loads(payload)
-        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
             raise InvalidPointer(f'not JSON ({exc.__class__.__name__}): send {{"position": [x, y, z]}}') from None
     if not isinstance(payload, dict) or "position" not in payload:
         raise InvalidPointer('no "position" field: send {"position": [x, y, z]}')
     pos = payload["position"]
     if not isinstance(pos, list | tuple) or len(pos) != 3:
         raise InvalidPointer(f'"position" must be a list of three numbers, got {pos!r:.60}')
-    if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in pos):
+    if not all(_number(v) for v in pos):
         raise InvalidPointer(f'"position" must hold numbers, got {pos!r:.60}')
     if not all(math.isfinite(v) for v in pos):
         raise InvalidPointer(f'"position" must be finite, got {pos!r:.60}')
     if max(abs(v) for v in pos) > MAX_ABS_COORDINATE:
         raise InvalidPointer(f'"position" {pos!r:.60} is more than {MAX_ABS_COORDINATE:g} m from the origin')
-    return np.array(pos, dtype=float)
+    yaw, seq, stamp = payload.get("yaw"), payload.get("seq"), payload.get("stamp")
+    if yaw is not None and not (_number(yaw) and math.isfinite(yaw)):
+        raise InvalidPointer(f'"yaw" must be a finite number of radians, got {yaw!r:.40}')
+    if seq is not None and not (isinstance(seq, int) and not isinstance(seq, bool)):
+        raise InvalidPointer(f'"seq" must be an integer, got {seq!r:.40}')
+    if stamp is not None and not (_number(stamp) and math.isfinite(stamp)):
+        raise InvalidPointer(f'"stamp" must be a finite number of seconds, got {stamp!r:.40}')
+    return PointerMessage(
+        np.array(pos, dtype=float), None if yaw is None else float(yaw), seq, None if stamp is None else float(stamp)
+    )
+
+
+def parse_position(payload: bytes | str | dict) -> np.ndarray:
+    """The position of a pointer message, or :class:`InvalidPointer` saying what is wrong."""
+    return parse_pointer(payload).position
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """Where a live pointer may be, relative to the midpoint of the soles [m]: ``reach``
+    horizontally (a box), from ``z_min`` to ``z_max`` above the ground. A pointer outside is
+    clamped onto it (and counted); the controller's own reach rule then does the rest."""
+
+    reach: float = 1.2
+    z_min: float = -0.15
+    z_max: float = 1.2
+
+    def clamp(self, p: np.ndarray, centre: np.ndarray) -> tuple[np.ndarray, bool]:
+        lo = np.array([centre[0] - self.reach, centre[1] - self.reach, self.z_min])
+        hi = np.array([centre[0] + self.reach, centre[1] + self.reach, self.z_max])
+        q = np.minimum(np.maximum(p, lo), hi)
+        return q, bool((q != p).any())
 
 
 @dataclass
 class RejectCounter:
-    """Counts rejected messages by reason and keeps the last few for display."""
+    """Counts refused (or clamped) messages by reason, thread-safe; keeps the last few for
+    display and logs each reason at most once per ``log_every`` seconds of ``clock``."""
 
     counts: Counter = field(default_factory=Counter)
     last: list[str] = field(default_factory=list)
+    log: Callable[[str], None] | None = None
+    clock: Callable[[], float] | None = None
+    log_every: float = 1.0
+    _logged: dict[str, float] = field(default_factory=dict)
+    _lock: threading.Lock = field(default_factory=threading.Lock)
 
-    def add(self, source: str, reason: str) -> None:
-        self.counts[source] += 1
-        self.last = [*self.last[-9:], f"{source}: {reason}"]
+    def add(self, source: str, reason: str, kind: str | None = None) -> None:
+        """Count one refusal from ``source``; ``kind`` groups reasons (default: the text
+        before any colon, e.g. "not JSON")."""
+        kind = kind or reason.split(":")[0].split("(")[0].strip()
+        with self._lock:
+            self.counts[kind] += 1
+            self.last = [*self.last[-9:], f"{source}: {reason}"]
+            if self.log is None or self.clock is None:
+                return
+            now = self.clock()
+            if now - self._logged.get(kind, -math.inf) < self.log_every:
+                return
+            self._logged[kind] = now
+        self.log(f"rejected pointer from {source}: {reason} ({self.counts[kind]} so far)")
 
     @property
     def total(self) -> int:
         return sum(self.counts.values())
+
+    def by_reason(self) -> dict[str, int]:
+        with self._lock:
+            return dict(self.counts)

@@ -9,11 +9,14 @@ source (``app.live``). Positions are sole centres in the world frame [m], alread
 from __future__ import annotations
 
 import bisect
-from collections.abc import Sequence
+import threading
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+
+from app.session.pointers import SIDE_NAME, PointerMessage, RejectCounter, Workspace
 
 SIDES = ("l", "r")
 
@@ -49,3 +52,101 @@ class SampleSource:
             if i >= 0:
                 out[side] = self.pos[side][i]
         return out
+
+
+@dataclass
+class Feed:
+    """One side's latest accepted target from its current owner."""
+
+    position: np.ndarray
+    yaw: float | None
+    source: str
+    received: float  # mailbox clock [s]
+
+
+class PointerMailbox:
+    """The live pointer source: producers on other threads (browser gizmos, Zenoh devices)
+    ``offer`` validated positions; the loop ``poll``s the latest of each side's owner.
+
+    Each side has one owner at a time, named like ``"browser"`` or ``"device:NAME"``. A
+    sample from another producer is refused (and counted) unless the side is free to take:
+    a producer takes a side with :meth:`claim`, or automatically when ``auto_claim`` is set
+    and the owner has sent nothing for ``stale_s``. No sample for ``stale_s`` holds the last
+    target (the foot stays where it was asked to be) and :meth:`status` says "stale".
+    ``clock`` is the wall clock here: it only judges staleness, never the simulation.
+    """
+
+    def __init__(
+        self,
+        clock: Callable[[], float],
+        rejects: RejectCounter | None = None,
+        workspace: Workspace | None = None,
+        stale_s: float = 0.2,
+    ) -> None:
+        self.clock = clock
+        self.rejects = rejects or RejectCounter()
+        self.workspace = workspace or Workspace()
+        self.stale_s = stale_s
+        self.centre = np.zeros(2)  # midpoint of the soles, updated by the loop
+        self._lock = threading.Lock()
+        self._owner: dict[str, str] = {s: "browser" for s in SIDES}
+        self._feed: dict[str, Feed | None] = {s: None for s in SIDES}
+
+    def owner(self, side: str) -> str:
+        with self._lock:
+            return self._owner[side]
+
+    def claim(self, side: str, source: str) -> None:
+        """``source`` drives ``side`` from now on; the target stays where it was."""
+        with self._lock:
+            self._owner[side] = source
+
+    def offer(self, side: str, msg: PointerMessage, source: str, auto_claim: bool = False) -> bool:
+        """Offer a validated message for ``side``; returns whether it became the target.
+        A position outside the workspace is clamped onto it and counted."""
+        pos, clamped = self.workspace.clamp(msg.position, self.centre)
+        now = self.clock()
+        with self._lock:
+            owner, feed = self._owner[side], self._feed[side]
+            if owner != source:
+                idle = feed is None or feed.source != owner or now - feed.received > self.stale_s
+                if not (auto_claim and idle):
+                    refused = f"{SIDE_NAME[side]} foot is driven by {owner}"
+                    owner = None
+                else:
+                    self._owner[side] = owner = source
+            if owner is not None:
+                self._feed[side] = Feed(pos, msg.yaw, source, now)
+        if owner is None:
+            self.rejects.add(source, refused, kind="not the owner")
+            return False
+        if clamped:
+            self.rejects.add(source, f"{SIDE_NAME[side]} pointer {np.round(msg.position, 3).tolist()} outside the "
+                             f"workspace, clamped", kind="outside workspace (clamped)")  # fmt: skip
+        return True
+
+    def clear(self) -> None:
+        """Forget every target (after a reset): the feet hold until a producer moves."""
+        with self._lock:
+            self._feed = {s: None for s in SIDES}
+
+    def poll(self, t: float) -> dict[str, np.ndarray]:
+        with self._lock:
+            return {s: f.position for s, f in self._feed.items() if f is not None}
+
+    def status(self) -> dict[str, dict]:
+        """Per side: owner, position, yaw, age [s] of the last accepted sample, stale."""
+        now = self.clock()
+        with self._lock:
+            out = {}
+            for s in SIDES:
+                f = self._feed[s]
+                age = None if f is None else now - f.received
+                out[SIDE_NAME[s]] = {
+                    "source": self._owner[s],
+                    "position": None if f is None else [round(float(v), 4) for v in f.position],
+                    "yaw": None if f is None else f.yaw,
+                    "age_s": None if age is None else round(age, 3),
+                    "stale": age is None or age > self.stale_s,
+                }
+            return out
