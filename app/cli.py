@@ -8,10 +8,7 @@ import os
 import sys
 
 from app.errors import AppError
-from app.paths import RECORDINGS
 from controller.errors import ControllerError
-
-DEFAULT_WALK = RECORDINGS / "walk_forward_6.mcap"
 
 
 def _session_config(args: argparse.Namespace):
@@ -64,10 +61,25 @@ def cmd_scenario(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    """Until the browser app exists: a headless walk with its summary."""
-    args.track = DEFAULT_WALK
-    return cmd_replay(args)
+def cmd_serve(args: argparse.Namespace) -> int:
+    import logging
+
+    from app.live.server import serve
+
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(name)s: %(message)s")
+    return serve(args)
+
+
+def _add_serve_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default: this machine only)")
+    p.add_argument("--port", type=int, default=8080, help="web port (0: any free port)")
+    p.add_argument("--terrain", default="flat", help="flat or scenario1")
+    p.add_argument("--config", choices=("default", "paper"), default="default", help="controller configuration")
+    p.add_argument("--seed", type=int, default=0, help="seed of sensor noise and model errors")
+    p.add_argument("--no-model-errors", action="store_true", help="give the controller the exact model")
+    p.add_argument("--share", action="store_true", help="allow a page to open a public viser share URL")
+    p.add_argument("--verbose", action="store_true", help="log more")
+    p.set_defaults(func=cmd_serve, no_zenoh=True)
 
 
 def _add_session_args(p: argparse.ArgumentParser) -> None:
@@ -92,9 +104,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--headless", action="store_true", help="no UI (the only mode for now)")
     _add_session_args(p)
     p.set_defaults(func=cmd_replay)
-    p = sub.add_parser("run", help="start the app (for now: a headless walk with its summary)")
-    _add_session_args(p)
-    p.set_defaults(func=cmd_run)
+    for name in ("serve", "run"):
+        p = sub.add_parser(
+            name,
+            help="the browser app: drive the robot's feet with two gizmos" + (" (= serve)" if name == "run" else ""),
+        )
+        _add_serve_args(p)
     p = sub.add_parser("scenario", help="reproduce one of the paper's four scenarios: figures and metrics")
     p.add_argument("n", type=int, choices=(1, 2, 3, 4))
     p.add_argument("--out", default="out", help="folder for the PNG figures and metrics JSON")

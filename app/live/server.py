@@ -1,0 +1,213 @@
+"""``biped-teleop serve``: simulation and controller in realtime behind a viser web page.
+
+:class:`LiveApp` is what every live producer talks to: one :class:`PointerMailbox` (browser
+gizmos, Zenoh devices), one :class:`LiveLoop` that owns the session, and the settings a
+reset rebuilds it from. :func:`serve` wires it to the viser UI, the optional Zenoh bridge
+and the process's signals.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import errno
+import logging
+import signal
+import socket
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import viser
+
+from app.errors import AppError
+from app.live.runner import LiveLoop
+from app.session.loop import Session, SessionConfig
+from app.session.pointers import RejectCounter
+from app.session.sources import PointerMailbox
+from app.sim.terrain import TERRAINS
+from controller import ControllerConfig
+from controller.model import ModelErrors
+
+log = logging.getLogger("biped.serve")
+
+COM_GENERATORS = {"com_shifter": "COM shifter (paper)", "preview": "preview control, N = 240"}
+
+
+class ServeError(AppError):
+    """The server cannot start (port in use, bad host); the message says what to do."""
+
+
+@dataclass(frozen=True)
+class LiveSettings:
+    """What a live session is built from; changing any of it restarts the robot."""
+
+    terrain: str = "flat"
+    config: str = "default"  # "default" or "paper"
+    seed: int = 0
+    model_errors: bool = True
+    body_rotator: bool = True
+    com_generator: str = "com_shifter"
+
+    def session_config(self) -> SessionConfig:
+        ctl = ControllerConfig.paper() if self.config == "paper" else ControllerConfig.default()
+        ctl = ctl.with_(
+            rotator=dataclasses.replace(ctl.rotator, enabled=self.body_rotator),
+            com_generator=self.com_generator,
+            preview_n=240,
+        )
+        cfg = SessionConfig.seeded(ctl, self.seed, self.terrain)
+        return cfg if self.model_errors else dataclasses.replace(cfg, model_errors=ModelErrors.off())
+
+
+class LiveApp:
+    """The live session's parts: mailbox, loop and settings. Thread-safe entry points only."""
+
+    def __init__(self, settings: LiveSettings, log_fn: Callable[[str], None] | None = None) -> None:
+        self.settings = settings
+        self.rejects = RejectCounter(log=log_fn or log.warning, clock=time.monotonic)
+        self.mailbox = PointerMailbox(time.monotonic, self.rejects)
+        self.loop = LiveLoop(self._new_session(settings), on_tick=self._before_tick)
+        self.on_reset: list[Callable[[LiveApp], None]] = []
+
+    def _new_session(self, settings: LiveSettings) -> Session:
+        return Session(self.mailbox, settings.session_config())
+
+    def _before_tick(self, session: Session) -> None:
+        """Keep the workspace centred on the robot (loop thread)."""
+        self.mailbox.centre = 0.5 * (session.sim.sole_position("l")[:2] + session.sim.sole_position("r")[:2])
+
+    def start(self) -> LiveApp:
+        self.loop.start()
+        return self
+
+    def stop(self) -> None:
+        self.loop.stop()
+
+    def reset(self, settings: LiveSettings | None = None) -> None:
+        """Rebuild the robot from ``settings`` (default: the current ones), between ticks."""
+
+        def command(loop: LiveLoop) -> None:
+            self.settings = settings or self.settings
+            self.mailbox.clear()
+            loop.replace_session(self._new_session(self.settings))
+            for fn in self.on_reset:
+                fn(self)
+
+        self.loop.submit(command)
+
+    def set_paused(self, paused: bool) -> None:
+        def command(loop: LiveLoop) -> None:
+            loop.paused = paused
+
+        self.loop.submit(command)
+
+
+class TeleopViserServer(viser.ViserServer):
+    """A viser server that opens no public share tunnel unless ``allow_share``."""
+
+    def __init__(self, *args, allow_share: bool = False, **kwargs) -> None:
+        self.allow_share = allow_share
+        self.refused_shares = 0
+        super().__init__(*args, **kwargs)
+
+    def request_share_url(self, verbose: bool = True) -> str | None:
+        if not self.allow_share:
+            self.refused_shares += 1
+            log.warning("a page asked for a public share URL: refused (start serve with --share to allow it)")
+            return None
+        return super().request_share_url(verbose)
+
+
+def check_port_free(host: str, port: int) -> None:
+    """:class:`ServeError` when ``host:port`` cannot be bound (viser would silently take
+    another port)."""
+    try:
+        with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM) as s:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            s.bind((host, port))
+    except OSError as exc:
+        if exc.errno == errno.EADDRINUSE:
+            raise ServeError(f"port {port} on {host} is in use: stop the other server or pass --port N") from None
+        raise ServeError(f"cannot listen on {host}:{port} ({exc.strerror}): pass --host 127.0.0.1") from None
+
+
+def free_port(host: str = "127.0.0.1") -> int:
+    with socket.socket() as s:
+        s.bind((host, 0))
+        return s.getsockname()[1]
+
+
+class LiveServer:
+    """The live app behind a viser server on ``host:port``, with the Zenoh bridge when
+    ``zenoh_args`` are given; ``start()`` and ``stop()`` (ports freed, files closed)."""
+
+    def __init__(
+        self, settings: LiveSettings, host: str = "127.0.0.1", port: int = 8080, share: bool = False, zenoh_args=None
+    ) -> None:
+        if settings.terrain not in TERRAINS:
+            raise ServeError(f"unknown terrain {settings.terrain!r}: choose one of {sorted(TERRAINS)}")
+        self.host, self.port = host, port if port != 0 else free_port(host)
+        self.share, self.zenoh_args = share, zenoh_args
+        self.app = LiveApp(settings)
+        self.server: TeleopViserServer | None = None
+        self.bridge = None
+        self.ui = None
+
+    @property
+    def url(self) -> str:
+        return f"http://{'127.0.0.1' if self.host in ('0.0.0.0', '::') else self.host}:{self.port}"
+
+    def start(self) -> LiveServer:
+        from app.live.ui import TeleopUI
+
+        check_port_free(self.host, self.port)
+        self.server = TeleopViserServer(host=self.host, port=self.port, verbose=False, allow_share=self.share)
+        try:
+            if self.server.get_port() != self.port:
+                raise ServeError(f"port {self.port} on {self.host} is in use: stop the other server or pass --port N")
+            if self.zenoh_args is not None and not getattr(self.zenoh_args, "no_zenoh", False):
+                from app.live.zenoh_bridge import ZenohBridge
+
+                self.bridge = ZenohBridge.from_args(self.zenoh_args, self.app.loop, self.app.mailbox, self.app.rejects)
+                self.bridge.start()
+            self.ui = TeleopUI(self.server, self.app, bridge=self.bridge)
+            self.app.start()
+            self.ui.start()
+        except BaseException:
+            self.stop()
+            raise
+        return self
+
+    def stop(self) -> None:
+        if self.ui is not None:
+            self.ui.stop()
+        self.app.stop()
+        if self.bridge is not None:
+            self.bridge.close()
+        if self.server is not None:
+            self.server.stop()
+
+
+def serve(args) -> int:
+    """Run the live app until SIGINT or SIGTERM; 0 on a clean stop."""
+    settings = LiveSettings(
+        terrain=args.terrain, config=args.config, seed=args.seed, model_errors=not args.no_model_errors
+    )
+    live = LiveServer(settings, args.host, args.port, args.share, zenoh_args=args)
+    if args.host not in ("127.0.0.1", "localhost", "::1"):
+        print(f"warning: serving on {args.host}: every machine that reaches it can watch and drive the robot",
+              file=sys.stderr)  # fmt: skip
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    live.start()
+    print(f"biped-teleop: open {live.url} in a browser (Ctrl-C stops)", flush=True)
+    try:
+        while not stop.wait(0.2):
+            pass
+    finally:
+        print("biped-teleop: stopping", flush=True)
+        live.stop()
+    return 0

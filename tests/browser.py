@@ -1,0 +1,87 @@
+"""Helpers of the browser tests: a real Chromium (Debian's) driving a real viser page."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+VIEWPORT = {"width": 1200, "height": 800}
+
+
+def chromium_path() -> str:
+    path = shutil.which("chromium")
+    if path is None:
+        raise RuntimeError("Debian's chromium is missing: run `apt-get install chromium` (make test does it)")
+    return path
+
+
+def wait_for(cond: Callable[[], object], timeout: float, what: str, every: float = 0.05):
+    """Poll ``cond`` until it returns something truthy; fail with ``what`` after ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = cond()
+        if value:
+            return value
+        time.sleep(every)
+    raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}")
+
+
+def _rot(wxyz) -> np.ndarray:
+    w, x, y, z = wxyz
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def set_camera(client, position, look_at) -> None:
+    """Point one browser's camera (from the server) and wait until the browser reports it."""
+    wait_for(lambda: client.camera.update_timestamp > 0, 30, "the browser's first camera message")
+    client.camera.position, client.camera.look_at = position, look_at
+    wait_for(
+        lambda: (
+            np.allclose(client.camera.position, position, atol=1e-3)
+            and np.allclose(client.camera.look_at, look_at, atol=1e-3)
+        ),
+        15,
+        "the browser to take the camera pose",
+    )
+
+
+def project(client, p) -> tuple[float, float]:
+    """Pixel (u, v) of world point ``p`` in a browser's view (OpenCV camera, +z forward)."""
+    cam = client.camera
+    pc = _rot(cam.wxyz).T @ (np.asarray(p, dtype=float) - np.asarray(cam.position))
+    f = (cam.image_height / 2) / math.tan(cam.fov / 2)
+    return cam.image_width / 2 + f * pc[0] / pc[2], cam.image_height / 2 + f * pc[1] / pc[2]
+
+
+def drag(page, client, start, end, steps: int = 12) -> None:
+    """Press the mouse on world point ``start`` and release it on world point ``end``."""
+    (u0, v0), (u1, v1) = project(client, start), project(client, end)
+    page.mouse.move(u0, v0)
+    page.mouse.down()
+    page.mouse.move(u1, v1, steps=steps)
+    page.mouse.up()
+
+
+def canvas_png(page) -> bytes:
+    """A screenshot of the 3D canvas (the largest of the page's canvases)."""
+    canvases = page.locator("canvas")
+    best = max(range(canvases.count()), key=lambda i: canvases.nth(i).bounding_box()["width"])
+    return canvases.nth(best).screenshot()
