@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import math
 import shutil
 import time
@@ -49,8 +50,9 @@ def _rot(wxyz) -> np.ndarray:
     )
 
 
-def set_camera(client, position, look_at) -> None:
-    """Point one browser's camera (from the server) and wait until the browser reports it."""
+def set_camera(client, position, look_at, page=None) -> None:
+    """Point one browser's camera (from the server), wait until the browser reports it and,
+    given its ``page``, until it has drawn the robot in the new view."""
     wait_for(lambda: client.camera.update_timestamp > 0, 30, "the browser's first camera message")
     client.camera.position, client.camera.look_at = position, look_at
     wait_for(
@@ -61,6 +63,8 @@ def set_camera(client, position, look_at) -> None:
         15,
         "the browser to take the camera pose",
     )
+    if page is not None:
+        wait_drawn(page)
 
 
 def project(client, p) -> tuple[float, float]:
@@ -80,8 +84,23 @@ def drag(page, client, start, end, steps: int = 12) -> None:
     page.mouse.up()
 
 
-def canvas_png(page) -> bytes:
-    """A screenshot of the 3D canvas (the largest of the page's canvases)."""
+def canvas_rgb(page) -> np.ndarray:
+    """A screenshot of the 3D canvas (the largest of the page's canvases), RGB floats."""
+    from PIL import Image  # matplotlib's dependency
+
     canvases = page.locator("canvas")
     best = max(range(canvases.count()), key=lambda i: canvases.nth(i).bounding_box()["width"])
-    return canvases.nth(best).screenshot()
+    png = canvases.nth(best).screenshot()
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(float)
+
+
+def robot_fraction(rgb: np.ndarray) -> float:
+    """Share of the view's centre in the robot's bluish greys (the floor is white and grey)."""
+    h, w, _ = rgb.shape
+    c = rgb[h // 5 : 4 * h // 5, w // 4 : 3 * w // 4]
+    return float(((c[..., 2] - c[..., 0] > 25) & (c.mean(axis=-1) < 200)).mean())
+
+
+def wait_drawn(page, share: float = 0.02, timeout: float = 60) -> float:
+    """Wait until the canvas shows the robot (each screenshot renders a fresh frame)."""
+    return wait_for(lambda: (f := robot_fraction(canvas_rgb(page))) > share and f, timeout, "the robot to be drawn")

@@ -29,6 +29,7 @@ CAMERA_POSITION, CAMERA_LOOK_AT = (1.25, -1.45, 1.05), (0.0, 0.0, 0.45)
 TEXT_HZ = 4.0
 SIDE_RGB = {"l": (40, 120, 255), "r": (255, 140, 0)}
 ZMP_RGB, ZMP_REF_RGB, COM_RGB, TARGET_RGB = (0, 170, 60), (200, 0, 200), (20, 20, 20), (230, 20, 20)
+REST_DEPTH = 0.01  # a grounded foot's target lies this far under its sole [m]
 LIFT_HEIGHT = 0.02  # a pointer this far above its sole counts as raised [m] (ControllerConfig.default)
 HELP = """**How to drive it**
 1. Drag a foot handle's **vertical arrow up**: the robot shifts its weight and lifts that foot.
@@ -142,7 +143,9 @@ class TeleopUI:
             gizmo=gizmo,
             target=target,
             footprint=footprint,
-            support=sc.add_line_segments("/ground/support", np.zeros((1, 2, 3)), colors=(30, 30, 30), line_width=3.0),
+            support=sc.add_line_segments(
+                "/ground/support", np.zeros((1, 2, 3)), colors=(30, 30, 30), thickness=3.0, thickness_units="screen"
+            ),
             zmp=sc.add_icosphere("/ground/zmp", radius=0.018, color=ZMP_RGB),
             zmp_ref=sc.add_icosphere("/ground/zmp_ref", radius=0.014, color=ZMP_REF_RGB),
             com=sc.add_icosphere("/ground/com", radius=0.014, color=COM_RGB),
@@ -235,8 +238,9 @@ class TeleopUI:
             return
         self.dragging[side] = event.phase != "end"
         snap = self.app.loop.snapshot
-        if snap is not None and snap.fell:
-            return  # a fallen robot takes no pointer input until Reset
+        if snap is not None and snap.fell:  # a fallen robot takes no pointer input until Reset
+            self.app.rejects.add("browser", "the robot has fallen: press Reset", "fallen")
+            return
         try:
             msg = parse_pointer({"position": [float(v) for v in event.target.position]})
         except InvalidPointer as exc:
@@ -366,14 +370,18 @@ class TeleopUI:
         if status["source"] != "browser":
             rest = np.array(status["position"]) if status["position"] is not None else sole
         elif grounded and not raised:
-            rest = sole  # a grounded foot's gizmo rests on its sole, and snaps back there after a step
-            if not self.dragging[s] and not snap.fell and (target is None or np.abs(target - sole).max() > 0.005):
-                self.app.mailbox.offer(s, parse_pointer({"position": sole.tolist()}), "browser")
+            # A grounded foot's gizmo rests on its sole and snaps back there after a step; its
+            # target rests just under the sole, so that sensor noise never reads as a raise.
+            rest = sole
+            resting = sole - [0.0, 0.0, REST_DEPTH]
+            if not self.dragging[s] and not snap.fell and (target is None or np.abs(target - resting).max() > 0.005):
+                self.app.mailbox.offer(s, parse_pointer({"position": resting.tolist()}), "browser")
         else:
             rest = target if target is not None else sole
         if not self.dragging[s] and np.abs(np.asarray(sc.gizmo[s].position) - rest).max() > 1e-3:
             sc.gizmo[s].position = rest
         sc.target[s].position = target if target is not None else sole
+        sc.target[s].visible = not (grounded and not raised)
         swinging = snap.mode in ("SL", "SR") and s != ("l" if snap.mode == "SL" else "r")
         sc.footprint[s].visible = swinging
         if swinging:

@@ -39,20 +39,21 @@ def _camera_message() -> bytes:
     return msgspec.msgpack.encode(msg.as_serializable_dict())
 
 
-async def watch(url: str, seconds: float, stats: ViewerStats | None = None) -> ViewerStats:
-    """Connect to ``ws://host:port``, announce a camera, receive for ``seconds``."""
-    stats = stats or ViewerStats()
+async def watch(url: str, seconds: float, min_bytes: int = 0, timeout: float = 30.0) -> ViewerStats:
+    """Connect to ``ws://host:port``, announce a camera and receive for ``seconds``, and
+    until at least ``min_bytes`` have arrived (at most ``timeout`` s)."""
+    stats = ViewerStats()
     t0 = time.monotonic()
     async with websockets.connect(
-        url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None, open_timeout=10
+        url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None, open_timeout=timeout
     ) as ws:
         await ws.send(_camera_message())
-        deadline = t0 + seconds
-        while (left := deadline - time.monotonic()) > 0:
+        while (now := time.monotonic()) - t0 < timeout and (now - t0 < seconds or stats.bytes < min_bytes):
+            wait = max(t0 + seconds - now, 0.05)
             try:
-                data = await asyncio.wait_for(ws.recv(), timeout=left)
+                data = await asyncio.wait_for(ws.recv(), timeout=wait)
             except TimeoutError:
-                break
+                continue
             stats.messages += 1
             stats.bytes += len(data)
     stats.seconds = time.monotonic() - t0
@@ -63,9 +64,7 @@ async def watch_many(url: str, n: int, seconds: float) -> list[ViewerStats]:
     return list(await asyncio.gather(*(watch(url, seconds) for _ in range(n))))
 
 
-async def cycles(url: str, n: int, stay_s: float = 0.2) -> int:
-    """Connect, receive for ``stay_s`` and disconnect, ``n`` times; returns the messages received."""
-    total = 0
-    for _ in range(n):
-        total += (await watch(url, stay_s)).messages
-    return total
+async def cycles(url: str, n: int, stay_s: float = 0.1, scene_bytes: int = 100_000) -> list[ViewerStats]:
+    """``n`` times, one viewer after another: connect, receive the scene (``scene_bytes``)
+    and ``stay_s`` of updates, disconnect."""
+    return [await watch(url, stay_s, scene_bytes) for _ in range(n)]

@@ -1,0 +1,121 @@
+"""`biped-teleop serve` as a process and as a server: ports, signals, share tunnels, many viewers."""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+
+import msgspec
+import pytest
+import viser
+import websockets
+from browser import wait_for
+from viser import _messages
+
+from app.live.server import LiveServer, LiveSettings, free_port
+from app.live.viewer import _camera_message
+
+SERVE = [sys.executable, "-m", "app.cli", "serve"]
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith("VmRSS")) / 1024
+
+
+def test_a_port_in_use_is_one_line_and_a_non_zero_exit():
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        r = subprocess.run([*SERVE, "--port", str(port)], capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0
+    assert r.stderr.strip().count("\n") == 0 and "in use" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr + r.stdout
+
+
+def test_sigint_stops_it_cleanly_and_frees_the_port():
+    port = free_port()
+    proc = subprocess.Popen([*SERVE, "--port", str(port)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()
+        while line and "open http" not in line:
+            line = proc.stdout.readline()
+        assert f"http://127.0.0.1:{port}" in line, line
+        assert urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10).status == 200
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=30) == 0, proc.stderr.read()
+    finally:
+        proc.kill()
+    with socket.socket() as s:  # the port is free again
+        s.bind(("127.0.0.1", port))
+
+
+def test_sigterm_stops_it_too():
+    port = free_port()
+    proc = subprocess.Popen([*SERVE, "--port", str(port)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        while "open http" not in (line := proc.stdout.readline()) and line:
+            pass
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=30) == 0
+    finally:
+        proc.kill()
+
+
+def test_another_host_is_a_printed_warning():
+    port = free_port()
+    proc = subprocess.Popen(
+        [*SERVE, "--host", "0.0.0.0", "--port", str(port)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        while "open http" not in (line := proc.stdout.readline()) and line:
+            pass
+        os.kill(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+        assert "warning: serving on 0.0.0.0" in err
+    finally:
+        proc.kill()
+
+
+@pytest.fixture
+def live():
+    server = LiveServer(LiveSettings(), port=free_port()).start()
+    yield server
+    server.stop()
+
+
+def test_a_page_cannot_open_a_public_share_tunnel(live):
+    async def ask() -> None:
+        url = f"ws://127.0.0.1:{live.port}"
+        async with websockets.connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
+            await ws.send(_camera_message())
+            await ws.send(msgspec.msgpack.encode(_messages.ShareUrlRequest().as_serializable_dict()))
+            await asyncio.sleep(0)
+
+    asyncio.run(ask())
+    wait_for(lambda: live.server.refused_shares == 1, 10, "the share request to be refused")
+    assert live.server._share_tunnel is None
+
+
+def test_100_viewers_come_and_go_without_costing_realtime_or_memory(live):
+    """Non-rendering viewers in another process connect, receive the scene and leave."""
+    url = f"ws://127.0.0.1:{live.port}"
+    code = f"import asyncio; from app.live.viewer import cycles; print(min(s.bytes for s in asyncio.run(cycles({url!r}, {{n}}))))"
+    subprocess.run([sys.executable, "-c", code.format(n=10)], check=True, timeout=120)  # warm-up
+    wait_for(lambda: not live.server.get_clients(), 10, "the warm-up viewers to leave")
+    rss0, t0, w0 = _rss_mb(), live.app.loop.snapshot.t, time.monotonic()
+    out = subprocess.run([sys.executable, "-c", code.format(n=100)], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert int(out.stdout) > 100_000  # each viewer received the scene (the robot's meshes)
+    t1, w1 = live.app.loop.snapshot.t, time.monotonic()
+    wait_for(lambda: not live.server.get_clients() and not live.ui.panels, 10, "every viewer to be released")
+    assert live.ui.operator is None
+    assert (t1 - t0) / (w1 - w0) > 0.95, f"realtime factor {(t1 - t0) / (w1 - w0):.3f} while viewers came and went"
+    assert _rss_mb() - rss0 < 30, f"memory grew {_rss_mb() - rss0:.0f} MB over 100 viewers"
