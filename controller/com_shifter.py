@@ -8,9 +8,15 @@ from controller.config import ComShifter
 from controller.rotations import sat_scalar
 
 
-def com_shifter_acceleration(cfg: ComShifter, r_ref: np.ndarray, p: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Eq. (37): ``a_Gd* = sat(a_lim, k_p (r_ref* - p_G*) - k_d v_G*)`` for * in x, y [m/s^2]."""
-    kp, kd, lim = cfg.k_p, cfg.k_d, cfg.a_lim
+def com_shifter_acceleration(
+    cfg: ComShifter, r_ref: np.ndarray, p: np.ndarray, v: np.ndarray, k_d: float | None = None
+) -> np.ndarray:
+    """Eq. (37): ``a_Gd* = sat(a_lim, k_p (r_ref* - p_G*) - k_d v_G*)`` for * in x, y [m/s^2].
+
+    ``k_d`` [1/s]: None takes eq. (38) (``cfg.k_d``); Fig. 6 compares other values.
+    """
+    kp, lim = cfg.k_p, cfg.a_lim
+    kd = cfg.k_d if k_d is None else k_d
     return np.array(
         [
             sat_scalar(lim, kp * (r_ref[0] - p[0]) - kd * v[0]),
@@ -30,15 +36,17 @@ def simulate_cart_table(
     """The cart-table model (24) with u2 = 0 under (25a), as in Fig. 6.
 
     Starts at rest at 0 and steps the reference to ``r_ref`` at t = 0; integrates exactly
-    over each control period (constant acceleration). Returns time, CT-ZMP and COM.
+    over each control period (constant acceleration) the controller's own
+    :func:`com_shifter_acceleration` along x. Returns time, CT-ZMP and COM.
     """
     n = round(t_end / dt) + 1
     t = np.arange(n) * dt
     r_hat, p_out = np.empty(n), np.empty(n)
     p = v = 0.0
     w2 = cfg.omega**2
+    ref = np.array([r_ref, 0.0])
     for i in range(n):
-        a = sat_scalar(cfg.a_lim, cfg.k_p * (r_ref - p) - k_d * v)
+        a = float(com_shifter_acceleration(cfg, ref, np.array([p, 0.0]), np.array([v, 0.0]), k_d)[0])
         r_hat[i], p_out[i] = p - a / w2, p
         p, v = p + v * dt + 0.5 * a * dt * dt, v + a * dt
     return t, r_hat, p_out

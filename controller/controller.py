@@ -43,6 +43,7 @@ class ControlOutput:
     sole: dict[str, np.ndarray] = field(default_factory=dict)
     r_lift: float = 0.0
     clamped: bool = False
+    v_sd: np.ndarray = field(default_factory=lambda: np.zeros(3))  # swing-foot velocity command of (17c) [m/s]
 
 
 class Controller:
@@ -200,7 +201,7 @@ class Controller:
         if not np.isfinite(u).all():
             u = np.zeros(12)
         self.u = u
-        return self._output(s.t, e, tr.event, tr.status, refs, a, r_lift, l_gd, com_vel)
+        return self._output(s.t, e, tr.event, tr.status, refs, a, r_lift, l_gd, com_vel, v_sd)
 
     # ------------------------------------------------------------------ helpers
     def _swing_velocity(self, v_sd: np.ndarray, e: Estimate, sw: str) -> np.ndarray:
@@ -278,6 +279,7 @@ class Controller:
         r_lift: float,
         l_gd: np.ndarray | None = None,
         com_vel: np.ndarray | None = None,
+        v_sd: np.ndarray | None = None,
     ) -> ControlOutput:
         sw = self.mode.other
         return ControlOutput(
@@ -299,4 +301,5 @@ class Controller:
             sole=dict(e.sole),
             r_lift=r_lift,
             clamped=refs.clamped,
+            v_sd=np.zeros(3) if v_sd is None else v_sd,
         )

@@ -51,11 +51,18 @@ def test_steps_in_place_with_the_mode_sequence_of_fig_4(runs) -> None:
     assert max(s["landing_error_m"]) < 0.02  # the foot lands where the pointer put it
 
 
+def _near(actual: list[float], expected: tuple[float, float], tol: float) -> bool:
+    return abs(actual[0] - expected[0]) <= tol and abs(actual[1] - expected[1]) <= tol
+
+
 def test_walks_six_steps_forward(runs) -> None:
     s = runs["walk_forward_6"]
     assert not s["fell"] and s["steps"] == 6
     assert _modes(s)[:7] == ["D", "TL", "SL", "D", "TR", "SR", "D"]
     assert max(s["landing_error_m"]) < 0.02  # leg odometry over six steps included
+    feet = s["feet_final"]  # the track's last pointers: left (1.2, 0.16), right (1.0, -0.16)
+    assert _near(feet["left"], (1.2, 0.16), 0.02) and _near(feet["right"], (1.0, -0.16), 0.02)
+    assert abs(s["heading_rad"]) < 0.02  # a track without yaw turns nothing
 
 
 def test_side_steps(runs) -> None:
@@ -73,6 +80,10 @@ def test_survives_a_fast_swing_of_the_foot_in_single_support(runs) -> None:
 def test_a_pointer_far_out_of_reach_still_lands_the_foot(runs) -> None:
     s = runs["careless_out_of_reach"]
     assert not s["fell"] and s["steps"] == 1  # landed at the edge of reach, knee bent
+    left, right = s["feet_final"]["left"], s["feet_final"]["right"]
+    assert _near(left, (0.0, 0.16), 0.015)  # the support foot stayed where it was
+    assert 0.3 < right[0] < 0.6 and right[1] < left[1] - 0.15  # forward toward (1.0, -0.16), on its side
+    assert abs(right[2]) < 0.005  # on the floor
 
 
 def test_a_step_requested_right_after_touchdown_does_not_fall() -> None:
@@ -82,7 +93,25 @@ def test_a_step_requested_right_after_touchdown_does_not_fall() -> None:
     for seed in range(5):
         cfg = SessionConfig.seeded(ControllerConfig.default(), seed)
         s = replay(RECORDINGS / "careless_quick_steps.mcap", cfg)
-        assert not s["fell"], f"seed {seed}"
+        assert not s["fell"] and s["steps"] == 4, f"seed {seed}"
+        assert max(s["landing_error_m"]) < 0.02, f"seed {seed}"
+        feet = s["feet_final"]  # four 0.1 m steps: left at 0.4, right at 0.3
+        assert _near(feet["left"], (0.4, 0.16), 0.03) and _near(feet["right"], (0.3, -0.16), 0.03), f"seed {seed}"
+
+
+def test_a_foot_sent_onto_the_other_lands_beside_it() -> None:
+    """keep_feet_apart closed loop: without it the right sole lands on top of the left one."""
+    from app.recording.trackgen import TrackBuilder
+    from app.session.loop import Session
+    from app.session.sources import SampleSource
+
+    b = TrackBuilder().hold(1.0).step("r", 0.05, 0.16)  # the right pointer onto the left sole
+    session = Session(SampleSource(b.samples))
+    session.run_until(session.source.duration + 0.5)
+    s = session.metrics.summary()
+    assert not s["fell"] and s["steps"] == 1
+    right = s["feet_final"]["right"]
+    assert _near(right, (0.05, 0.16 - 0.26), 0.015) and abs(right[2]) < 0.005  # 2 cm beside, on the floor
 
 
 def test_a_foot_lands_softly() -> None:

@@ -8,6 +8,7 @@ no transport, and never reads the wall clock; a realtime server only decides *wh
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -115,7 +116,8 @@ class Session:
         zmp: np.ndarray | None,
         loaded: dict[str, bool],
     ) -> None:
-        """Falls, support margin, single-support ZMP error, obstacle contacts, landings."""
+        """Falls, support margin, single-support ZMP error, obstacle contacts, landings, and
+        where the soles and the torso's heading are."""
         sim, m = self.sim, self.metrics
         foreign = sim.foreign_contacts()
         if foreign and not m.fell:
@@ -134,3 +136,5 @@ class Session:
             target = self.controller.pointer[side]
             if target is not None:
                 m.record_landing(float(np.linalg.norm(sim.sole_position(side)[:2] - target[:2])))
+        r_imu = sim.data.site_xmat[sim.imu_site]  # row-major 3 x 3: heading = atan2(R_10, R_00)
+        m.record_pose(sim.sole_position("l"), sim.sole_position("r"), math.atan2(r_imu[3], r_imu[0]))

@@ -71,6 +71,8 @@ class RunMetrics:
     fall_reason: str | None = None
     swing_obstacle_contacts: int = 0
     settle_s: float = 0.1  # the first instants settle the robot from the keyframe onto the floor
+    feet: dict[str, np.ndarray] = field(default_factory=dict)  # where the soles are (true) [m]
+    heading_rad: float = 0.0  # the torso's heading (yaw about z, true) [rad]
     _t_request: float | None = None
 
     def update(
@@ -101,6 +103,11 @@ class RunMetrics:
             self.max_zmp_error_single_support_m = max(self.max_zmp_error_single_support_m, _norm(out.zmp - out.zmp_ref))
         self.swing_obstacle_contacts += swing_hits
 
+    def record_pose(self, left: np.ndarray, right: np.ndarray, heading: float) -> None:
+        """The true sole positions and torso heading of this control step (the last one stays)."""
+        self.feet = {"left": left, "right": right}
+        self.heading_rad = heading
+
     def record_landing(self, error: float) -> None:
         self.landing_error_m.append(round(error, 4))
 
@@ -120,4 +127,6 @@ class RunMetrics:
             "min_zmp_margin_m": None if math.isinf(self.min_zmp_margin_m) else round(self.min_zmp_margin_m, 4),
             "max_zmp_error_single_support_m": round(self.max_zmp_error_single_support_m, 4),
             "swing_obstacle_contacts": self.swing_obstacle_contacts,
+            "feet_final": {k: [round(float(v), 4) for v in p] for k, p in self.feet.items()},
+            "heading_rad": round(self.heading_rad, 4),
         }
