@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from app.paths import ROBOT_XML
@@ -100,21 +101,46 @@ def test_the_swing_target_follows_the_pointer_within_reach_and_apart_from_the_su
     assert out.swing_ref[0] > 0.3  # toward the pointer, not somewhere else
 
 
-def test_pdik_realises_the_com_velocity_and_swing_attitude_tasks_of_eq_19a() -> None:
+def _crouched(ankle_tilt: float = 0.0) -> np.ndarray:
+    """Both knees bent by 0.3 rad (the COM some centimetres under H_G = 0.765 m) and the right
+    ankle pitched by ``ankle_tilt`` [rad] (the right sole no longer level)."""
+    q = Q0.copy()
+    for i in (0, 6):
+        q[i + 2] -= 0.15
+        q[i + 3] += 0.3
+        q[i + 4] -= 0.15
+    q[10] += ankle_tilt
+    return q
+
+
+def test_pdik_realises_the_com_velocity_of_eq_17a_and_37_as_its_high_priority_task() -> None:
     h = Harness(ControllerConfig.default())
-    for single in (False, True):
-        out = h.to_single_support_left() if single else h.step()
-        for _ in range(10):
-            out = h.step(2 * MG_CELL, 0.0) if single else h.step()
-        kin, ctl = h.ctl.kin, h.ctl
-        k = kin.constraint_map(out.mode.support)
-        j_com = kin.constrained(kin.momentum_rows()[0:3], k)
-        v_gz = max(-1.0, min(1.0, 10.0 * (ctl.cfg.com.h_g - ctl.h_lower - out.com[2])))  # (17a)
-        assert np.allclose(j_com @ out.u, [*ctl.v_gd, v_gz], atol=1e-6)
-        if single:
-            j_ang = kin.constrained(kin.frame_jacobian("r_sole")[3:6], k)
-            assert np.allclose(j_ang @ out.u, 0.0, atol=1e-6)  # the sole held level (17d), R_S = I
-            assert np.linalg.norm(ctl.v_gd) > 0.05  # the COM is on its way to the left sole
+    h.q = _crouched()
+    for _ in range(10):
+        out = h.step()
+    kin, ctl = h.ctl.kin, h.ctl
+    j_com = kin.constrained(kin.momentum_rows()[0:3], kin.constraint_map("l"))
+    v_gz = min(1.0, 10.0 * (0.765 - out.com[2]))  # (17a): rise back to H_G
+    assert v_gz > 0.2
+    assert np.allclose(j_com @ out.u, [*ctl.v_gd, v_gz], atol=1e-6)
+
+
+def test_pdik_turns_the_swing_sole_back_to_level_at_omega_lim_eq_17d() -> None:
+    h = Harness(ControllerConfig.default())
+    h.to_single_support_left()
+    h.q = _crouched(ankle_tilt=0.1)
+    for _ in range(10):
+        out = h.step(2 * MG_CELL, 0.0)
+    kin, ctl = h.ctl.kin, h.ctl
+    k = kin.constraint_map("l")
+    tilt = pin.log3(ctl.estimate.sole_R["r"])  # the sole's rotation vector from level
+    assert np.linalg.norm(tilt) == pytest.approx(0.1, abs=0.01)
+    j_ang = kin.constrained(kin.frame_jacobian("r_sole")[3:6], k)
+    assert np.allclose(j_ang @ out.u, -0.8 * tilt / np.linalg.norm(tilt), atol=1e-6)  # sat(0.8, -10 tilt)
+    j_com = kin.constrained(kin.momentum_rows()[0:3], k)
+    v_gz = min(1.0, 10.0 * (0.765 - out.com[2]))
+    assert np.allclose(j_com @ out.u, [*ctl.v_gd, v_gz], atol=1e-6)
+    assert np.linalg.norm(ctl.v_gd) > 0.05  # the COM is on its way to the left sole
 
 
 def test_the_paper_integrates_eq_39a_only_in_single_support() -> None:
