@@ -16,7 +16,14 @@ from controller.model import RobotModel
 from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.pdik import chan_dubey_weights, pdik
 from controller.preview import PreviewController
-from controller.references import References, clamp_to_reach, keep_feet_apart, swing_reference, zmp_reference
+from controller.references import (
+    References,
+    clamp_to_reach,
+    clamp_to_workspace,
+    keep_feet_apart,
+    swing_reference,
+    zmp_reference,
+)
 from controller.rotations import log_rotation, low_pass_alpha, sat, sat_scalar
 from controller.sensors import SensorReading
 
@@ -247,13 +254,29 @@ class Controller:
             pointer_below = p_s_ref[2] < e.sole[mode.other][2] - 0.01
             side = 1.0 if mode.other == "l" else -1.0
             rot = cfg.rotator
-            p_s_ref = keep_feet_apart(p_s_ref, e.sole[mode.support], side, rot.foot_length, rot.foot_width)
+            p_s_ref = keep_feet_apart(
+                p_s_ref, e.sole[mode.support], side, rot.foot_length, rot.foot_width, min_apart=cfg.dev.feet_min_apart
+            )
+            high = False
+            if cfg.dev.swing_height_max is not None:
+                r_sup = e.sole_R[mode.support]
+                d = cfg.dev
+                p_s_ref, high = clamp_to_workspace(
+                    p_s_ref,
+                    e.sole[mode.support],
+                    math.atan2(float(r_sup[1, 0]), float(r_sup[0, 0])),
+                    d.swing_height_max,
+                    d.swing_height_back_slope,
+                    d.swing_height_min,
+                    d.swing_reach_ahead,
+                    d.swing_reach_behind,
+                )
             drop = cfg.dev.reach_lower_max - self.h_lower if pointer_below else 0.0
             floor = float(e.sole[mode.support][2])
             p_s_ref, sideways, beyond = clamp_to_reach(
                 p_s_ref, hip, cfg.dev.reach_max, cfg.dev.reach_lateral, drop, floor
             )
-            clamped = sideways or beyond
+            clamped = sideways or beyond or high
             if beyond and pointer_below:  # lowering the COM lengthens the reach, not the abduction
                 self.h_lower = min(cfg.dev.reach_lower_max, self.h_lower + cfg.dev.reach_lower_rate * cfg.dt)
         elif mode is Mode.D:

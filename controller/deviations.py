@@ -149,6 +149,31 @@ class Deviations:
     side, which also makes the sideways swing of scenario 4 a larger disturbance (RMS
     error with the rotator off 12.7 mm at 0.32 and w_s1 100, 23.5 mm now, seed 0).
 
+    ``swing_height_max`` [m], ``swing_height_back_slope`` [m/m], ``swing_height_min`` [m]:
+    the swing workspace's height. In single support the swing target is at most
+    ``swing_height_max`` above the support sole when it is level with or ahead of it (along
+    the support sole's heading), and behind it that bound falls by ``swing_height_back_slope``
+    per metre, to no less than ``swing_height_min`` (paper: no rule; the reach clamp alone let
+    the foot go up to the hip's height plus the reach). Measured (seed 0, right pointer moved
+    there in 1 s and held 3 s): ahead, a sole held 0.30 m up stands (at 0, 0.30 and 0.45 m
+    ahead) and 0.37 m up at 0.3 m ahead falls in 2 s, as do 0.57 m at 0.4 m ahead and a
+    pointer 1.5 m up; behind, the flat sole needs more ankle dorsiflexion than the leg has
+    and the torso pitches over: 0.19 m up at 0.2 m behind and 0.27 m at 0.15 m behind fall,
+    0.11 m at 0.3 m behind stands; the bound 0.30 + 1.0 x (0.15 at 0.15 m behind, 0.10 at
+    0.2 m) keeps the 0.07 m lift of a trailing foot 0.2 m behind (walk_forward_6) and the
+    0.15 m of scenario 1's trailing foot 0.14 m behind. ``swing_reach_ahead`` and
+    ``swing_reach_behind`` [m] bound the target's offset along the support sole's heading:
+    the reach clamp is judged from the swing hip, which moves with the torso, so a pointer
+    far ahead and up ((2, 0, 0.5) m) pulled the foot from 0.56 to 0.65 m ahead as the torso
+    pitched back, which let it go further, and the robot fell after 3 s; 0.53 m ahead at
+    0.3 m up holds (torso tilt at most 0.30 rad over 5 s). Landing spots within reach are
+    never that far. ``feet_min_apart`` [m]: ahead of or behind the support sole the swing
+    target still keeps this far to its own side (the keep-apart rule of ``reach_clamp``
+    alone let it go onto the support sole's line: a left pointer sent far behind and to the
+    right, (-37.5, -100, 0) m, landed the foot straight behind the right one and the robot
+    fell from that stance on the way back). 0.12 m is below every shipped track's stance.
+    Only with ``reach_clamp``.
+
     ``limit_weight_outside``: Chan-Dubey weight for a joint beyond its threshold and moving
     further out (paper: 1, which frees a joint exactly when it should be held).
     ``limit_weight_max``: cap on (23), which is infinite at the threshold.
@@ -196,6 +221,12 @@ class Deviations:
     reach_lateral: float = 0.36
     reach_lower_rate: float = 0.2
     reach_lower_max: float = 0.10
+    swing_height_max: float | None = 0.25
+    swing_height_back_slope: float = 0.7
+    swing_height_min: float = 0.05
+    swing_reach_ahead: float = 0.40
+    swing_reach_behind: float = 0.50
+    feet_min_apart: float = 0.12
     limit_weight_outside: float = 1e4
     limit_weight_max: float = 1e4
     abort_transfer: bool = True
@@ -229,6 +260,7 @@ class Deviations:
             rotator_torso_pitch_weight=None,
             rotator_swing_weight=None,
             reach_clamp=False,
+            swing_height_max=None,
             limit_weight_outside=1.0,
             limit_weight_max=math.inf,
             abort_transfer=False,

@@ -81,16 +81,65 @@ def clamp_to_reach(
     return hip + d - lift, sideways, True
 
 
+def swing_height_bound(forward: float, h_max: float, back_slope: float, h_min: float) -> float:
+    """Highest sole target above the support sole [m] for a target ``forward`` [m] ahead of
+    the support sole (along its heading; negative behind): ``h_max`` ahead and beside it,
+    falling by ``back_slope`` [m/m] behind it, never below ``h_min``. Continuous in
+    ``forward``; ``Deviations.swing_height_max`` says why each number."""
+    return max(h_min, h_max + back_slope * min(forward, 0.0))
+
+
+def clamp_to_workspace(
+    target_sole: np.ndarray,
+    support_sole: np.ndarray,
+    support_yaw: float,
+    h_max: float,
+    back_slope: float,
+    h_min: float,
+    ahead: float = math.inf,
+    behind: float = math.inf,
+) -> tuple[np.ndarray, bool]:
+    """The swing target with its offset along the support sole's heading (``support_yaw``
+    [rad]) within ``[-behind, ahead]`` [m] of the support sole and its height above that
+    sole bounded by :func:`swing_height_bound`; returns the target and whether a bound
+    acted. Each bound is a clip of one coordinate, so the clamp is continuous, and the
+    sideways offset is left to the reach and keep-apart rules."""
+    c, s = math.cos(support_yaw), math.sin(support_yaw)
+    dx, dy = float(target_sole[0] - support_sole[0]), float(target_sole[1] - support_sole[1])
+    forward, lateral = c * dx + s * dy, -s * dx + c * dy
+    f = min(max(forward, -behind), ahead)
+    top = float(support_sole[2]) + swing_height_bound(f, h_max, back_slope, h_min)
+    if f == forward and target_sole[2] <= top:
+        return target_sole, False
+    out = target_sole.copy()
+    out[0], out[1] = support_sole[0] + c * f - s * lateral, support_sole[1] + s * f + c * lateral
+    out[2] = min(float(out[2]), top)
+    return out, True
+
+
 def keep_feet_apart(
-    target_sole: np.ndarray, support_sole: np.ndarray, side: float, length: float, width: float
+    target_sole: np.ndarray,
+    support_sole: np.ndarray,
+    side: float,
+    length: float,
+    width: float,
+    gap: float = 0.02,
+    taper: float = 0.10,
+    min_apart: float = 0.0,
 ) -> np.ndarray:
     """Keep a swing target on its own side (``side`` +1 for the left foot, -1 for the
-    right) and out of the support sole's footprint plus 2 cm, so that the operator cannot
-    ask one foot to land on, or cross through, the other."""
+    right) and out of the support sole's footprint plus ``gap`` [m], so that the operator
+    cannot ask one foot to land on, or cross through, the other.
+
+    Beside the support sole the target stays ``width + gap`` [m] to its side; beyond its
+    toe or heel that distance tapers linearly to ``min_apart`` [m] over ``taper`` [m], so
+    the target never jumps when the pointer passes the sole's end.
+    """
     out = target_sole.copy()
     dy = side * (out[1] - support_sole[1])  # lateral distance toward the swing side
-    overlap_x = abs(out[0] - support_sole[0]) < length + 0.02
-    min_dy = width + 0.02 if overlap_x else 0.0
+    beyond = abs(out[0] - support_sole[0]) - (length + gap)  # past the toe or heel [m]
+    share = 1.0 if beyond <= 0.0 else max(0.0, 1.0 - beyond / taper) if taper > 0.0 else 0.0
+    min_dy = min_apart + (width + gap - min_apart) * share
     if dy < min_dy:
         out[1] = support_sole[1] + side * min_dy
     return out

@@ -97,6 +97,21 @@ def test_the_swing_target_follows_the_pointer_within_reach_and_apart_from_the_su
     out = h.step(2 * MG_CELL, 0.0)
     hip = h.ctl.kin.placement("r_hip").translation + h.ctl.estimate.offset
     ankle = out.swing_ref + _up(0.08)
+    assert out.clamped and np.linalg.norm(ankle - hip) <= 0.74 + 1e-9
+    assert out.swing_ref[0] == pytest.approx(0.40)  # swing_reach_ahead of the support sole
+    assert out.swing_ref[2] == pytest.approx(0.05)  # below the height bound: untouched
+    h.ctl.set_pointer("r", np.array([0.2, -0.16, 2.0]))  # straight up
+    out = h.step(2 * MG_CELL, 0.0)
+    assert out.clamped and np.allclose(out.swing_ref, [0.2, -0.16, 0.25])  # swing_height_max
+
+
+def test_without_the_workspace_the_reach_clamp_puts_a_far_target_on_the_reach_sphere() -> None:
+    h = Harness(ControllerConfig.default().with_dev(swing_height_max=None))
+    h.to_single_support_left()
+    h.ctl.set_pointer("r", np.array([2.0, -0.16, 0.05]))
+    out = h.step(2 * MG_CELL, 0.0)
+    hip = h.ctl.kin.placement("r_hip").translation + h.ctl.estimate.offset
+    ankle = out.swing_ref + _up(0.08)
     assert out.clamped and np.linalg.norm(ankle - hip) == pytest.approx(0.74, abs=1e-6)
     assert out.swing_ref[0] > 0.3  # toward the pointer, not somewhere else
 

@@ -32,8 +32,8 @@ def test_eq_15d_the_swing_pointer_in_single_support_the_grounded_sole_else() -> 
     assert np.allclose(swing_reference(Mode.TR, P_L, P_R, dev_l, dev_r), P_L)
 
 
-def _apart(target: np.ndarray, support: np.ndarray, side: float) -> np.ndarray:
-    return keep_feet_apart(target, support, side, LENGTH, WIDTH)
+def _apart(target: np.ndarray, support: np.ndarray, side: float, min_apart: float = 0.0) -> np.ndarray:
+    return keep_feet_apart(target, support, side, LENGTH, WIDTH, min_apart=min_apart)
 
 
 def test_a_target_on_the_support_sole_is_moved_beside_it_on_its_own_side() -> None:
@@ -42,8 +42,18 @@ def test_a_target_on_the_support_sole_is_moved_beside_it_on_its_own_side() -> No
     assert np.allclose(out, [0.25, 0.16 - (WIDTH + 0.02), -0.03])  # only y moves: 2 cm gap
     out = _apart(np.array([0.0, 0.5, 0.05]), np.array([0.0, -0.16, 0.0]), 1.0)  # left, already apart
     assert np.allclose(out, [0.0, 0.5, 0.05])
-    out = _apart(np.array([0.6, 0.3, 0.05]), support, -1.0)  # ahead of it but across its line
-    assert np.allclose(out, [0.6, 0.16, 0.05])  # no overlap in x: kept on its own side of the line
+    out = _apart(np.array([0.7, 0.3, 0.05]), support, -1.0)  # ahead of it but across its line
+    assert np.allclose(out, [0.7, 0.16, 0.05])  # 0.18 m past the toe: kept on its own side of the line
+    out = _apart(np.array([0.57, 0.3, 0.05]), support, -1.0)  # 5 cm past the toe + gap: half the taper
+    assert np.allclose(out, [0.57, 0.16 - 0.5 * (WIDTH + 0.02), 0.05])
+    out = _apart(np.array([0.7, 0.3, 0.05]), support, -1.0, min_apart=0.12)  # Deviations.feet_min_apart
+    assert np.allclose(out, [0.7, 0.16 - 0.12, 0.05])
+
+
+def test_the_keep_apart_target_moves_continuously_as_the_pointer_passes_the_toe() -> None:
+    support = np.array([0.0, 0.16, 0.0])
+    path = [_apart(np.array([x, 0.3, 0.05]), support, -1.0) for x in np.arange(0.0, 0.8, 0.001)]
+    assert np.max(np.linalg.norm(np.diff(path, axis=0), axis=1)) < 0.004  # no jump (slope 2.6 at most)
 
 
 @settings(max_examples=200, deadline=None)

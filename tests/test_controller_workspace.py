@@ -1,0 +1,93 @@
+"""The swing workspace (``Deviations.swing_height_*``, ``swing_reach_*``): any pointer, held
+any time, is safe. Unit tests of the clamp, and a closed-loop property test: a pointer sent
+anywhere in a 4 x 4 x 3 m box around the robot (or anywhere the message limits allow), held
+3 s, then brought back and lowered: no fall, and the foot lands."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from app.recording.trackgen import TrackBuilder
+from app.session.loop import Session
+from app.session.sources import SampleSource
+from controller.deviations import Deviations
+from controller.references import clamp_to_workspace, swing_height_bound
+
+D = Deviations()
+SUPPORT = np.array([0.1, 0.16, 0.02])
+
+
+def _clamp(target, yaw: float = 0.0) -> tuple[np.ndarray, bool]:
+    return clamp_to_workspace(
+        np.asarray(target, float),
+        SUPPORT,
+        yaw,
+        D.swing_height_max,
+        D.swing_height_back_slope,
+        D.swing_height_min,
+        D.swing_reach_ahead,
+        D.swing_reach_behind,
+    )
+
+
+def test_the_height_bound_is_flat_ahead_and_falls_behind_the_support_sole() -> None:
+    h, k, lo = D.swing_height_max, D.swing_height_back_slope, D.swing_height_min
+    assert swing_height_bound(0.3, h, k, lo) == swing_height_bound(0.0, h, k, lo) == h
+    assert swing_height_bound(-0.1, h, k, lo) == pytest.approx(h - 0.1 * k)
+    assert swing_height_bound(-5.0, h, k, lo) == lo
+    assert swing_height_bound(-0.2, h, k, lo) >= 0.07 + 0.02  # a trailing foot's lift, 0.2 m behind
+    assert swing_height_bound(-0.14, h, k, lo) >= 0.15  # scenario 1's trailing foot over the blocks
+
+
+def test_a_pointer_inside_the_workspace_is_untouched_and_one_outside_moves_onto_its_edge() -> None:
+    inside = [0.3, -0.2, 0.1]
+    out, acted = _clamp(inside)
+    assert not acted and np.array_equal(out, inside)
+    out, acted = _clamp([0.1, -0.2, 2.0])  # straight up
+    assert acted and np.allclose(out, [0.1, -0.2, SUPPORT[2] + D.swing_height_max])
+    out, acted = _clamp([3.0, -0.2, 0.05])  # far ahead, low
+    assert acted and np.allclose(out, [0.1 + D.swing_reach_ahead, -0.2, 0.05])
+    yaw = math.pi / 2  # the support sole faces +y: "ahead" is +y, the x offset is sideways
+    out, _ = _clamp([0.1 - 0.3, 0.16 + 3.0, 0.05], yaw)
+    assert np.allclose(out, [0.1 - 0.3, 0.16 + D.swing_reach_ahead, 0.05])
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-3.0, 3.0), min_size=3, max_size=3), st.lists(st.floats(-1e-4, 1e-4), min_size=3, max_size=3))
+def test_the_workspace_clamp_is_continuous_and_idempotent(target: list[float], nudge: list[float]) -> None:
+    a, _ = _clamp(target)
+    b, _ = _clamp(np.add(target, nudge))
+    assert np.linalg.norm(b - a) <= 2.0 * np.linalg.norm(nudge) + 1e-12  # Lipschitz: no jump
+    again, _ = _clamp(a)
+    assert np.allclose(again, a, atol=1e-12)
+
+
+def _hold_and_return(target: tuple[float, float, float], side: str) -> Session:
+    nominal = (0.0, 0.16 if side == "l" else -0.16)
+    b = TrackBuilder().hold(1.0)
+    b.move(side, (*nominal, 0.07), 0.25).hold(0.65)
+    b.move(side, target, 1.0).hold(3.0)
+    b.move(side, (*nominal, 0.07), 1.0).move(side, (*nominal, -0.03), 0.4).hold(1.0)
+    session = Session(SampleSource(b.samples))
+    session.run_until(session.source.duration)
+    return session
+
+
+box = st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0), st.floats(-1.0, 2.0))
+garbage = st.tuples(*[st.sampled_from([-100.0, -37.5, 0.0, 12.0, 100.0])] * 3)
+
+
+@settings(max_examples=10, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.one_of(box, garbage), st.sampled_from(["l", "r"]))
+def test_any_pointer_held_three_seconds_then_brought_back_lands_the_foot_without_a_fall(
+    target: tuple[float, float, float], side: str
+) -> None:
+    session = _hold_and_return(target, side)
+    m = session.metrics
+    assert not m.fell, f"{target} {side}: {m.fall_reason} at {m.fall_time_s}"
+    assert session.controller.mode.value == "D" and m.steps >= 1  # the foot is down
