@@ -261,6 +261,7 @@ class Deviations:
             rotator_swing_weight=None,
             reach_clamp=False,
             swing_height_max=None,
+            feet_min_apart=0.0,
             limit_weight_outside=1.0,
             limit_weight_max=math.inf,
             abort_transfer=False,

@@ -22,6 +22,7 @@ TRACKS = (
     "careless_fast_swing",
     "careless_quick_steps",
     "careless_out_of_reach",
+    "careless_high_pointer",
 )
 # Each ablation: a name and the Deviations fields that return to the paper's value.
 GROUPS = {
@@ -38,6 +39,12 @@ GROUPS = {
     "landing approach": ("landing_approach_gain",),
     "r_lift from stance": ("r_lift_from_stance",),
     "reach clamp": ("reach_clamp",),
+    "swing workspace (height, ahead/behind, min apart)": (
+        "swing_height_max",
+        "swing_reach_ahead",
+        "swing_reach_behind",
+        "feet_min_apart",
+    ),
     "Chan-Dubey outside/cap": ("limit_weight_outside", "limit_weight_max"),
     "abort transfer": ("abort_transfer",),
     "rotator bounds, leak, delay, gate": (
@@ -61,7 +68,7 @@ def evaluate(cfg: ControllerConfig, seeds: list[int]) -> dict:
             steps += s["steps"]
             errs.append(s["max_zmp_error_single_support_m"])
             margins.append(s["min_zmp_margin_m"])
-            if t != "careless_out_of_reach":  # that one lands at reach, short of the pointer by design
+            if t not in ("careless_out_of_reach", "careless_high_pointer"):  # land short of the pointer by design
                 landings += s["landing_error_m"]
     return {
         "runs": len(seeds) * len(TRACKS),

@@ -18,6 +18,7 @@ def runs() -> dict[str, dict]:
         "side_steps_2",
         "careless_fast_swing",
         "careless_out_of_reach",
+        "careless_high_pointer",
     )
     return {n: replay(RECORDINGS / f"{n}.mcap") for n in names}
 
@@ -97,6 +98,13 @@ def test_a_step_requested_right_after_touchdown_does_not_fall() -> None:
         assert max(s["landing_error_m"]) < 0.02, f"seed {seed}"
         feet = s["feet_final"]  # four 0.1 m steps: left at 0.4, right at 0.3
         assert _near(feet["left"], (0.4, 0.16), 0.03) and _near(feet["right"], (0.3, -0.16), 0.03), f"seed {seed}"
+
+
+def test_a_pointer_held_high_ahead_then_behind_does_not_topple_the_robot(runs) -> None:
+    """The swing workspace: without it this track falls in 3.4 s (seed 0)."""
+    s = runs["careless_high_pointer"]
+    assert not s["fell"] and s["steps"] == 1
+    assert _near(s["feet_final"]["right"], (0.0, -0.16), 0.015) and abs(s["feet_final"]["right"][2]) < 0.005
 
 
 def test_a_foot_sent_onto_the_other_lands_beside_it() -> None:

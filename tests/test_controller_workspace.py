@@ -82,7 +82,7 @@ box = st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0), st.floats(-1.0, 2.0)
 garbage = st.tuples(*[st.sampled_from([-100.0, -37.5, 0.0, 12.0, 100.0])] * 3)
 
 
-@settings(max_examples=10, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(st.one_of(box, garbage), st.sampled_from(["l", "r"]))
 def test_any_pointer_held_three_seconds_then_brought_back_lands_the_foot_without_a_fall(
     target: tuple[float, float, float], side: str

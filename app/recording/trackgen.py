@@ -149,6 +149,16 @@ def careless_out_of_reach() -> TrackBuilder:
     return b
 
 
+def careless_high_pointer() -> TrackBuilder:
+    """Drag the right pointer high: forward and up, then behind and up, then land it."""
+    b = TrackBuilder().hold(1.0)
+    b.move("r", (0.0, -0.16, 0.08), 0.25).hold(0.65)
+    b.move("r", (0.4, -0.16, 0.6), 1.0).hold(3.0)
+    b.move("r", (-0.2, -0.16, 0.3), 1.0).hold(2.0)
+    b.move("r", (0.0, -0.16, 0.08), 1.0).move("r", (0.0, -0.16, -0.03), 0.4)
+    return b.hold(1.0)
+
+
 def scenario1_obstacle() -> TrackBuilder:
     """Fig. 7 (terrain ``scenario1``): the right foot stepped right-forward, around the
     blocks' end; the left foot raised, brought up to full height on its way forward, carried
@@ -211,5 +221,6 @@ SHIPPED = {
     "careless_fast_swing": careless_fast_swing,
     "careless_quick_steps": careless_quick_steps,
     "careless_out_of_reach": careless_out_of_reach,
+    "careless_high_pointer": careless_high_pointer,
     **SCENARIO_TRACKS,
 }
