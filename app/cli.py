@@ -36,11 +36,15 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from app.recording.replay import format_summary, print_progress, replay
+    from app.recording.cli import replay_command
 
-    summary = replay(args.track, _session_config(args), progress=None if args.json else print_progress)
-    print(json.dumps(summary) if args.json else format_summary(summary))
-    return 0
+    return replay_command(args)
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from app.recording.cli import plot_command
+
+    return plot_command(args)
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -87,11 +91,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_info)
-    p = sub.add_parser("replay", help="replay a pointer track (MCAP) headless and summarise")
-    p.add_argument("track", help="an .mcap file with /pointer/left and /pointer/right")
-    p.add_argument("--headless", action="store_true", help="no UI (the only mode for now)")
-    _add_session_args(p)
+    p = sub.add_parser("replay", help="re-simulate a recording or pointer track (MCAP) headless and summarise")
+    from app.recording.cli import add_plot_args, add_replay_args
+
+    add_replay_args(p)
     p.set_defaults(func=cmd_replay)
+    p = sub.add_parser("plot", help="paper-style figures of one recording, or two overlaid (A/B)")
+    add_plot_args(p)
+    p.set_defaults(func=cmd_plot)
     p = sub.add_parser("run", help="start the app (for now: a headless walk with its summary)")
     _add_session_args(p)
     p.set_defaults(func=cmd_run)

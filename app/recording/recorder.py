@@ -1,0 +1,649 @@
+"""Recording a session to MCAP: applied pointers, raw input, robot state, metadata.
+
+A :class:`Recorder` is an observer of ``(session, ControlOutput)``: attach it to
+``session.listeners`` (headless) or to the live loop's ``observers`` (it runs on the loop
+thread). It writes one MCAP file:
+
+- ``/pointer/left``, ``/pointer/right``: the pointer positions as the controller applied them
+  (after validation and workspace clamping), one message whenever one changes, with
+  ``log_time`` = that tick's simulation time. This is a pointer track in the documented form,
+  so :class:`~app.session.sources.SampleSource` replays it exactly.
+- ``/pointer/raw``: what the sources sent, accepted or not, with the reason of a refusal
+  (:meth:`Recorder.raw`, called by the live app from any thread).
+- ``/state``: the robot at the control rate (:func:`state_schema` lists the fields).
+- ``/log``: events, falls and refusals as ``foxglove.Log`` (Foxglove's Log panel).
+- metadata ``recording`` (robot file hash, the whole :class:`SessionConfig` as JSON, terrain,
+  seeds, versions, start time), ``track`` (terrain, as shipped tracks have) and, when the
+  file is closed properly, ``end`` (ticks, final state hash).
+
+A recording starts at a session start (simulation time 0, before the first tick): a replay
+rebuilds the same session from the metadata and re-applies the pointers, so it reproduces the
+run bit for bit. Chunks are flushed at least every ``flush_s`` seconds of wall clock, so a
+killed process leaves a file that replays up to its last chunk. Any write error (full disk,
+removed folder) stops the recorder with a :class:`RecordingError` in :attr:`Recorder.error`;
+the session goes on.
+"""
+
+from __future__ import annotations
+
+import atexit
+import collections
+import contextlib
+import datetime
+import hashlib
+import json
+import logging
+import pathlib
+import platform
+import threading
+import time
+import weakref
+from collections.abc import Callable
+from importlib import metadata as importlib_metadata
+from typing import Any
+
+import numpy as np
+from mcap.writer import CompressionType, Writer
+
+from app.errors import AppError
+from app.paths import ROBOT_XML, ROOT
+from app.recording.settings import config_to_dict, config_to_json
+from app.session.loop import SOLE_CONTACT_N, Session
+from app.session.pointers import CHANNEL, POINTER_SCHEMA, SIDE_NAME
+from controller.controller import ControlOutput
+from controller.model import ARM_JOINT_NAMES, CELL_NAMES, LEG_JOINT_NAMES
+
+log = logging.getLogger("biped.recording")
+
+FORMAT = "biped-teleop recording"
+FORMAT_VERSION = "1"
+STATE_TOPIC = "/state"
+RAW_TOPIC = "/pointer/raw"
+LOG_TOPIC = "/log"
+JOINT_NAMES = (*LEG_JOINT_NAMES, *ARM_JOINT_NAMES)
+CHECKPOINT_TICKS = 200  # a full-state hash in /state once a simulated second (at 5 ms)
+RAW_MAX_CHARS = 1024  # a raw message longer than this is cut (the refusal says why anyway)
+
+
+class RecordingError(AppError):
+    """A recording cannot be written (unwritable folder, full disk); the session goes on."""
+
+
+# ---------------------------------------------------------------------------- /state layout
+# (field, components, description): every float of /state, in the order they are gathered.
+STATE_VECTORS: tuple[tuple[str, tuple[str, ...], str], ...] = (
+    ("zmp", ("x", "y"), "measured ZMP from the load cells, as the controller sees it [m]"),
+    ("zmp_ref", ("x", "y"), "reference ZMP r_ref [m]"),
+    ("ct_zmp", ("x", "y"), "cart-table ZMP of the COM shifter's command [m]"),
+    ("com", ("x", "y", "z"), "estimated centre of mass [m]"),
+    ("com_vel", ("x", "y", "z"), "COM velocity the controller uses [m/s]"),
+    ("l_gd", ("x", "y"), "body rotator's desired angular momentum L_Gd (roll, pitch) [kg m^2/s]"),
+    ("swing_ref", ("x", "y", "z"), "clamped swing-sole target [m]"),
+    ("foot_l", ("x", "y", "z"), "true left sole centre [m]"),
+    ("foot_r", ("x", "y", "z"), "true right sole centre [m]"),
+    ("torso", ("x", "y", "z", "w"), "true torso attitude, quaternion"),
+    ("support", ("x_min", "x_max", "y_min", "y_max"), "extents of the support polygon (cells of the loaded soles) [m]"),
+    ("cells_l", CELL_NAMES, "left load cells, noise-free (front-left, front-right, rear-left, rear-right) [N]"),
+    ("cells_r", CELL_NAMES, "right load cells, noise-free [N]"),
+    ("joints", JOINT_NAMES, "joint angles [rad]"),
+)
+
+
+def _vector_schema(components: tuple[str, ...], description: str) -> dict:
+    return {
+        "type": "object",
+        "description": description,
+        "properties": {c: {"type": "number"} for c in components},
+        "required": list(components),
+    }
+
+
+def state_schema() -> dict:
+    props: dict[str, Any] = {
+        "t": {"type": "number", "description": "simulation time [s]"},
+        "tick": {"type": "integer", "description": "control tick since the session start"},
+        "mode": {"type": "string", "enum": ["D", "TL", "TR", "SL", "SR"], "description": "mode of Fig. 4"},
+        "event": {"type": ["string", "null"], "description": "event of this tick (e_DTL, e_TS, e_SDL, ...)"},
+        "status": {"type": "string", "description": "the controller's status line"},
+        "fell": {"type": "boolean"},
+        "clamped": {"type": "boolean", "description": "the swing target was clamped to the reach"},
+        "loaded_l": {"type": "boolean", "description": "the left sole carries weight (> 20 N)"},
+        "loaded_r": {"type": "boolean"},
+        "r_lift": {"type": "number", "description": "e_TS radius [m]"},
+        "state_sha256": {"type": "string", "description": "hash of the full physical state, once a second"},
+    }
+    for name, comps, desc in STATE_VECTORS:
+        props[name] = _vector_schema(comps, desc)
+    required = [k for k in props if k != "state_sha256"]
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "biped_teleop.State",
+        "description": "The robot at one control tick (world frame: x forward, y left, z up).",
+        "type": "object",
+        "properties": props,
+        "required": required,
+    }
+
+
+RAW_SCHEMA: dict = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "biped_teleop.RawPointer",
+    "description": "A pointer message as a source sent it, before validation, and what became of it.",
+    "type": "object",
+    "properties": {
+        "side": {"type": "string", "enum": ["left", "right"]},
+        "source": {"type": "string", "description": "producer: browser, device:NAME, ..."},
+        "accepted": {"type": "boolean"},
+        "reason": {"type": ["string", "null"], "description": "why it was refused or clamped"},
+        "raw": {"type": "string", "description": "the message as received (cut to 1024 characters)"},
+        "wall_s": {"type": "number", "description": "wall-clock seconds since the recording started"},
+    },
+    "required": ["side", "source", "accepted", "raw"],
+}
+
+LOG_SCHEMA: dict = {  # the fields of Foxglove's well-known foxglove.Log that we fill
+    "title": "foxglove.Log",
+    "description": "A log message",
+    "type": "object",
+    "properties": {
+        "timestamp": {
+            "type": "object",
+            "title": "time",
+            "properties": {"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0}},
+        },
+        "level": {"type": "integer", "description": "1 debug, 2 info, 3 warning, 4 error, 5 fatal"},
+        "message": {"type": "string"},
+        "name": {"type": "string"},
+        "file": {"type": "string"},
+        "line": {"type": "integer", "minimum": 0},
+    },
+    "required": ["timestamp", "level", "message", "name", "file", "line"],
+}
+
+
+def _state_template() -> str:
+    parts = []
+    for name, comps, _ in STATE_VECTORS:
+        parts.append(f'"{name}":{{' + ",".join(f'"{c}":%.6f' for c in comps) + "}")
+    return ",".join(parts)
+
+
+_TF = ("false", "true")
+_HEAD = sum(len(c) for name, c, _ in STATE_VECTORS[: [n for n, _, _ in STATE_VECTORS].index("torso")])
+
+
+class StateEncoder:
+    """The ``/state`` message of one tick, in two halves: :meth:`snapshot` copies the numbers
+    on the loop thread (a few microseconds), :meth:`format` makes the JSON bytes anywhere
+    later (positions to the micrometre). The replay's ``--verify`` uses the same encoder, so
+    it compares like with like."""
+
+    def __init__(self, session: Session) -> None:
+        sim = session.sim
+        self._sites = np.array([sim.sole_site["l"], sim.sole_site["r"]])
+        self._q_adr = sim.q_adr
+        self._torso = 1  # the floating base body
+        a, b = sim.sole_half  # the rigid sole plate on four equal cells (app.sim.simulation)
+        self._cell_x = (1 / (4 * a), 1 / (4 * a), -1 / (4 * a), -1 / (4 * a))
+        self._cell_y = (1 / (4 * b), -1 / (4 * b), 1 / (4 * b), -1 / (4 * b))
+        self._full_scale = sim.cfg.cell_full_scale
+        self._template = _state_template()
+        self._status: tuple[str, str] = ("", '""')
+        self.tick = 0
+
+    def snapshot(self, session: Session, out: ControlOutput) -> tuple:
+        """The numbers of this tick (plain copies, safe to format on another thread)."""
+        sim = session.sim
+        d = sim.data
+        wl, wr = sim.mean_wrench("l"), sim.mean_wrench("r")
+        vals = np.concatenate(
+            (
+                out.zmp,
+                out.zmp_ref,
+                out.ct_zmp,
+                out.com,
+                out.com_vel,
+                out.l_gd,
+                out.swing_ref,
+                d.site_xpos[self._sites].ravel(),
+                d.xquat[self._torso],
+                wl,
+                wr,
+                sim.cell_xy(("l", "r")).ravel(),
+                d.qpos[self._q_adr],
+            )
+        )
+        sha = sim.state_sha256() if self.tick % CHECKPOINT_TICKS == 0 else None
+        snap = (self.tick, out.t, out.mode.value, out.event, out.status, out.fell, out.clamped, out.r_lift, vals, sha)
+        self.tick += 1
+        return snap
+
+    def format(self, snap: tuple) -> bytes:
+        tick, t, mode, event, status, fell, clamped, r_lift, vals, sha = snap
+        v = vals.tolist()
+        if not np.isfinite(vals).all():
+            v = np.nan_to_num(vals, nan=0.0, posinf=1e300, neginf=-1e300).tolist()
+        h = _HEAD  # zmp ... foot_r, then the quaternion (w, x, y, z), wrenches, cell positions, joints
+        head = v[:h]
+        w, x, y, z = v[h : h + 4]
+        fl, ml, myl, fr, mr, myr = v[h + 4 : h + 10]
+        cells = v[h + 10 : h + 26]
+        q = v[h + 26 :]
+        loaded_l, loaded_r = fl > SOLE_CONTACT_N, fr > SOLE_CONTACT_N
+        pts = cells if loaded_l == loaded_r else cells[:8] if loaded_l else cells[8:]
+        xs, ys = pts[0::2], pts[1::2]
+        fs, cx, cy = self._full_scale, self._cell_x, self._cell_y
+        c_l = [min(fs, max(-fs, 0.25 * fl - myl * cx[i] + ml * cy[i])) for i in range(4)]
+        c_r = [min(fs, max(-fs, 0.25 * fr - myr * cx[i] + mr * cy[i])) for i in range(4)]
+        body = self._template % (*head, x, y, z, w, min(xs), max(xs), min(ys), max(ys), *c_l, *c_r, *q)
+        last, status_json = self._status
+        if status != last:
+            status_json = json.dumps(status)
+            self._status = (status, status_json)
+        ev = "null" if event is None else f'"{event}"'
+        text = (
+            f'{{"t":{t:.6f},"tick":{tick},"mode":"{mode}","event":{ev},"status":{status_json},'
+            f'"fell":{_TF[fell]},"clamped":{_TF[clamped]},"loaded_l":{_TF[loaded_l]},"loaded_r":{_TF[loaded_r]},'
+            f'"r_lift":{r_lift:.6f},{body}' + (f',"state_sha256":"{sha}"}}' if sha is not None else "}")
+        )
+        return text.encode()
+
+    def encode(self, session: Session, out: ControlOutput) -> bytes:
+        return self.format(self.snapshot(session, out))
+
+
+# ---------------------------------------------------------------------------- metadata
+_ROBOT_SHA: dict[str, str] = {}
+
+
+def robot_sha256(path: pathlib.Path = ROBOT_XML) -> str:
+    key = str(path)
+    if key not in _ROBOT_SHA:
+        _ROBOT_SHA[key] = hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
+    return _ROBOT_SHA[key]
+
+
+def _version(dist: str) -> str:
+    try:
+        return importlib_metadata.version(dist)
+    except importlib_metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def _git_commit() -> str:
+    """The project's checked-out commit, read from .git without running git ('' if none)."""
+    try:
+        git = ROOT / ".git"
+        if git.is_file():  # a worktree: "gitdir: PATH"
+            git = pathlib.Path(git.read_text().split(":", 1)[1].strip())
+        head = (git / "HEAD").read_text().strip()
+        if not head.startswith("ref:"):
+            return head
+        ref = head.split(" ", 1)[1]
+        for base in (git, git / "commondir"):
+            if base.name == "commondir" and base.is_file():
+                base = (git / base.read_text().strip()).resolve()
+            f = base / ref
+            if f.is_file():
+                return f.read_text().strip()
+        packed = (git / "packed-refs") if (git / "packed-refs").is_file() else None
+        if packed is not None:
+            for line in packed.read_text().splitlines():
+                if line.endswith(" " + ref):
+                    return line.split(" ", 1)[0]
+    except (OSError, IndexError):
+        pass
+    return ""
+
+
+def versions() -> dict[str, str]:
+    return {
+        "python": platform.python_version(),
+        "biped-teleop": _version("biped-teleop"),
+        "numpy": np.__version__,
+        "mujoco": _version("mujoco"),
+        "pin": _version("pin"),
+        "mcap": _version("mcap"),
+        "platform": platform.platform(),
+        "machine": platform.machine(),
+        "git_commit": _git_commit(),
+    }
+
+
+def recording_metadata(session: Session, note: str = "") -> dict[str, str]:
+    cfg = session.cfg
+    now = datetime.datetime.now(datetime.UTC)
+    try:
+        robot_file = str(ROBOT_XML.relative_to(ROOT))
+    except ValueError:
+        robot_file = str(ROBOT_XML)
+    return {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "start_time": now.isoformat(timespec="seconds"),
+        "robot_file": robot_file,
+        "robot_sha256": robot_sha256(),
+        "session_config": config_to_json(cfg),
+        "controller_config": json.dumps(config_to_dict(cfg.controller), sort_keys=True),
+        "terrain": cfg.sim.terrain or "flat",
+        "sim_seed": str(cfg.sim.seed),
+        "model_errors": "off" if cfg.model_errors.seed is None else "on",
+        "model_error_seed": str(cfg.model_errors.seed),
+        "control_dt_s": repr(session.controller.cfg.dt),
+        "physics_dt_s": repr(float(session.sim.model.opt.timestep)),
+        "versions": json.dumps(versions(), sort_keys=True),
+        "note": note,
+    }
+
+
+def default_path(folder: str | pathlib.Path = "recordings", when: datetime.datetime | None = None) -> pathlib.Path:
+    """``folder/session-YYYYmmdd-HHMMSS.mcap`` (``-2``, ``-3``... if that name is taken)."""
+    when = when or datetime.datetime.now()
+    folder = pathlib.Path(folder)
+    stem = f"session-{when:%Y%m%d-%H%M%S}"
+    path, k = folder / f"{stem}.mcap", 1
+    while path.exists():
+        k += 1
+        path = folder / f"{stem}-{k}.mcap"
+    return path
+
+
+# ---------------------------------------------------------------------------- the recorder
+def _cannot_record(path: pathlib.Path, exc: OSError) -> RecordingError:
+    return RecordingError(f"cannot record to {path}: {exc.strerror or exc}; choose a writable folder")
+
+
+class Recorder:
+    """Writes one session to one MCAP file; call it as an observer, :meth:`close` at the end.
+
+    The observer (loop thread) only copies this tick's numbers into a queue; a writer thread
+    formats them, writes the MCAP records and flushes a chunk to disk every ``flush_s``
+    seconds of wall clock, so the loop never waits for compression or the disk.
+
+    ``Recorder.start(session, folder)`` opens ``folder/session-YYYYmmdd-HHMMSS.mcap`` (or
+    ``Recorder(session, path)``) and writes the metadata; the session must not have ticked
+    yet. An unwritable folder raises :class:`RecordingError` there. Afterwards nothing
+    raises: a write error stops the recorder, sets :attr:`error` and calls
+    ``on_error(error)`` once, on the writer thread.
+    """
+
+    MAX_QUEUE = 200_000  # messages waiting for the writer (about 15 min at 200 Hz): the disk does not keep up
+
+    def __init__(
+        self,
+        session: Session,
+        path: str | pathlib.Path,
+        *,
+        flush_s: float = 1.0,
+        chunk_size: int = 1024 * 1024,
+        clock: Callable[[], float] = time.monotonic,
+        on_error: Callable[[RecordingError], None] | None = None,
+        note: str = "",
+    ) -> None:
+        if session.time > 0.0 or session.metrics.modes:
+            raise RecordingError(
+                f"a recording starts at a session start, but this session is at t = {session.time:.3f} s: "
+                "reset the session (or create the recorder with it), then record"
+            )
+        self.path = pathlib.Path(path)
+        self.session = session
+        self.flush_s = flush_s
+        self.clock = clock
+        self.on_error = on_error
+        self.error: RecordingError | None = None
+        self.closed = False
+        self.ticks = 0
+        self.end_reason = ""
+        self._fell_logged = False
+        self._queue: collections.deque = collections.deque()
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._last_obj: dict[str, object] = {"l": None, "r": None}
+        self._last_pointer: dict[str, list[float] | None] = {"l": None, "r": None}
+        self._last_ns = 0
+        self._last_sha = ""
+        self._encoder = StateEncoder(session)
+        self._bytes = 0
+        self._t_wall0 = clock()
+        self._close_lock = threading.Lock()
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = self.path.open("wb")
+        except OSError as exc:
+            raise _cannot_record(self.path, exc) from None
+        try:
+            w = self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+            w.start(profile="", library=f"biped-teleop {_version('biped-teleop')}")
+            pointer = w.register_schema("biped_teleop.Pointer", "jsonschema", json.dumps(POINTER_SCHEMA).encode())
+            self._ch_pointer = {
+                side: w.register_channel(topic, "json", pointer, {"side": SIDE_NAME[side], "applied": "true"})
+                for side, topic in CHANNEL.items()
+            }
+            state = w.register_schema("biped_teleop.State", "jsonschema", json.dumps(state_schema()).encode())
+            self._ch_state = w.register_channel(STATE_TOPIC, "json", state)
+            raw = w.register_schema("biped_teleop.RawPointer", "jsonschema", json.dumps(RAW_SCHEMA).encode())
+            self._ch_raw = w.register_channel(RAW_TOPIC, "json", raw)
+            lg = w.register_schema("foxglove.Log", "jsonschema", json.dumps(LOG_SCHEMA).encode())
+            self._ch_log = w.register_channel(LOG_TOPIC, "json", lg)
+            self.metadata = recording_metadata(session, note)
+            w.add_metadata("recording", self.metadata)
+            w.add_metadata("track", {"generator": "biped-teleop recorder", "terrain": self.metadata["terrain"]})
+            w.flush()
+            self._bytes = self._file.tell()
+        except OSError as exc:
+            self._file.close()
+            raise _cannot_record(self.path, exc) from None
+        self._thread = threading.Thread(target=self._run, name="biped-recorder", daemon=True)
+        self._thread.start()
+        _OPEN.add(self)
+        log.info("recording to %s", self.path)
+
+    @classmethod
+    def start(cls, session: Session, folder: str | pathlib.Path = "recordings", **kw: Any) -> Recorder:
+        """A recorder of ``session`` writing ``folder/session-YYYYmmdd-HHMMSS.mcap``."""
+        return cls(session, default_path(folder), **kw)
+
+    # ------------------------------------------------------------------ status (any thread)
+    @property
+    def bytes_written(self) -> int:
+        """Bytes in the file so far (grows at each flush, once a second)."""
+        return self._bytes
+
+    @property
+    def recording(self) -> bool:
+        return not self.closed and self.error is None
+
+    def status(self) -> dict:
+        """What a page shows: file name, size, simulated length, error."""
+        return {
+            "path": str(self.path),
+            "name": self.path.name,
+            "bytes": self._bytes,
+            "seconds": round(self.ticks * self.session.controller.cfg.dt, 3),
+            "recording": self.recording,
+            "error": None if self.error is None else str(self.error),
+        }
+
+    # ------------------------------------------------------------------ input from the live app
+    def raw(
+        self, side: str, source: str, message: bytes | str | dict, accepted: bool, reason: str | None = None
+    ) -> None:
+        """A pointer message as ``source`` sent it for ``side`` ("l"/"r" or "left"/"right"),
+        whether it was accepted and ``reason`` (why it was refused or clamped). Safe from any
+        thread; stamped with the simulation time of the last tick."""
+        if self.recording:
+            self._queue.append(("raw", self._last_ns, (side, source, message, accepted, reason, self.clock())))
+
+    # ------------------------------------------------------------------ the observer (loop thread)
+    def __call__(self, session: Session, out: ControlOutput) -> None:
+        if self.closed or self.error is not None:
+            return
+        if session is not self.session:
+            self.close(reason="the session was replaced (reset or new settings)")
+            return
+        try:
+            q = self._queue
+            ns = round(out.t * 1e9)
+            self._last_ns = ns
+            pointer = session.controller.pointer
+            for side in ("l", "r"):
+                p = pointer[side]
+                if p is None or p is self._last_obj[side]:
+                    continue
+                self._last_obj[side] = p
+                v = p.tolist()
+                if v != self._last_pointer[side]:
+                    self._last_pointer[side] = v
+                    q.append(("pointer", ns, (side, f'{{"position":[{v[0]!r},{v[1]!r},{v[2]!r}]}}')))
+            q.append(("state", ns, self._encoder.snapshot(session, out)))
+            if out.event is not None:
+                q.append(("log", ns, (2, f"{out.event}: {out.status}")))
+            if out.fell and not self._fell_logged:
+                self._fell_logged = True
+                reason = session.metrics.fall_reason or session.controller.fall_reason
+                q.append(("log", ns, (4, f"fall: {reason}")))
+            self._last_sha = session.sim.state_sha256()
+            self.ticks += 1
+            if len(q) > self.MAX_QUEUE:
+                raise OSError(f"{len(q)} messages wait for the disk: it does not keep up")
+        except Exception as exc:  # never out of the observer: the session goes on
+            self._fail(exc, out.t)
+
+    # ------------------------------------------------------------------ the writer thread
+    def _run(self) -> None:
+        last_flush = self.clock()
+        while True:
+            stopping = self._stop.is_set()
+            try:
+                self._drain()
+                if stopping:
+                    self._finish()
+                    return
+                if self.clock() - last_flush >= self.flush_s:
+                    self._writer.flush()
+                    self._bytes = self._file.tell()
+                    last_flush = self.clock()
+            except Exception as exc:
+                self._fail(exc, self._last_ns * 1e-9)
+                return
+            self._wake.wait(min(0.02, self.flush_s / 4))
+            self._wake.clear()
+
+    def _drain(self) -> None:
+        q, w, fmt = self._queue, self._writer, self._encoder.format
+        while q:
+            kind, ns, item = q.popleft()
+            if kind == "state":
+                w.add_message(self._ch_state, log_time=ns, data=fmt(item), publish_time=ns)
+            elif kind == "pointer":
+                side, text = item
+                w.add_message(self._ch_pointer[side], log_time=ns, data=text.encode(), publish_time=ns)
+            elif kind == "log":
+                self._log(ns, *item)
+            else:
+                self._write_raw(ns, *item)
+
+    def _write_raw(
+        self, ns: int, side: str, source: str, message: Any, accepted: bool, reason: Any, wall: float
+    ) -> None:
+        if isinstance(message, bytes):
+            text = message[: RAW_MAX_CHARS * 4].decode("utf-8", errors="replace")
+        elif isinstance(message, str):
+            text = message
+        else:
+            try:
+                text = json.dumps(message)
+            except (TypeError, ValueError):
+                text = repr(message)
+        side = SIDE_NAME.get(side, side)
+        body = {
+            "side": side,
+            "source": str(source),
+            "accepted": bool(accepted),
+            "reason": None if reason is None else str(reason),
+            "raw": text[:RAW_MAX_CHARS],
+            "wall_s": round(wall - self._t_wall0, 6),
+        }
+        self._writer.add_message(self._ch_raw, log_time=ns, data=json.dumps(body).encode(), publish_time=ns)
+        if not accepted or reason:
+            self._log(ns, 3, f"{side} pointer from {source} {'refused' if not accepted else 'clamped'}: {reason}")
+
+    def _log(self, ns: int, level: int, message: str) -> None:
+        body = {
+            "timestamp": {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000},
+            "level": level,
+            "message": message,
+            "name": "biped-teleop",
+            "file": "",
+            "line": 0,
+        }
+        self._writer.add_message(self._ch_log, log_time=ns, data=json.dumps(body).encode(), publish_time=ns)
+
+    def _finish(self) -> None:
+        dt = self.session.controller.cfg.dt
+        end = {
+            "end_time": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+            "reason": self.end_reason,
+            "ticks": str(self.ticks),
+            "duration_s": repr(round(self.ticks * dt, 6)),
+            "final_time_s": repr(round(self._last_ns * 1e-9 + dt, 6)) if self.ticks else "0.0",
+            "final_state_sha256": self._last_sha,
+            "steps": str(self.session.metrics.steps),
+            "fell": _TF[self.session.metrics.fell],
+        }
+        self._writer.add_metadata("end", end)
+        self._writer.finish()
+        self._file.flush()
+        self._bytes = self._file.tell()
+        self._file.close()
+
+    def _fail(self, exc: BaseException, t: float) -> None:
+        if self.error is not None:
+            return
+        reason = getattr(exc, "strerror", None) or str(exc) or exc.__class__.__name__
+        self.error = RecordingError(
+            f"recording {self.path} stopped at t = {t:.2f} s: {reason}; the session goes on "
+            f"(the file replays up to its last flushed chunk; free space or record to another folder)"
+        )
+        self.end_reason = "error"
+        self._queue.clear()
+        log.error("%s", self.error)
+        if threading.current_thread() is self._thread:
+            with contextlib.suppress(OSError):
+                self._file.close()
+        else:
+            self._stop.set()
+            self._wake.set()
+        if self.on_error is not None:
+            try:
+                self.on_error(self.error)
+            except Exception:
+                log.exception("the recorder's on_error callback failed")
+
+    # ------------------------------------------------------------------ the end
+    def close(self, reason: str = "closed", timeout: float = 10.0) -> None:
+        """Finish the file (summary, index, footer) and wait for the writer; safe to call
+        twice and from any thread (best between ticks: ``loop.submit``)."""
+        with self._close_lock:
+            if self.closed:
+                return
+            self.closed = True
+            if self.error is None:
+                self.end_reason = reason
+            self._stop.set()
+            self._wake.set()
+        if threading.current_thread() is not self._thread:
+            self._thread.join(timeout)
+        _OPEN.discard(self)
+        if self.error is None:
+            log.info("recording %s closed: %d ticks, %d bytes (%s)", self.path, self.ticks, self._bytes, reason)
+
+
+_OPEN: weakref.WeakSet[Recorder] = weakref.WeakSet()
+
+
+@atexit.register
+def _close_open_recorders() -> None:
+    """An interpreter that exits (Ctrl-C included) finishes its recordings properly."""
+    for r in list(_OPEN):
+        r.close(reason="the program exited")
