@@ -278,3 +278,58 @@ def test_each_kind_of_bad_file_is_one_clear_line(live, tmp_path, capsys) -> None
         assert len(err.splitlines()) == 1 and expected in err and err.startswith("biped-teleop: "), (name, err)
     r = _cli("replay", str(tmp_path / "other_robot.mcap"))  # and the real command line says the same
     assert r.returncode == 2 and "another robot file" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def _wait_for(condition, timeout: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.01)
+
+
+def test_the_live_loop_records_one_file_per_session_across_a_reset(tmp_path) -> None:
+    """The realtime loop with a producer thread (as the browser's): Record, reset, Stop."""
+    import threading
+
+    from app.live.runner import LiveLoop
+    from app.recording.recorder import Recording
+
+    def new_session() -> Session:
+        mailbox = PointerMailbox(clock=time.monotonic)
+        return Session(mailbox, SessionConfig.seeded(ControllerConfig.default(), 2, "flat"))
+
+    recording = Recording(tmp_path)
+    recording.arm()  # serve --record DIR: the first tick opens the file
+    loop = LiveLoop(new_session())
+    loop.speed = 2.0
+    loop.observers.append(recording)
+    stop = threading.Event()
+
+    def producer() -> None:  # a gizmo dragged up and down, on its own thread
+        k = 0
+        while not stop.is_set():
+            z = 0.04 * (1 + (k % 20) / 20) if (k // 20) % 2 else 0.0
+            raw = json.dumps({"position": [0.0, -0.16, z]})
+            mailbox = loop.session.source
+            ok = mailbox.offer("r", parse_pointer(raw), "browser")
+            recording.raw("r", "browser", raw, ok)
+            k += 1
+            time.sleep(0.01)
+
+    threading.Thread(target=producer, daemon=True).start()
+    loop.start()
+    try:
+        _wait_for(lambda: loop.session.time > 0.8)
+        loop.submit(lambda lp: lp.replace_session(new_session()))  # reset: the next file begins
+        _wait_for(lambda: len(recording.files) == 2 and loop.session.time > 0.6)
+        done = threading.Event()
+        loop.submit(lambda lp: (recording.stop(), done.set()))  # Stop
+        _wait_for(done.is_set)
+    finally:
+        stop.set()
+        loop.stop()
+    assert recording.error is None and len(recording.files) == 2
+    for f in recording.files:
+        s = replay_file(f, verify=True)
+        assert s["verified"] is True and not s["truncated"] and s["compared_ticks"] > 100, f
+        assert read_mcap(f).messages["/pointer/right"], "the gizmo's targets were recorded"

@@ -379,8 +379,13 @@ class Recorder:
         clock: Callable[[], float] = time.monotonic,
         on_error: Callable[[RecordingError], None] | None = None,
         note: str = "",
+        first: ControlOutput | None = None,
     ) -> None:
-        if session.time > 0.0 or session.metrics.modes:
+        # A recording starts with the session: created before its first tick, or (``first``)
+        # from the observer call of that first tick, which sees the same thing.
+        fresh = session.time == 0.0 and not session.metrics.modes
+        first_tick = first is not None and first.t == 0.0 and len(session.metrics.modes) == 1
+        if not (first_tick if first is not None else fresh):
             raise RecordingError(
                 f"a recording starts at a session start, but this session is at t = {session.time:.3f} s: "
                 "reset the session (or create the recorder with it), then record"
@@ -434,9 +439,11 @@ class Recorder:
             self._file.close()
             raise _cannot_record(self.path, exc) from None
         self._thread = threading.Thread(target=self._run, name="biped-recorder", daemon=True)
-        self._thread.start()
         _OPEN.add(self)
+        self._thread.start()
         log.info("recording to %s", self.path)
+        if first is not None:
+            self(session, first)
 
     @classmethod
     def start(cls, session: Session, folder: str | pathlib.Path = "recordings", **kw: Any) -> Recorder:
@@ -479,7 +486,7 @@ class Recorder:
         if self.closed or self.error is not None:
             return
         if session is not self.session:
-            self.close(reason="the session was replaced (reset or new settings)")
+            self.close(reason="the session was replaced (reset or new settings)", wait=False)
             return
         try:
             q = self._queue
@@ -511,6 +518,12 @@ class Recorder:
 
     # ------------------------------------------------------------------ the writer thread
     def _run(self) -> None:
+        try:
+            self._write_loop()
+        finally:
+            _OPEN.discard(self)
+
+    def _write_loop(self) -> None:
         last_flush = self.clock()
         while True:
             stopping = self._stop.is_set()
@@ -621,22 +634,22 @@ class Recorder:
                 log.exception("the recorder's on_error callback failed")
 
     # ------------------------------------------------------------------ the end
-    def close(self, reason: str = "closed", timeout: float = 10.0) -> None:
-        """Finish the file (summary, index, footer) and wait for the writer; safe to call
-        twice and from any thread (best between ticks: ``loop.submit``)."""
+    def close(self, reason: str = "closed", wait: bool = True, timeout: float = 10.0) -> None:
+        """Finish the file (summary, index, footer); safe to call twice and from any thread.
+        ``wait``: until the writer has finished it (a few ms; ``False`` on the loop thread
+        if that matters: the writer finishes on its own)."""
         with self._close_lock:
-            if self.closed:
-                return
-            self.closed = True
-            if self.error is None:
-                self.end_reason = reason
-            self._stop.set()
-            self._wake.set()
-        if threading.current_thread() is not self._thread:
+            first = not self.closed
+            if first:
+                self.closed = True
+                if self.error is None:
+                    self.end_reason = reason
+                self._stop.set()
+                self._wake.set()
+        if wait and threading.current_thread() is not self._thread:
             self._thread.join(timeout)
-        _OPEN.discard(self)
-        if self.error is None:
-            log.info("recording %s closed: %d ticks, %d bytes (%s)", self.path, self.ticks, self._bytes, reason)
+        if first and self.error is None:
+            log.info("recording %s closed (%s): %d ticks", self.path, reason, self.ticks)
 
 
 _OPEN: weakref.WeakSet[Recorder] = weakref.WeakSet()
@@ -647,3 +660,95 @@ def _close_open_recorders() -> None:
     """An interpreter that exits (Ctrl-C included) finishes its recordings properly."""
     for r in list(_OPEN):
         r.close(reason="the program exited")
+
+
+class Recording:
+    """The live app's recording switch: one observer for ``loop.observers`` that keeps
+    recording across resets, one file per session.
+
+    :meth:`arm` (the Record button, or ``serve --record DIR`` before the loop starts): the
+    next session start (a tick at t = 0: right after a reset, or the very first tick) opens
+    ``folder/session-YYYYmmdd-HHMMSS.mcap``; :meth:`start` records a session that has not
+    ticked yet, at once. While on, every new session (reset, new settings) closes the file
+    and opens the next. :meth:`stop` (the Stop button) closes it. :meth:`raw` forwards the
+    sources' messages. Nothing here raises into the loop: an error ends up in
+    :meth:`status` and ``on_error``.
+    """
+
+    def __init__(
+        self,
+        folder: str | pathlib.Path = "recordings",
+        on_error: Callable[[RecordingError], None] | None = None,
+        on_file: Callable[[pathlib.Path], None] | None = None,
+        **recorder_kw: Any,
+    ) -> None:
+        self.folder = pathlib.Path(folder)
+        self.on_error = on_error
+        self.on_file = on_file
+        self.recorder_kw = recorder_kw
+        self.armed = False
+        self.recorder: Recorder | None = None
+        self.error: RecordingError | None = None
+        self.files: list[pathlib.Path] = []
+
+    def arm(self) -> None:
+        """Record from the next session start on (reset the session to begin now)."""
+        self.error = None
+        self.armed = True
+
+    def start(self, session: Session) -> Recorder:
+        """Record ``session`` (not ticked yet) now; raises :class:`RecordingError` if the
+        folder is not writable."""
+        self.arm()
+        return self._open(session, None)
+
+    def stop(self, wait: bool = True) -> pathlib.Path | None:
+        """Stop recording; the finished file's path (None if nothing was recorded)."""
+        self.armed = False
+        rec, self.recorder = self.recorder, None
+        if rec is None:
+            return None
+        rec.close(wait=wait)
+        return rec.path
+
+    def raw(self, side: str, source: str, message: Any, accepted: bool, reason: str | None = None) -> None:
+        rec = self.recorder
+        if rec is not None:
+            rec.raw(side, source, message, accepted, reason)
+
+    def status(self) -> dict:
+        rec = self.recorder
+        if rec is not None:
+            return {**rec.status(), "armed": self.armed}
+        err = None if self.error is None else str(self.error)
+        return {"recording": False, "armed": self.armed, "path": None, "name": None, "bytes": 0, "error": err}
+
+    def _open(self, session: Session, first: ControlOutput | None) -> Recorder:
+        def failed(e: RecordingError) -> None:
+            self.error = e
+            self.armed = False
+            if self.on_error is not None:
+                self.on_error(e)
+
+        try:
+            rec = Recorder(session, default_path(self.folder), on_error=failed, first=first, **self.recorder_kw)
+        except RecordingError as e:
+            failed(e)
+            raise
+        self.recorder = rec
+        self.files.append(rec.path)
+        if self.on_file is not None:
+            self.on_file(rec.path)
+        return rec
+
+    def __call__(self, session: Session, out: ControlOutput) -> None:
+        rec = self.recorder
+        if rec is not None and rec.session is session:
+            rec(session, out)
+            return
+        if rec is not None:  # a new session: this file ends here
+            rec.close(reason="the session was replaced (reset or new settings)", wait=False)
+            self.recorder = None
+        if self.armed and out.t == 0.0:
+            with contextlib.suppress(RecordingError):  # reported through on_error and status()
+                self._open(session, out)
