@@ -85,7 +85,7 @@ def test_a_recording_holds_the_channels_schemas_and_the_configuration(live) -> N
     path, session, rec = live
     c = read_mcap(path)
     assert c.complete and not c.truncated
-    assert set(c.topics) == {"/pointer/left", "/pointer/right", "/pointer/raw", "/state", "/log"}
+    assert set(c.topics) == {"/pointer/left", "/pointer/right", "/pointer/raw", "/state", "/log", "/scene"}
     for ch in c.channels.values():  # every channel has a JSON Schema, as Foxglove wants
         schema = c.schemas[ch.schema_id]
         assert schema.encoding == "jsonschema" and ch.message_encoding == "json"
@@ -100,6 +100,8 @@ def test_a_recording_holds_the_channels_schemas_and_the_configuration(live) -> N
     assert len(refused) == 1 and "JSON" in refused[0]["reason"] and refused[0]["raw"] == "{not json"
     events = [json.loads(d)["message"] for _, d in c.messages["/log"]]
     assert any(e.startswith("e_TS") for e in events) and any("refused" in e for e in events)
+    scenes = [json.loads(d) for _, d in c.messages["/scene"]]
+    assert len(scenes) == (rec.ticks + 9) // 10 and len(scenes[-1]["entities"][0]["cubes"]) == 3  # torso, soles
     meta = c.metadata["recording"]
     assert config_from_json(meta["session_config"]) == session.cfg
     assert json.loads(meta["versions"])["mujoco"] and meta["robot_sha256"] and meta["terrain"] == "flat"

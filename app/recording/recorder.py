@@ -49,6 +49,7 @@ from app.errors import AppError
 from app.paths import ROBOT_XML, ROOT
 from app.recording.settings import config_to_dict, config_to_json
 from app.session.loop import SOLE_CONTACT_N, Session
+from app.session.metrics import convex_hull
 from app.session.pointers import CHANNEL, POINTER_SCHEMA, SIDE_NAME
 from controller.controller import ControlOutput
 from controller.model import ARM_JOINT_NAMES, CELL_NAMES, LEG_JOINT_NAMES
@@ -60,6 +61,8 @@ FORMAT_VERSION = "1"
 STATE_TOPIC = "/state"
 RAW_TOPIC = "/pointer/raw"
 LOG_TOPIC = "/log"
+SCENE_TOPIC = "/scene"
+SCENE_EVERY = 10  # ticks between two /scene messages (20 Hz at 5 ms)
 JOINT_NAMES = (*LEG_JOINT_NAMES, *ARM_JOINT_NAMES)
 CHECKPOINT_TICKS = 200  # a full-state hash in /state once a simulated second (at 5 ms)
 RAW_MAX_CHARS = 1024  # a raw message longer than this is cut (the refusal says why anyway)
@@ -81,6 +84,7 @@ STATE_VECTORS: tuple[tuple[str, tuple[str, ...], str], ...] = (
     ("swing_ref", ("x", "y", "z"), "clamped swing-sole target [m]"),
     ("foot_l", ("x", "y", "z"), "true left sole centre [m]"),
     ("foot_r", ("x", "y", "z"), "true right sole centre [m]"),
+    ("torso_pos", ("x", "y", "z"), "true torso (floating base) position [m]"),
     ("torso", ("x", "y", "z", "w"), "true torso attitude, quaternion"),
     ("support", ("x_min", "x_max", "y_min", "y_max"), "extents of the support polygon (cells of the loaded soles) [m]"),
     ("cells_l", CELL_NAMES, "left load cells, noise-free (front-left, front-right, rear-left, rear-right) [N]"),
@@ -161,6 +165,65 @@ LOG_SCHEMA: dict = {  # the fields of Foxglove's well-known foxglove.Log that we
 }
 
 
+def _obj(props: dict, title: str = "") -> dict:
+    out = {"type": "object", "properties": props, "required": list(props)}
+    return {"title": title, **out} if title else out
+
+
+_NUM = {"type": "number"}
+_VEC3 = _obj({"x": _NUM, "y": _NUM, "z": _NUM}, "foxglove.Vector3")
+_QUAT = _obj({"x": _NUM, "y": _NUM, "z": _NUM, "w": _NUM}, "foxglove.Quaternion")
+_COLOR = _obj({"r": _NUM, "g": _NUM, "b": _NUM, "a": _NUM}, "foxglove.Color")
+_POSE = _obj({"position": _VEC3, "orientation": _QUAT}, "foxglove.Pose")
+_TIME = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
+_SHAPE = _obj({"pose": _POSE, "size": _VEC3, "color": _COLOR})
+_LINE = _obj(
+    {
+        "type": {"type": "integer", "description": "0 line strip, 1 line loop, 2 line list"},
+        "pose": _POSE,
+        "thickness": _NUM,
+        "scale_invariant": {"type": "boolean"},
+        "points": {"type": "array", "items": _VEC3},
+        "color": _COLOR,
+        "colors": {"type": "array", "items": _COLOR},
+        "indices": {"type": "array", "items": {"type": "integer"}},
+    },
+    "foxglove.LinePrimitive",
+)
+_ANY_ARRAY = {"type": "array", "items": {"type": "object"}}
+SCENE_SCHEMA: dict = {  # the parts of Foxglove's well-known foxglove.SceneUpdate that we fill
+    **_obj(
+        {
+            "deletions": _ANY_ARRAY,
+            "entities": {
+                "type": "array",
+                "items": _obj(
+                    {
+                        "timestamp": _TIME,
+                        "frame_id": {"type": "string"},
+                        "id": {"type": "string"},
+                        "lifetime": _TIME,
+                        "frame_locked": {"type": "boolean"},
+                        "metadata": _ANY_ARRAY,
+                        "arrows": _ANY_ARRAY,
+                        "cubes": {"type": "array", "items": _SHAPE},
+                        "spheres": {"type": "array", "items": _SHAPE},
+                        "cylinders": _ANY_ARRAY,
+                        "lines": {"type": "array", "items": _LINE},
+                        "triangles": _ANY_ARRAY,
+                        "texts": _ANY_ARRAY,
+                        "models": _ANY_ARRAY,
+                    },
+                    "foxglove.SceneEntity",
+                ),
+            },
+        },
+        "foxglove.SceneUpdate",
+    ),
+    "description": "Torso, soles, COM, ZMP, pointers and support polygon for the 3D panel",
+}
+
+
 def _state_template() -> str:
     parts = []
     for name, comps, _ in STATE_VECTORS:
@@ -187,6 +250,14 @@ class StateEncoder:
         self._cell_x = (1 / (4 * a), 1 / (4 * a), -1 / (4 * a), -1 / (4 * a))
         self._cell_y = (1 / (4 * b), -1 / (4 * b), 1 / (4 * b), -1 / (4 * b))
         self._full_scale = sim.cfg.cell_full_scale
+        self._sole_half = sim.sole_half
+        self._offsets: dict[str, int] = {}
+        k = 0
+        for name, comps, _ in STATE_VECTORS[: [n for n, _, _ in STATE_VECTORS].index("support")]:
+            self._offsets[name] = k
+            k += len(comps)
+        self._offsets["_wrench"] = k  # after the quaternion: wrenches (6), cell positions (16), joints
+        self._offsets["_cells"] = k + 6
         self._template = _state_template()
         self._status: tuple[str, str] = ("", '""')
         self.tick = 0
@@ -206,6 +277,7 @@ class StateEncoder:
                 out.l_gd,
                 out.swing_ref,
                 d.site_xpos[self._sites].ravel(),
+                d.xpos[self._torso],
                 d.xquat[self._torso],
                 wl,
                 wr,
@@ -250,6 +322,82 @@ class StateEncoder:
 
     def encode(self, session: Session, out: ControlOutput) -> bytes:
         return self.format(self.snapshot(session, out))
+
+    def scene(self, snap: tuple, pointers: dict[str, list[float] | None]) -> bytes:
+        """A ``foxglove.SceneUpdate`` of this tick for Foxglove's 3D panel (frame "world"):
+        torso, soles, COM and its ground projection, measured and reference ZMP, pointers,
+        support polygon."""
+        _, t, *_rest, vals, _sha = snap
+        v = np.nan_to_num(vals).tolist()
+        sec, nsec = divmod(round(t * 1e9), 1_000_000_000)
+        ident = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
+
+        def vec(x: float, y: float, z: float) -> dict:
+            return {"x": round(x, 4), "y": round(y, 4), "z": round(z, 4)}
+
+        def rgba(r: float, g: float, b: float, a: float = 1.0) -> dict:
+            return {"r": r, "g": g, "b": b, "a": a}
+
+        def sphere(p: tuple, d: float, colour: dict) -> dict:
+            return {"pose": {"position": vec(*p), "orientation": ident}, "size": vec(d, d, d), "color": colour}
+
+        o = self._offsets
+        zmp, zref, com = v[o["zmp"] : o["zmp"] + 2], v[o["zmp_ref"] : o["zmp_ref"] + 2], v[o["com"] : o["com"] + 3]
+        tp, tq = v[o["torso_pos"] : o["torso_pos"] + 3], v[o["torso"] : o["torso"] + 4]
+        a, b = self._sole_half
+        quat = {k: round(c, 5) for k, c in zip("wxyz", tq, strict=True)}
+        cubes = [
+            {
+                "pose": {"position": vec(*tp), "orientation": quat},
+                "size": vec(0.12, 0.2, 0.25),
+                "color": rgba(0.6, 0.6, 0.65, 0.6),
+            }
+        ]
+        for side, colour in (("foot_l", rgba(0.2, 0.4, 0.9, 0.8)), ("foot_r", rgba(0.9, 0.3, 0.2, 0.8))):
+            x, y, z = v[o[side] : o[side] + 3]
+            cubes.append({"pose": {"position": vec(x, y, z + 0.005), "orientation": ident},
+                          "size": vec(2 * a, 2 * b, 0.01), "color": colour})  # fmt: skip
+        spheres = [
+            sphere((com[0], com[1], com[2]), 0.05, rgba(1.0, 0.55, 0.0)),
+            sphere((com[0], com[1], 0.0), 0.02, rgba(1.0, 0.55, 0.0, 0.6)),
+            sphere((zmp[0], zmp[1], 0.0), 0.03, rgba(0.1, 0.3, 1.0)),
+            sphere((zref[0], zref[1], 0.0), 0.02, rgba(0.0, 0.0, 0.0)),
+        ]
+        for side, colour in (("l", rgba(0.2, 0.4, 0.9, 0.35)), ("r", rgba(0.9, 0.3, 0.2, 0.35))):
+            p = pointers.get(side)
+            if p is not None:
+                spheres.append(sphere(tuple(p), 0.04, colour))
+        fl, fr = v[o["_wrench"]], v[o["_wrench"] + 3]
+        cells = v[o["_cells"] : o["_cells"] + 16]
+        pts = cells if (fl > SOLE_CONTACT_N) == (fr > SOLE_CONTACT_N) else cells[:8] if fl > fr else cells[8:]
+        hull = convex_hull(np.array(pts).reshape(-1, 2)).tolist()
+        line = {
+            "type": 1,  # LINE_LOOP
+            "pose": {"position": vec(0.0, 0.0, 0.001), "orientation": ident},
+            "thickness": 0.005,
+            "scale_invariant": False,
+            "points": [vec(x, y, 0.0) for x, y in hull],
+            "color": rgba(0.85, 0.1, 0.1),
+            "colors": [],
+            "indices": [],
+        }
+        entity = {
+            "timestamp": {"sec": sec, "nsec": nsec},
+            "frame_id": "world",
+            "id": "biped",
+            "lifetime": {"sec": 0, "nsec": 0},
+            "frame_locked": False,
+            "metadata": [],
+            "arrows": [],
+            "cubes": cubes,
+            "spheres": spheres,
+            "cylinders": [],
+            "lines": [line],
+            "triangles": [],
+            "texts": [],
+            "models": [],
+        }
+        return json.dumps({"deletions": [], "entities": [entity]}).encode()
 
 
 # ---------------------------------------------------------------------------- metadata
@@ -407,6 +555,7 @@ class Recorder:
         self._last_pointer: dict[str, list[float] | None] = {"l": None, "r": None}
         self._last_ns = 0
         self._last_sha = ""
+        self._scene_pointers: dict[str, list[float] | None] = {"l": None, "r": None}
         self._encoder = StateEncoder(session)
         self._bytes = 0
         self._t_wall0 = clock()
@@ -430,6 +579,8 @@ class Recorder:
             self._ch_raw = w.register_channel(RAW_TOPIC, "json", raw)
             lg = w.register_schema("foxglove.Log", "jsonschema", json.dumps(LOG_SCHEMA).encode())
             self._ch_log = w.register_channel(LOG_TOPIC, "json", lg)
+            sc = w.register_schema("foxglove.SceneUpdate", "jsonschema", json.dumps(SCENE_SCHEMA).encode())
+            self._ch_scene = w.register_channel(SCENE_TOPIC, "json", sc)
             self.metadata = recording_metadata(session, note)
             w.add_metadata("recording", self.metadata)
             w.add_metadata("track", {"generator": "biped-teleop recorder", "terrain": self.metadata["terrain"]})
@@ -501,7 +652,7 @@ class Recorder:
                 v = p.tolist()
                 if v != self._last_pointer[side]:
                     self._last_pointer[side] = v
-                    q.append(("pointer", ns, (side, f'{{"position":[{v[0]!r},{v[1]!r},{v[2]!r}]}}')))
+                    q.append(("pointer", ns, (side, f'{{"position":[{v[0]!r},{v[1]!r},{v[2]!r}]}}', v)))
             q.append(("state", ns, self._encoder.snapshot(session, out)))
             if out.event is not None:
                 q.append(("log", ns, (2, f"{out.event}: {out.status}")))
@@ -543,13 +694,18 @@ class Recorder:
             self._wake.clear()
 
     def _drain(self) -> None:
-        q, w, fmt = self._queue, self._writer, self._encoder.format
+        q, w, enc = self._queue, self._writer, self._encoder
         while q:
             kind, ns, item = q.popleft()
             if kind == "state":
-                w.add_message(self._ch_state, log_time=ns, data=fmt(item), publish_time=ns)
+                w.add_message(self._ch_state, log_time=ns, data=enc.format(item), publish_time=ns)
+                if item[0] % SCENE_EVERY == 0:
+                    w.add_message(
+                        self._ch_scene, log_time=ns, data=enc.scene(item, self._scene_pointers), publish_time=ns
+                    )
             elif kind == "pointer":
-                side, text = item
+                side, text, v = item
+                self._scene_pointers[side] = v
                 w.add_message(self._ch_pointer[side], log_time=ns, data=text.encode(), publish_time=ns)
             elif kind == "log":
                 self._log(ns, *item)
