@@ -210,6 +210,15 @@ def test_an_unwritable_folder_or_a_running_session_is_a_clear_error(tmp_path) ->
     session.tick()
     with pytest.raises(RecordingError, match="starts at a session start"):
         Recorder(session, tmp_path / "late.mcap")
+    from app.recording.recorder import Recording
+
+    errors = []
+    switch = Recording(blocker / "recordings", on_error=errors.append)
+    switch.arm()
+    fresh = Session(PointerMailbox(clock=lambda: 0.0))
+    switch(fresh, fresh.tick())  # the observer of the first tick: reports, never raises
+    assert len(errors) == 1 and switch.status()["error"].startswith("cannot record to")
+    assert switch.recorder is None and not switch.armed
 
 
 def test_set_keys_are_generic_over_the_dataclass_fields() -> None:
