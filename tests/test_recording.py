@@ -79,6 +79,8 @@ def test_a_live_session_replays_bit_exactly_with_verify(live) -> None:
     assert s["compared_ticks"] == s["recorded_ticks"] == rec.ticks
     assert s["steps"] == session.metrics.steps and s["final_state_matches"] is True
     assert s["final_state_sha256"] == session.sim.state_sha256()
+    plain = replay_file(path)  # no listener at all: the recorder only reads the simulation
+    assert plain["final_state_sha256"] == session.sim.state_sha256()
 
 
 def test_a_recording_holds_the_channels_schemas_and_the_configuration(live) -> None:
