@@ -285,7 +285,7 @@ class StateEncoder:
                 d.qpos[self._q_adr],
             )
         )
-        sha = sim.state_sha256() if self.tick % CHECKPOINT_TICKS == 0 else None
+        sha = sim.state_sha256()  # printed once a second; the last one ends the file
         snap = (self.tick, out.t, out.mode.value, out.event, out.status, out.fell, out.clamped, out.r_lift, vals, sha)
         self.tick += 1
         return snap
@@ -316,7 +316,7 @@ class StateEncoder:
         text = (
             f'{{"t":{t:.6f},"tick":{tick},"mode":"{mode}","event":{ev},"status":{status_json},'
             f'"fell":{_TF[fell]},"clamped":{_TF[clamped]},"loaded_l":{_TF[loaded_l]},"loaded_r":{_TF[loaded_r]},'
-            f'"r_lift":{r_lift:.6f},{body}' + (f',"state_sha256":"{sha}"}}' if sha is not None else "}")
+            f'"r_lift":{r_lift:.6f},{body}' + (f',"state_sha256":"{sha}"}}' if tick % CHECKPOINT_TICKS == 0 else "}")
         )
         return text.encode()
 
@@ -554,7 +554,7 @@ class Recorder:
         self._last_obj: dict[str, object] = {"l": None, "r": None}
         self._last_pointer: dict[str, list[float] | None] = {"l": None, "r": None}
         self._last_ns = 0
-        self._last_sha = ""
+        self._written: tuple[int, int, str] = (0, 0, "")  # ticks, last log time, last state hash (writer)
         self._scene_pointers: dict[str, list[float] | None] = {"l": None, "r": None}
         self._encoder = StateEncoder(session)
         self._bytes = 0
@@ -660,7 +660,6 @@ class Recorder:
                 self._fell_logged = True
                 reason = session.metrics.fall_reason or session.controller.fall_reason
                 q.append(("log", ns, (4, f"fall: {reason}")))
-            self._last_sha = session.sim.state_sha256()
             self.ticks += 1
             if len(q) > self.MAX_QUEUE:
                 raise OSError(f"{len(q)} messages wait for the disk: it does not keep up")
@@ -699,6 +698,7 @@ class Recorder:
             kind, ns, item = q.popleft()
             if kind == "state":
                 w.add_message(self._ch_state, log_time=ns, data=enc.format(item), publish_time=ns)
+                self._written = (item[0] + 1, ns, item[-1])
                 if item[0] % SCENE_EVERY == 0:
                     w.add_message(
                         self._ch_scene, log_time=ns, data=enc.scene(item, self._scene_pointers), publish_time=ns
@@ -750,13 +750,14 @@ class Recorder:
 
     def _finish(self) -> None:
         dt = self.session.controller.cfg.dt
+        ticks, last_ns, sha = self._written
         end = {
             "end_time": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             "reason": self.end_reason,
-            "ticks": str(self.ticks),
-            "duration_s": repr(round(self.ticks * dt, 6)),
-            "final_time_s": repr(round(self._last_ns * 1e-9 + dt, 6)) if self.ticks else "0.0",
-            "final_state_sha256": self._last_sha,
+            "ticks": str(ticks),
+            "duration_s": repr(round(ticks * dt, 6)),
+            "final_time_s": repr(round(last_ns * 1e-9 + dt, 6)) if ticks else "0.0",
+            "final_state_sha256": sha,  # after the last tick written, whichever thread closed
             "steps": str(self.session.metrics.steps),
             "fell": _TF[self.session.metrics.fell],
         }
