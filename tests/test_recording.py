@@ -335,9 +335,7 @@ def test_the_live_loop_records_one_file_per_session_across_a_reset(tmp_path) -> 
         _wait_for(lambda: loop.session.time > 0.8)
         loop.submit(lambda lp: lp.replace_session(new_session()))  # reset: the next file begins
         _wait_for(lambda: len(recording.files) == 2 and loop.session.time > 0.6)
-        done = threading.Event()
-        loop.submit(lambda lp: (recording.stop(), done.set()))  # Stop
-        _wait_for(done.is_set)
+        recording.stop()  # Stop, from another thread while the loop ticks
     finally:
         stop.set()
         loop.stop()
@@ -345,4 +343,5 @@ def test_the_live_loop_records_one_file_per_session_across_a_reset(tmp_path) -> 
     for f in recording.files:
         s = replay_file(f, verify=True)
         assert s["verified"] is True and not s["truncated"] and s["compared_ticks"] > 100, f
+        assert s["final_state_matches"] is True
         assert read_mcap(f).messages["/pointer/right"], "the gizmo's targets were recorded"
