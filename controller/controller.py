@@ -24,7 +24,7 @@ from controller.references import (
     swing_reference,
     zmp_reference,
 )
-from controller.rotations import log_rotation, low_pass_alpha, sat, sat_scalar
+from controller.rotations import log_rotation, low_pass_alpha, mean_yaw, rot_z, sat, sat_scalar, wrap_angle, yaw_of
 from controller.sensors import SensorReading
 
 
@@ -51,6 +51,8 @@ class ControlOutput:
     r_lift: float = 0.0
     clamped: bool = False
     v_sd: np.ndarray = field(default_factory=lambda: np.zeros(3))  # swing-foot velocity command of (17c) [m/s]
+    yaw_b_ref: float = 0.0  # heading of R_B_ref [rad] (Deviations.turning)
+    yaw_s_ref: float = 0.0  # heading of R_S_ref [rad], the swing sole's in single support
 
 
 class Controller:
@@ -59,6 +61,12 @@ class Controller:
     ``step`` takes one :class:`SensorReading` every ``cfg.dt`` seconds and the latest
     pointer positions (world frame, sole centres; None when a pointer has not been seen)
     and returns the leg joint velocity commands to hold until the next step.
+
+    ``pointer[side]`` holds the latest position of each pointer, ``pointer_yaw[side]`` its
+    heading [rad] (None: the operator asks for none, and the foot keeps the heading last
+    asked for it, or the one it had at the first step after a reset); both are set by
+    :meth:`set_pointer`. ``yaw_b_ref`` and ``yaw_s_ref`` are the headings of the
+    references R_B_ref and R_S_ref of this step (``Deviations.turning``).
     """
 
     def __init__(self, robot: RobotModel, cfg: ControllerConfig | None = None) -> None:
@@ -102,6 +110,9 @@ class Controller:
         self._z_liftoff, self._cleared = 0.0, True
         self.t_single = -math.inf
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
+        self.pointer_yaw: dict[str, float | None] = {"l": None, "r": None}
+        self._yaw_keep: dict[str, float | None] = {"l": None, "r": None}  # heading last asked [rad]
+        self.yaw_b_ref, self.yaw_s_ref = 0.0, 0.0
         self.momentum.reset()
         self.est.reset("l", anchor)
         for td in self.touchdown.values():
@@ -114,9 +125,14 @@ class Controller:
         self.fell = True
         self.fall_reason = reason
 
-    def set_pointer(self, side: str, position: np.ndarray | None) -> None:
-        """Latest pointer position of the ``"l"`` or ``"r"`` hand (world frame) [m]."""
+    def set_pointer(self, side: str, position: np.ndarray | None, yaw: float | None = None) -> None:
+        """Latest pointer position of the ``"l"`` or ``"r"`` hand (world frame) [m] and the
+        heading asked for that foot, ``yaw`` [rad] about the world's z axis (None: keep the
+        foot's heading; only with ``Deviations.turning``)."""
         self.pointer[side] = None if position is None else np.asarray(position, dtype=float)
+        self.pointer_yaw[side] = None if yaw is None else float(yaw)
+        if yaw is not None:
+            self._yaw_keep[side] = float(yaw)
 
     # ------------------------------------------------------------------ one control step
     def step(self, s: SensorReading) -> ControlOutput:
@@ -180,13 +196,17 @@ class Controller:
         w_a = task_weights(rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating, yielding)
         w_a[0:2] = w_l_prev + low_pass_alpha(cfg.dt, dev.w_l_tau) * (w_a[0:2] - w_l_prev)
 
-        # Saturated P controllers (17b-d): R_B_ref = R_S_ref = I.
-        w_bd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.R_B.T))
+        # Saturated P controllers (17b-d): R_B_ref = Rz(yaw_b_ref), R_S_ref = Rz(yaw_s_ref) (paper: I).
+        if dev.turning:
+            r_b_err, r_s_err = rot_z(refs.yaw_b_ref) @ e.R_B.T, rot_z(refs.yaw_s_ref) @ e.sole_R[sw].T
+        else:
+            r_b_err, r_s_err = e.R_B.T, e.sole_R[sw].T
+        w_bd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(r_b_err))
         if dev.torso_acc_max is not None:  # no jump when the torso weight returns at touchdown
             w_bd = self._w_bd + sat(dev.torso_acc_max * cfg.dt, w_bd - self._w_bd)
         self._w_bd = w_bd
         v_sd = self._swing_velocity(sat(cfg.p.v_lim, cfg.p.k_v * (refs.p_s_ref - e.sole[sw])), e, sw)
-        w_sd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(e.sole_R[sw].T))
+        w_sd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(r_s_err))
         hard = dev.grounded_foot_hard and not self.mode.single
         if hard:  # a grounded foot is a contact: it keeps its position and attitude
             v_sd, w_sd = np.zeros(3), np.zeros(3)
@@ -245,9 +265,33 @@ class Controller:
         d = 0.5 * math.hypot(*(e.sole["l"][:2] - e.sole["r"][:2]).tolist())
         return min(cfg.rotator.foot_width / 2.0, cfg.dev.r_lift_fraction * d)
 
+    def _yaw_refs(self, e: Estimate) -> tuple[float, float, float]:
+        """Headings [rad] of R_B_ref (the mean of the soles' headings) and R_S_ref (the
+        swing pointer's yaw, or without one the heading last asked for that foot, within
+        ``swing_yaw_max`` of the support sole's heading; in D/TL/TR the "S" sole's own), and
+        the support sole's heading (``Deviations.turning``; all 0 without it)."""
+        if not self.cfg.dev.turning:
+            return 0.0, 0.0, 0.0
+        mode = self.mode
+        yaw = {side: yaw_of(e.sole_R[side]) for side in ("l", "r")}
+        for side, kept in self._yaw_keep.items():
+            if kept is None:  # nothing asked yet: the heading the foot has after the reset
+                self._yaw_keep[side] = yaw[side]
+        yaw_sup = yaw[mode.support]
+        if mode.single:
+            asked = self.pointer_yaw[mode.other]
+            rel = wrap_angle((self._yaw_keep[mode.other] if asked is None else asked) - yaw_sup)
+            bound = self.cfg.dev.swing_yaw_max
+            yaw_s = wrap_angle(yaw_sup + min(max(rel, -bound), bound))
+        else:
+            yaw_s = yaw[mode.other]
+        return mean_yaw(yaw["l"], yaw["r"]), yaw_s, yaw_sup
+
     def _refs(self, e: Estimate) -> References:
         cfg, mode = self.cfg, self.mode
         p_s_ref = swing_reference(mode, e.sole["l"], e.sole["r"], self.pointer["l"], self.pointer["r"])
+        yaw_b, yaw_s, yaw_sup = self._yaw_refs(e)
+        self.yaw_b_ref, self.yaw_s_ref = yaw_b, yaw_s
         clamped = False
         if mode.single and cfg.dev.reach_clamp:
             hip = self.kin.placement(f"{mode.other}_hip").translation + e.offset
@@ -255,7 +299,14 @@ class Controller:
             side = 1.0 if mode.other == "l" else -1.0
             rot = cfg.rotator
             p_s_ref = keep_feet_apart(
-                p_s_ref, e.sole[mode.support], side, rot.foot_length, rot.foot_width, min_apart=cfg.dev.feet_min_apart
+                p_s_ref,
+                e.sole[mode.support],
+                side,
+                rot.foot_length,
+                rot.foot_width,
+                min_apart=cfg.dev.feet_min_apart,
+                support_yaw=yaw_sup,
+                relative_yaw=wrap_angle(yaw_s - yaw_sup),
             )
             high = False
             if cfg.dev.swing_height_max is not None:
@@ -274,7 +325,7 @@ class Controller:
             drop = cfg.dev.reach_lower_max - self.h_lower if pointer_below else 0.0
             floor = float(e.sole[mode.support][2])
             p_s_ref, sideways, beyond = clamp_to_reach(
-                p_s_ref, hip, cfg.dev.reach_max, cfg.dev.reach_lateral, drop, floor
+                p_s_ref, hip, cfg.dev.reach_max, cfg.dev.reach_lateral, drop, floor, yaw_sup
             )
             clamped = sideways or beyond or high
             if beyond and pointer_below:  # lowering the COM lengthens the reach, not the abduction
@@ -282,7 +333,7 @@ class Controller:
         elif mode is Mode.D:
             self.h_lower = max(0.0, self.h_lower - cfg.dev.reach_lower_rate * cfg.dt)
         r_ref = zmp_reference(mode, e.sole["l"], e.sole["r"])
-        return References(r_ref, cfg.com.h_g - self.h_lower, p_s_ref, clamped)
+        return References(r_ref, cfg.com.h_g - self.h_lower, p_s_ref, clamped, yaw_b, yaw_s)
 
     def _com_acceleration(self, r_ref: np.ndarray, com: np.ndarray, com_vel: np.ndarray) -> np.ndarray:
         cfg = self.cfg
@@ -325,4 +376,6 @@ class Controller:
             r_lift=r_lift,
             clamped=refs.clamped,
             v_sd=np.zeros(3) if v_sd is None else v_sd,
+            yaw_b_ref=refs.yaw_b_ref,
+            yaw_s_ref=refs.yaw_s_ref,
         )

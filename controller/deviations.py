@@ -174,6 +174,22 @@ class Deviations:
     fell from that stance on the way back). 0.12 m is below every shipped track's stance.
     Only with ``reach_clamp``.
 
+    ``turning``: the references of (17b) and (17d) turn about z (paper: R_B_ref = R_S_ref = I,
+    so every step keeps the heading the robot started with and it can never round a
+    corner). In single support the swing sole's R_S_ref is ``Rz(yaw)`` with the pointer's
+    yaw (without one, the heading last asked for that foot, or the one it had after the
+    reset, so a track without yaw keeps every heading), bounded to ``swing_yaw_max`` [rad]
+    either side of the support sole's heading. The torso's R_B_ref is ``Rz`` of the mean
+    of the two soles' measured headings: constant in double support, so the torso turns
+    after a turning step lands, and following the swing sole as it turns in single
+    support, so that each hip yaw joint takes about half of the feet's relative yaw
+    instead of all of it. The keep-apart rule, the sideways reach and the swing workspace
+    are measured in the support sole's frame, and keep-apart allows for the turned swing
+    sole's footprint. Without it turn_in_place_90 turns nothing (heading 0).
+    ``swing_yaw_max`` 0.6 rad: the hip yaw joints' range is +-0.6 rad with Chan-Dubey
+    thresholds of (23) at +-0.5 rad; with the torso at the mean heading each hip takes half
+    of the relative yaw, and the 30-degree steps of turn_in_place_90 peak at 0.33 rad.
+
     ``limit_weight_outside``: Chan-Dubey weight for a joint beyond its threshold and moving
     further out (paper: 1, which frees a joint exactly when it should be held).
     ``limit_weight_max``: cap on (23), which is infinite at the threshold.
@@ -227,6 +243,8 @@ class Deviations:
     swing_reach_ahead: float = 0.40
     swing_reach_behind: float = 0.50
     feet_min_apart: float = 0.12
+    turning: bool = True
+    swing_yaw_max: float = 0.6
     limit_weight_outside: float = 1e4
     limit_weight_max: float = 1e4
     abort_transfer: bool = True
@@ -262,6 +280,7 @@ class Deviations:
             reach_clamp=False,
             swing_height_max=None,
             feet_min_apart=0.0,
+            turning=False,
             limit_weight_outside=1.0,
             limit_weight_max=math.inf,
             abort_transfer=False,

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controller.modes import Mode
+from controller.rotations import rot_z
 
 ANKLE_HEIGHT = 0.08  # ankle axes above the sole [m] (assets/biped.xml)
 
@@ -18,8 +19,10 @@ class References:
 
     r_ref: np.ndarray  # reference ZMP (x, y) [m], (15a)
     p_gz_ref: float  # reference COM height [m], (15b)
-    p_s_ref: np.ndarray  # "S" foot reference position [m], (15d); R_B_ref = R_S_ref = I
+    p_s_ref: np.ndarray  # "S" foot reference position [m], (15d)
     clamped: bool  # the swing target was beyond reach and was clamped
+    yaw_b_ref: float = 0.0  # heading of R_B_ref = Rz(yaw_b_ref) of (17b) [rad] (paper: 0, R_B_ref = I)
+    yaw_s_ref: float = 0.0  # heading of R_S_ref = Rz(yaw_s_ref) of (17d) [rad] (paper: 0, R_S_ref = I)
 
 
 def zmp_reference(mode: Mode, p_l: np.ndarray, p_r: np.ndarray) -> np.ndarray:
@@ -50,6 +53,7 @@ def clamp_to_reach(
     lateral: float = np.inf,
     drop: float = 0.0,
     floor_z: float = -np.inf,
+    yaw: float = 0.0,
 ) -> tuple[np.ndarray, bool, bool]:
     """Clamp a sole target so that its ankle lies within ``lateral`` [m] of the hip joint
     sideways (the hip's abduction range) and within ``reach`` [m] of it; returns the target
@@ -62,15 +66,21 @@ def clamp_to_reach(
     by ``drop`` [m] (what the COM can still be lowered) would need, and the target is moved
     onto the reach of the hip as it is: a far pointer held low makes the foot hover above
     the furthest landing spot while the COM goes down, and then land there.
+
+    ``lateral`` is measured across ``yaw`` [rad], the heading of the support sole (the frame
+    the hip's abduction turns with); the reach itself does not depend on the heading.
     """
     lift = np.array([0.0, 0.0, ANKLE_HEIGHT])
     d = target_sole + lift - hip
+    if yaw != 0.0:
+        d = rot_z(-yaw) @ d
     sideways = abs(d[1]) > lateral
     d[1] = min(max(float(d[1]), -lateral), lateral)
     on_floor = max(float(d[2]), floor_z + ANKLE_HEIGHT - float(hip[2]))
     horizontal = math.hypot(d[0], d[1])
+    back = rot_z(yaw) if yaw != 0.0 else None
     if horizontal * horizontal + on_floor * on_floor <= reach * reach:
-        return hip + d - lift, sideways, False
+        return hip + (d if back is None else back @ d) - lift, sideways, False
     low = on_floor + drop  # the same spot seen from the lowered hip
     if abs(low) >= reach:
         d[:2] = 0.0
@@ -78,7 +88,7 @@ def clamp_to_reach(
         d[:2] *= min(1.0, math.sqrt(reach * reach - low * low) / horizontal)
     vertical = math.sqrt(max(reach * reach - float(d[0] ** 2 + d[1] ** 2), 0.0))
     d[2] = -vertical if on_floor < -vertical else min(float(d[2]), vertical)
-    return hip + d - lift, sideways, True
+    return hip + (d if back is None else back @ d) - lift, sideways, True
 
 
 def swing_height_bound(forward: float, h_max: float, back_slope: float, h_min: float) -> float:
@@ -126,6 +136,8 @@ def keep_feet_apart(
     gap: float = 0.02,
     taper: float = 0.10,
     min_apart: float = 0.0,
+    support_yaw: float = 0.0,
+    relative_yaw: float = 0.0,
 ) -> np.ndarray:
     """Keep a swing target on its own side (``side`` +1 for the left foot, -1 for the
     right) and out of the support sole's footprint plus ``gap`` [m], so that the operator
@@ -134,12 +146,30 @@ def keep_feet_apart(
     Beside the support sole the target stays ``width + gap`` [m] to its side; beyond its
     toe or heel that distance tapers linearly to ``min_apart`` [m] over ``taper`` [m], so
     the target never jumps when the pointer passes the sole's end.
+
+    Sides, toe and heel are those of the support sole, whose heading is ``support_yaw``
+    [rad]; a swing sole turned by ``relative_yaw`` [rad] against it takes the extent of its
+    turned rectangle across and along the support sole (``L/2 |sin| + W/2 |cos|`` and
+    ``L/2 |cos| + W/2 |sin|``) in place of its own half width and half length. Both zero:
+    the world's axes and parallel soles.
     """
     out = target_sole.copy()
-    dy = side * (out[1] - support_sole[1])  # lateral distance toward the swing side
-    beyond = abs(out[0] - support_sole[0]) - (length + gap)  # past the toe or heel [m]
+    c, s = math.cos(support_yaw), math.sin(support_yaw)
+    dx, dy = float(out[0] - support_sole[0]), float(out[1] - support_sole[1])
+    along, across = c * dx + s * dy, -s * dx + c * dy
+    ca, sa = abs(math.cos(relative_yaw)), abs(math.sin(relative_yaw))
+    half_across = 0.5 * (length * sa + width * ca)  # the swing sole's extent across the support sole
+    half_along = 0.5 * (length * ca + width * sa)
+    beside = 0.5 * width + half_across + gap  # = width + gap for parallel soles
+    ends = 0.5 * length + half_along + gap  # = length + gap for parallel soles
+    lateral = side * across  # lateral distance toward the swing side
+    beyond = abs(along) - ends  # past the toe or heel [m]
     share = 1.0 if beyond <= 0.0 else max(0.0, 1.0 - beyond / taper) if taper > 0.0 else 0.0
-    min_dy = min_apart + (width + gap - min_apart) * share
-    if dy < min_dy:
-        out[1] = support_sole[1] + side * min_dy
+    min_dy = min_apart + (beside - min_apart) * share
+    if lateral < min_dy:
+        across = side * min_dy
+        if support_yaw == 0.0:
+            out[1] = support_sole[1] + across
+        else:
+            out[0], out[1] = support_sole[0] + c * along - s * across, support_sole[1] + s * along + c * across
     return out

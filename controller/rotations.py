@@ -66,3 +66,26 @@ def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
 def low_pass_alpha(dt: float, tau: float) -> float:
     """Coefficient of a first-order low-pass ``y += alpha (x - y)`` with time constant ``tau``."""
     return 1.0 if tau <= 0.0 else dt / (tau + dt)
+
+
+def wrap_angle(a: float) -> float:
+    """``a`` [rad] wrapped into ``[-pi, pi)``."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def yaw_of(R: np.ndarray) -> float:
+    """Heading [rad] of a rotation matrix: the angle of its x axis projected on the ground,
+    ``atan2(R_10, R_00)`` (exact for ``R = Rz(yaw) Ry(pitch) Rx(roll)`` with |pitch| < pi/2)."""
+    return math.atan2(float(R[1, 0]), float(R[0, 0]))
+
+
+def rot_z(yaw: float) -> np.ndarray:
+    """Rotation by ``yaw`` [rad] about the world's z axis."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def mean_yaw(a: float, b: float) -> float:
+    """The heading halfway between ``a`` and ``b`` [rad] along the shorter arc (the circular
+    mean of two angles), wrapped into ``[-pi, pi)``."""
+    return wrap_angle(a + 0.5 * wrap_angle(b - a))

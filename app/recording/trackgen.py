@@ -3,6 +3,7 @@ ground, carry, lower below the ground, pause. Used for the tracks in ``recording
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,15 +20,22 @@ def min_jerk(s: float) -> float:
 
 @dataclass
 class TrackBuilder:
-    """Both pointers, sampled at ``RATE_HZ``; each method advances the track's clock."""
+    """Both pointers, sampled at ``RATE_HZ``; each method advances the track's clock.
+
+    ``yaw[side]`` is the heading the pointer asks for that foot [rad], None (the samples then
+    carry no yaw) until a move gives one."""
 
     t: float = 0.0
     pos: dict[str, np.ndarray] = field(default_factory=lambda: {s: np.array(p) for s, p in NOMINAL.items()})
     samples: list[PointerSample] = field(default_factory=list)
+    yaw: dict[str, float | None] = field(default_factory=lambda: {"l": None, "r": None})
 
     def _emit(self) -> None:
         for s in ("l", "r"):
-            self.samples.append(PointerSample(round(self.t, 6), s, tuple(float(v) for v in self.pos[s])))
+            yaw = self.yaw[s]
+            self.samples.append(
+                PointerSample(round(self.t, 6), s, tuple(float(v) for v in self.pos[s]), None if yaw is None else yaw)
+            )
 
     def hold(self, duration: float) -> TrackBuilder:
         for _ in range(max(1, round(duration * RATE_HZ))):
@@ -35,11 +43,18 @@ class TrackBuilder:
             self.t += 1.0 / RATE_HZ
         return self
 
-    def move(self, side: str, target: tuple[float, float, float], duration: float) -> TrackBuilder:
+    def move(
+        self, side: str, target: tuple[float, float, float], duration: float, yaw: float | None = None
+    ) -> TrackBuilder:
+        """Carry ``side``'s pointer to ``target`` in ``duration`` [s] (minimum jerk); with
+        ``yaw`` [rad] its heading turns along from where it was (0 if it had none)."""
         start, goal = self.pos[side].copy(), np.array(target, dtype=float)
+        yaw0 = self.yaw[side] or 0.0
         n = max(1, round(duration * RATE_HZ))
         for i in range(1, n + 1):
             self.pos[side] = start + (goal - start) * min_jerk(i / n)
+            if yaw is not None:
+                self.yaw[side] = yaw0 + (yaw - yaw0) * min_jerk(i / n)
             self._emit()
             self.t += 1.0 / RATE_HZ
         return self
@@ -55,12 +70,14 @@ class TrackBuilder:
         lower_to: float = -0.03,
         pause: float = 0.9,
         ground: float = 0.0,
+        yaw: float | None = None,
     ) -> TrackBuilder:
-        """One step of ``side`` to the sole position (x, y) on ground height ``ground``."""
+        """One step of ``side`` to the sole position (x, y) on ground height ``ground``; with
+        ``yaw`` [rad] the foot is turned to that heading while it is carried."""
         p = self.pos[side]
         self.move(side, (p[0], p[1], max(p[2], 0.0) + height), 0.25)
         self.hold(wait)
-        self.move(side, (x, y, ground + height), carry)
+        self.move(side, (x, y, ground + height), carry, yaw)
         self.move(side, (x, y, ground + lower_to), 0.4)
         return self.hold(pause)
 
@@ -102,6 +119,69 @@ def side_steps(n: int = 2, width: float = 0.1) -> TrackBuilder:
             shift += width
         b.step(side, 0.0, NOMINAL[side][1] - shift)
     return b
+
+
+def _beside(centre: tuple[float, float], heading: float, side: str, half_width: float) -> tuple[float, float]:
+    """Sole centre ``half_width`` [m] to ``side`` of ``centre`` across ``heading`` [rad]."""
+    sign = 1.0 if side == "l" else -1.0
+    return centre[0] - sign * half_width * math.sin(heading), centre[1] + sign * half_width * math.cos(heading)
+
+
+def turn_steps(
+    b: TrackBuilder,
+    centre: tuple[float, float],
+    heading: float,
+    angle: float,
+    per_step: float = math.radians(30.0),
+    half_width: float = 0.20,
+    carry: float = 1.2,
+    **step_kw: float,
+) -> float:
+    """Turn in place about ``centre`` from ``heading`` by ``angle`` [rad]: the foot on the
+    side of the turn opens first by ``per_step``, the other closes to ``per_step`` past it,
+    and so on, until both soles point along ``heading + angle``, ``half_width`` [m] to each
+    side of ``centre`` (wider than the 0.16 m of the other tracks: two soles ``per_step``
+    apart in heading need the room, see ``controller.references.keep_feet_apart``). Each
+    carry takes ``carry`` [s]: a closing sole turns by twice ``per_step`` and the swing
+    sole's rotation is limited to ``omega_lim`` (0.8 rad/s). Returns the new heading."""
+    goal = heading + angle
+    first = "l" if angle > 0.0 else "r"
+    order = (first, "r" if first == "l" else "l")
+    yaw = {"l": heading, "r": heading}
+    k = 0
+    while any(abs(yaw[s] - goal) > 1e-9 for s in order):
+        side, other = order[k % 2], order[(k + 1) % 2]
+        step_to = yaw[other] + math.copysign(per_step, angle)
+        yaw[side] = goal if (step_to - goal) * angle >= 0.0 else step_to
+        b.step(side, *_beside(centre, yaw[side], side, half_width), carry=carry, yaw=yaw[side], **step_kw)
+        k += 1
+    return goal
+
+
+def turn_in_place(angle: float = math.pi / 2) -> TrackBuilder:
+    """Turn in place by ``angle`` [rad] (left for positive) in 30-degree steps: 4 steps for 90."""
+    b = TrackBuilder().hold(1.0)
+    turn_steps(b, (0.0, 0.0), 0.0, angle)
+    return b.hold(1.0)
+
+
+def walk_square(side_length: float = 0.6, stride: float = 0.2, turn: float = math.pi / 2) -> TrackBuilder:
+    """A closed square: four straight sides of ``side_length`` [m] walked in ``stride`` [m]
+    steps (the last one brings the feet together), each followed by a turn in place by
+    ``turn`` [rad] (left) about the midpoint of the feet; ends where it started."""
+    b = TrackBuilder().hold(1.0)
+    centre, heading = (0.0, 0.0), 0.0
+    for _ in range(4):
+        n = round(side_length / stride)
+        c, s = math.cos(heading), math.sin(heading)
+        for i in range(n + 1):
+            side = "r" if i % 2 == 0 else "l"
+            ahead = min(stride * (i + 1), side_length)
+            spot = (centre[0] + c * ahead, centre[1] + s * ahead)
+            b.step(side, *_beside(spot, heading, side, 0.16), yaw=heading)
+        centre = (centre[0] + c * side_length, centre[1] + s * side_length)
+        heading = turn_steps(b, centre, heading, turn)
+    return b.hold(1.0)
 
 
 def oscillate(b: TrackBuilder, side: str, axis: int, amplitude: float, speed: float, duration: float) -> TrackBuilder:
@@ -222,5 +302,7 @@ SHIPPED = {
     "careless_quick_steps": careless_quick_steps,
     "careless_out_of_reach": careless_out_of_reach,
     "careless_high_pointer": careless_high_pointer,
+    "turn_in_place_90": turn_in_place,
+    "walk_square": walk_square,
     **SCENARIO_TRACKS,
 }

@@ -1,7 +1,9 @@
 """Pointer tracks: MCAP files with channels ``/pointer/left`` and ``/pointer/right``.
 
-Each message is JSON ``{"position": [x, y, z]}`` (world frame, metres, sole centres) with
-``log_time`` = simulation time in nanoseconds from the start of the run. A track is
+Each message is JSON ``{"position": [x, y, z]}`` (world frame, metres, sole centres), or
+``{"position": [x, y, z], "yaw": rad}`` with the heading asked for that foot (about z), with
+``log_time`` = simulation time in nanoseconds from the start of the run. A track with no yaw
+at all is written exactly as before (the same schema and bytes). A track is
 replayed by :class:`app.session.sources.SampleSource`, which gives, at any simulation time,
 the latest message of each channel whose log time has come.
 """
@@ -17,13 +19,23 @@ from mcap.reader import McapReader, make_reader
 from mcap.writer import Writer
 
 from app.errors import TrackError
-from app.session.pointers import CHANNEL, SIDE_OF_CHANNEL, InvalidPointer, RejectCounter, parse_position
+from app.session.pointers import CHANNEL, SIDE_OF_CHANNEL, InvalidPointer, RejectCounter, parse_pointer
 from app.session.sources import PointerSample
 
 SCHEMA = json.dumps(
     {
         "type": "object",
         "properties": {"position": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}},
+        "required": ["position"],
+    }
+).encode()
+SCHEMA_YAW = json.dumps(
+    {
+        "type": "object",
+        "properties": {
+            "position": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+            "yaw": {"type": "number", "description": "heading of the foot about z [rad]"},
+        },
         "required": ["position"],
     }
 ).encode()
@@ -35,10 +47,12 @@ def write_track(
     """Write pointer samples to an MCAP track (sorted by time)."""
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    samples = list(samples)
+    with_yaw = any(s.yaw is not None for s in samples)
     with path.open("wb") as f:
         w = Writer(f)
         w.start(profile="", library="biped-teleop")
-        schema = w.register_schema(name="Pointer", encoding="jsonschema", data=SCHEMA)
+        schema = w.register_schema(name="Pointer", encoding="jsonschema", data=SCHEMA_YAW if with_yaw else SCHEMA)
         ch = {
             side: w.register_channel(topic=topic, message_encoding="json", schema_id=schema)
             for side, topic in CHANNEL.items()
@@ -47,7 +61,10 @@ def write_track(
             w.add_metadata("track", metadata)
         for s in sorted(samples, key=lambda s: (s.t, s.side)):
             ns = round(s.t * 1e9)
-            data = json.dumps({"position": [round(v, 6) for v in s.position]}).encode()
+            msg: dict = {"position": [round(v, 6) for v in s.position]}
+            if s.yaw is not None:
+                msg["yaw"] = round(s.yaw, 6)
+            data = json.dumps(msg).encode()
             w.add_message(channel_id=ch[s.side], log_time=ns, publish_time=ns, data=data)
         w.finish()
 
@@ -78,12 +95,13 @@ def read_track(path: str | pathlib.Path, rejects: RejectCounter | None = None) -
         for _schema, channel, message in reader.iter_messages(topics=list(CHANNEL.values())):
             side = SIDE_OF_CHANNEL[channel.topic]
             try:
-                p = parse_position(message.data)
+                msg = parse_pointer(message.data)
             except InvalidPointer as exc:
                 if rejects is not None:
                     rejects.add(channel.topic, str(exc))
                 continue
-            out.append(PointerSample(message.log_time * 1e-9, side, (float(p[0]), float(p[1]), float(p[2]))))
+            p = msg.position
+            out.append(PointerSample(message.log_time * 1e-9, side, (float(p[0]), float(p[1]), float(p[2])), msg.yaw))
     out.sort(key=lambda s: s.t)
     return out
 

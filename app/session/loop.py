@@ -22,6 +22,7 @@ from controller import Controller, ControllerConfig
 from controller.controller import ControlOutput
 from controller.model import ModelErrors, RobotModel
 from controller.modes import Mode
+from controller.rotations import wrap_angle
 from controller.sensors import SensorReading
 
 SOLE_CONTACT_N = 20.0  # a sole carrying more than this [N] is part of the support polygon
@@ -55,6 +56,7 @@ class Session:
         self.metrics = RunMetrics()
         self.listeners: list[Callable[[Session, ControlOutput], None]] = []
         self._block_names = {b.name for b in self.sim.blocks}
+        self._swing_yaw_ref = 0.0  # the controller's last swing heading reference [rad]
 
     @property
     def time(self) -> float:
@@ -63,8 +65,9 @@ class Session:
     def tick(self) -> ControlOutput:
         """Read sensors and pointers, run the controller, advance the physics 5 ms."""
         sim, ctl = self.sim, self.controller
+        yaws = self.source.poll_yaw(sim.time) if hasattr(self.source, "poll_yaw") else {}
         for side, p in self.source.poll(sim.time).items():
-            ctl.set_pointer(side, p)
+            ctl.set_pointer(side, p, yaws.get(side))
         prev_mode = ctl.mode
         reading = sim.sensors()
         loaded = {side: sim.mean_wrench(side)[0] > SOLE_CONTACT_N for side in ("l", "r")}
@@ -136,5 +139,12 @@ class Session:
             target = self.controller.pointer[side]
             if target is not None:
                 m.record_landing(float(np.linalg.norm(sim.sole_position(side)[:2] - target[:2])))
+                # the heading asked for (the pointer's yaw, else the one the controller held)
+                asked = self.controller.pointer_yaw[side]
+                asked = self._swing_yaw_ref if asked is None else asked
+                r_sole = sim.data.site_xmat[sim.sole_site[side]]  # row-major 3 x 3
+                m.record_landing_yaw(wrap_angle(math.atan2(r_sole[3], r_sole[0]) - asked))
+        if out.mode.single:
+            self._swing_yaw_ref = out.yaw_s_ref
         r_imu = sim.data.site_xmat[sim.imu_site]  # row-major 3 x 3: heading = atan2(R_10, R_00)
         m.record_pose(sim.sole_position("l"), sim.sole_position("r"), math.atan2(r_imu[3], r_imu[0]))

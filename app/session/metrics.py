@@ -64,6 +64,7 @@ class RunMetrics:
     modes: list[list] = field(default_factory=list)
     time_to_lift_s: list[float] = field(default_factory=list)
     landing_error_m: list[float] = field(default_factory=list)
+    landing_yaw_error_rad: list[float] = field(default_factory=list)  # true sole heading - heading asked
     min_zmp_margin_m: float = math.inf
     max_zmp_error_single_support_m: float = 0.0
     fell: bool = False
@@ -111,6 +112,11 @@ class RunMetrics:
     def record_landing(self, error: float) -> None:
         self.landing_error_m.append(round(error, 4))
 
+    def record_landing_yaw(self, error: float) -> None:
+        """Heading error [rad] of a landed sole: its true heading minus the pointer's yaw (or,
+        without one, the heading the controller held for it)."""
+        self.landing_yaw_error_rad.append(round(error, 4))
+
     def record_fall(self, t: float, reason: str) -> None:
         if not self.fell:
             self.fell, self.fall_time_s, self.fall_reason = True, round(t, 4), reason
@@ -124,6 +130,7 @@ class RunMetrics:
             "modes": self.modes,
             "time_to_lift_s": self.time_to_lift_s,
             "landing_error_m": self.landing_error_m,
+            "landing_yaw_error_rad": self.landing_yaw_error_rad,
             "min_zmp_margin_m": None if math.isinf(self.min_zmp_margin_m) else round(self.min_zmp_margin_m, 4),
             "max_zmp_error_single_support_m": round(self.max_zmp_error_single_support_m, 4),
             "swing_obstacle_contacts": self.swing_obstacle_contacts,

@@ -4,6 +4,12 @@ Anything with ``poll(t) -> {"l": position, "r": position}`` is a :class:`Pointer
 the session calls it once a control period, on simulation time. A replayed track is a
 :class:`SampleSource`; the live server's browser gizmos and Zenoh devices feed a mailbox
 source (``app.live``). Positions are sole centres in the world frame [m], already validated.
+
+Headings are optional and separate, so every source that only knows positions works
+unchanged: a source may also have ``poll_yaw(t) -> {"l": yaw, "r": yaw}`` [rad, world
+frame, about z], each side's yaw at time ``t`` (a side left out, or None, asks for no
+heading: the foot keeps its own). The session calls it right after ``poll`` when the
+source has it and passes both to ``Controller.set_pointer(side, position, yaw)``.
 """
 
 from __future__ import annotations
@@ -35,22 +41,36 @@ class PointerSample:
     t: float  # [s]
     side: str  # "l" or "r"
     position: tuple[float, float, float]
+    yaw: float | None = None  # heading asked for the foot [rad]; None: none asked
 
 
 class SampleSource:
-    """Replays timed samples on simulation time: ``poll(t)`` gives each side's latest position."""
+    """Replays timed samples on simulation time: ``poll(t)`` gives each side's latest position,
+    ``poll_yaw(t)`` the yaw of that same sample (None when it carries none)."""
 
     def __init__(self, samples: Sequence[PointerSample]) -> None:
         self.times = {s: [x.t for x in samples if x.side == s] for s in SIDES}
         self.pos = {s: [np.array(x.position) for x in samples if x.side == s] for s in SIDES}
+        self.yaw = {s: [x.yaw for x in samples if x.side == s] for s in SIDES}
         self.duration = max((x.t for x in samples), default=0.0)
+
+    def _latest(self, side: str, t: float) -> int:
+        return bisect.bisect_right(self.times[side], t + 1e-12) - 1
 
     def poll(self, t: float) -> dict[str, np.ndarray]:
         out = {}
         for side in SIDES:
-            i = bisect.bisect_right(self.times[side], t + 1e-12) - 1
+            i = self._latest(side, t)
             if i >= 0:
                 out[side] = self.pos[side][i]
+        return out
+
+    def poll_yaw(self, t: float) -> dict[str, float | None]:
+        out = {}
+        for side in SIDES:
+            i = self._latest(side, t)
+            if i >= 0:
+                out[side] = self.yaw[side][i]
         return out
 
 
