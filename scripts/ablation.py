@@ -23,6 +23,7 @@ TRACKS = (
     "careless_quick_steps",
     "careless_out_of_reach",
     "careless_high_pointer",
+    "turn_in_place_90",
 )
 # Each ablation: a name and the Deviations fields that return to the paper's value.
 GROUPS = {
@@ -56,11 +57,12 @@ GROUPS = {
     ),
     "rotator W_A,1-2 floor and free pitch": ("rotator_w_l_floor", "rotator_torso_pitch_weight"),
     "rotator: the swing foot yields": ("rotator_swing_weight",),
+    "turning (headings of 17b/17d, rules in the support sole's frame)": ("turning",),
 }
 
 
 def evaluate(cfg: ControllerConfig, seeds: list[int]) -> dict:
-    falls, steps, errs, margins, landings = 0, 0, [], [], []
+    falls, steps, errs, margins, landings, turned = 0, 0, [], [], [], []
     for seed in seeds:
         for t in TRACKS:
             s = replay(RECORDINGS / f"{t}.mcap", SessionConfig.seeded(cfg, seed))
@@ -70,6 +72,8 @@ def evaluate(cfg: ControllerConfig, seeds: list[int]) -> dict:
             margins.append(s["min_zmp_margin_m"])
             if t not in ("careless_out_of_reach", "careless_high_pointer"):  # land short of the pointer by design
                 landings += s["landing_error_m"]
+            if t == "turn_in_place_90":
+                turned.append(np.degrees(s["heading_rad"]))
     return {
         "runs": len(seeds) * len(TRACKS),
         "falls": falls,
@@ -77,6 +81,7 @@ def evaluate(cfg: ControllerConfig, seeds: list[int]) -> dict:
         "median_max_ss_zmp_error_m": float(np.median(errs)),
         "median_min_zmp_margin_m": float(np.median(margins)),
         "p90_landing_error_m": float(np.percentile(landings, 90)) if landings else float("nan"),
+        "turned_deg": float(np.mean(turned)),
     }
 
 
@@ -91,14 +96,15 @@ def main() -> None:
     rows.append(("paper (no deviation, lift threshold 0)", ControllerConfig.paper()))
     print(
         "| configuration | runs | falls | completed steps | median of max single-support ZMP error [m]"
-        " | median of min ZMP margin [m] | 90th percentile of landing error [cm] |"
+        " | median of min ZMP margin [m] | 90th percentile of landing error [cm] | turn_in_place_90 heading [deg] |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for name, cfg in rows:
         r = evaluate(cfg, seeds)
         err, margin, landing = r["median_max_ss_zmp_error_m"], r["median_min_zmp_margin_m"], r["p90_landing_error_m"]
         print(
-            f"| {name} | {r['runs']} | {r['falls']} | {r['steps']} | {err:.3f} | {margin:.3f} | {100 * landing:.1f} |",
+            f"| {name} | {r['runs']} | {r['falls']} | {r['steps']} | {err:.3f} | {margin:.3f} | {100 * landing:.1f}"
+            f" | {r['turned_deg']:.1f} |",
             flush=True,
         )
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from app.paths import RECORDINGS
@@ -144,3 +146,70 @@ def test_replay_is_deterministic_bit_for_bit() -> None:
     a = replay(RECORDINGS / "lift_hold_right.mcap")
     b = replay(RECORDINGS / "lift_hold_right.mcap")
     assert a["final_state_sha256"] == b["final_state_sha256"]
+
+
+def _turning_run(track: str, seed: int = 0) -> tuple[dict, list[tuple[str, float, float]], list[int]]:
+    """Replay ``track``; per landing: the landed side, its true sole heading and the torso's
+    [rad]; and how many control steps the two soles touched each other."""
+    from app.session.loop import Session, SessionConfig
+    from controller import ControllerConfig
+
+    landings: list[tuple[str, float, float]] = []
+    touching = [0]
+
+    def heading(session: Session, site: int) -> float:
+        r = session.sim.data.site_xmat[site]
+        return math.atan2(r[3], r[0])
+
+    def watch(session: Session, out) -> None:
+        sim = session.sim
+        if out.event in ("e_SDL", "e_SDR"):
+            side = "r" if out.event == "e_SDL" else "l"  # e_SDL: the right sole came down in SL
+            landings.append((side, heading(session, sim.sole_site[side]), heading(session, sim.imu_site)))
+        sole_geoms = {sim.sole_geom["l"], sim.sole_geom["r"]}
+        n = sim.data.ncon
+        pairs = zip(sim.data.contact.geom1[:n].tolist(), sim.data.contact.geom2[:n].tolist(), strict=True)
+        touching[0] += any({g1, g2} == sole_geoms for g1, g2 in pairs)
+
+    s = replay(
+        RECORDINGS / f"{track}.mcap",
+        SessionConfig.seeded(ControllerConfig.default(), seed),
+        on_session=lambda session: session.listeners.append(watch),
+    )
+    return s, landings, touching
+
+
+def test_turns_in_place_by_90_degrees_in_four_steps() -> None:
+    """turn_in_place_90 asks the left sole for 30, the right for 60, the left for 90 and the
+    right for 90 degrees; each lands within 1 degree of it and the torso follows the mean of
+    the soles (Deviations.turning). The paper's R_S_ref = R_B_ref = I turns nothing."""
+    s, landings, touching = _turning_run("turn_in_place_90")
+    assert not s["fell"] and s["steps"] == 4 and touching == [0]
+    assert [side for side, _, _ in landings] == ["l", "r", "l", "r"]
+    assert [round(math.degrees(h)) for _, h, _ in landings] == pytest.approx([30, 60, 90, 90], abs=1.5)
+    assert max(abs(e) for e in s["landing_yaw_error_rad"]) < 0.02
+    assert max(s["landing_error_m"]) < 0.02
+    assert math.degrees(s["heading_rad"]) == pytest.approx(90.0, abs=2.0)  # the torso faces the new way
+    left, right = s["feet_final"]["left"], s["feet_final"]["right"]  # turned about the start's midpoint
+    assert _near(left, (-0.20, 0.0), 0.03) and _near(right, (0.20, 0.0), 0.03)
+
+
+def test_a_track_without_yaw_is_not_turned_by_the_turning_rule() -> None:
+    s, landings, _ = _turning_run("steps_in_place_4")
+    assert max(abs(math.degrees(h)) for _, h, _ in landings) < 1.0 and abs(math.degrees(s["heading_rad"])) < 1.0
+
+
+def test_walks_a_closed_square_and_comes_back_within_10_cm() -> None:
+    """Four sides of 0.6 m, each followed by a 90-degree turn in place: 32 steps. The soles'
+    headings at the four corners (after each turn) are 90, 180, -90 and 0 degrees."""
+    s, landings, touching = _turning_run("walk_square")
+    assert not s["fell"] and s["steps"] == 32 and touching == [0]
+    corners = [landings[k][1] for k in (7, 15, 23, 31)]  # the last landing of each turn
+    for h, want in zip(corners, (90.0, 180.0, -90.0, 0.0), strict=True):
+        assert abs((math.degrees(h) - want + 180.0) % 360.0 - 180.0) < 2.0
+    assert max(abs(e) for e in s["landing_yaw_error_rad"]) < 0.03
+    assert max(s["landing_error_m"]) < 0.025
+    left, right = s["feet_final"]["left"], s["feet_final"]["right"]
+    mid = ((left[0] + right[0]) / 2, (left[1] + right[1]) / 2)
+    assert math.hypot(*mid) < 0.10  # back where it started (the track's end: (0, 0), 0.40 m stance)
+    assert abs(math.degrees(s["heading_rad"])) < 3.0
