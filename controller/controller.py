@@ -17,9 +17,11 @@ from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.pdik import chan_dubey_weights, pdik
 from controller.preview import PreviewController
 from controller.references import (
+    Footprint,
     References,
     clamp_to_reach,
     clamp_to_workspace,
+    ground_under,
     keep_feet_apart,
     swing_reference,
     zmp_reference,
@@ -112,7 +114,13 @@ class Controller:
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
         self.pointer_yaw: dict[str, float | None] = {"l": None, "r": None}
         self._yaw_keep: dict[str, float | None] = {"l": None, "r": None}  # heading last asked [rad]
+        self._yaw_landed: dict[str, float] = {}  # each sole's heading at its last touchdown [rad]
         self.yaw_b_ref, self.yaw_s_ref = 0.0, 0.0
+        self.footprints: list[Footprint] = []  # where the soles have stood (Deviations.ground_map)
+        self._footprint_of: dict[str, int] = {}  # index of each sole's current footprint
+        self.ground_target: float | None = None  # ground level under the swing target [m], None: unknown
+        self._level: float | None = None  # the support level the COM height follows [m]
+        self._level_target = 0.0
         self.momentum.reset()
         self.est.reset("l", anchor)
         for td in self.touchdown.values():
@@ -166,6 +174,11 @@ class Controller:
                 self._z_liftoff = float(e.sole[tr.mode.other][2])
                 self._cleared = False
                 self.touchdown[tr.mode.other].reset()
+            elif tr.event in ("e_SDL", "e_SDR"):
+                landed = "r" if tr.event == "e_SDL" else "l"
+                self._yaw_landed[landed] = yaw_of(e.sole_R[landed])
+        if dev.ground_map:
+            self._update_footprints(e, tr.event)
         refs = self._refs(e)
 
         # Constrained Jacobians (12)-(13) of this step's support foot.
@@ -231,6 +244,28 @@ class Controller:
         return self._output(s.t, e, tr.event, tr.status, refs, a, r_lift, l_gd, com_vel, v_sd)
 
     # ------------------------------------------------------------------ helpers
+    MAX_FOOTPRINTS = 64
+
+    def _update_footprints(self, e: Estimate, event: str | None) -> None:
+        """Keep where each sole stands: both at the first step, a new footprint for a sole
+        that has just landed (e_SDL/e_SDR), and in D each grounded sole's current
+        estimate (it settles after touchdown)."""
+        landed = {"e_SDL": "r", "e_SDR": "l"}.get(event or "")
+        for side in ("l", "r"):
+            if side not in self._footprint_of or side == landed:
+                self.footprints.append(Footprint(e.sole[side].copy(), yaw_of(e.sole_R[side])))
+                self._footprint_of[side] = len(self.footprints) - 1
+            elif self.mode is Mode.D:
+                self.footprints[self._footprint_of[side]] = Footprint(e.sole[side].copy(), yaw_of(e.sole_R[side]))
+        drop = len(self.footprints) - self.MAX_FOOTPRINTS
+        if drop > 0:
+            del self.footprints[:drop]
+            self._footprint_of = {side: i - drop for side, i in self._footprint_of.items()}
+
+    def _ground(self, p: np.ndarray) -> float | None:
+        rot = self.cfg.rotator
+        return ground_under(p, self.footprints, rot.foot_length, rot.foot_width, self.cfg.dev.ground_known_margin)
+
     def _swing_velocity(self, v_sd: np.ndarray, e: Estimate, sw: str) -> np.ndarray:
         """(17c) shaped in single support by the lift-off clearance, the acceleration limit
         and the landing speed (``Deviations``); unchanged in D/TL/TR."""
@@ -244,8 +279,11 @@ class Controller:
             v_sd[:2] *= min(1.0, max(0.0, risen / dev.liftoff_clearance))
         if dev.swing_acc_max is not None:
             v_sd = self._v_sd + sat(dev.swing_acc_max * dt, v_sd - self._v_sd)
-        if dev.landing_approach_gain is not None and dev.landing_speed is not None:
-            height = max(0.0, float(e.sole[sw][2] - e.sole[self.mode.support][2]))
+        if dev.ground_map and self.ground_target is None:  # unknown ground: slowly until touchdown
+            v_sd[2] = max(v_sd[2], -dev.unknown_ground_speed)
+        elif dev.landing_approach_gain is not None and dev.landing_speed is not None:
+            ground = self.ground_target if dev.ground_map else float(e.sole[self.mode.support][2])
+            height = max(0.0, float(e.sole[sw][2] - ground))
             v_sd[2] = max(v_sd[2], -(dev.landing_speed + dev.landing_approach_gain * height))
         if dev.landing_speed is not None:
             self.landing = self.landing or (self.touchdown[sw].armed and e.force[sw] > dev.landing_n)
@@ -266,10 +304,13 @@ class Controller:
         return min(cfg.rotator.foot_width / 2.0, cfg.dev.r_lift_fraction * d)
 
     def _yaw_refs(self, e: Estimate) -> tuple[float, float, float]:
-        """Headings [rad] of R_B_ref (the mean of the soles' headings) and R_S_ref (the
-        swing pointer's yaw, or without one the heading last asked for that foot, within
-        ``swing_yaw_max`` of the support sole's heading; in D/TL/TR the "S" sole's own), and
-        the support sole's heading (``Deviations.turning``; all 0 without it)."""
+        """Headings [rad] of R_B_ref, R_S_ref and the support sole (``Deviations.turning``;
+        all 0 without it). A grounded sole's heading is the one it had at its touchdown (at
+        the first step after a reset): a sole that pivots on the ground afterwards must not
+        turn the torso, or the torso turns it further. R_B_ref: the mean of the soles'
+        headings (the swing sole's as it turns, in single support); R_S_ref: the swing
+        pointer's yaw, or without one the heading last asked for that foot, within
+        ``swing_yaw_max`` of the support sole's (in D/TL/TR the "S" sole's own)."""
         if not self.cfg.dev.turning:
             return 0.0, 0.0, 0.0
         mode = self.mode
@@ -277,15 +318,17 @@ class Controller:
         for side, kept in self._yaw_keep.items():
             if kept is None:  # nothing asked yet: the heading the foot has after the reset
                 self._yaw_keep[side] = yaw[side]
-        yaw_sup = yaw[mode.support]
+            if side not in self._yaw_landed:
+                self._yaw_landed[side] = yaw[side]
+        landed = self._yaw_landed
+        yaw_sup = landed[mode.support]
         if mode.single:
             asked = self.pointer_yaw[mode.other]
             rel = wrap_angle((self._yaw_keep[mode.other] if asked is None else asked) - yaw_sup)
             bound = self.cfg.dev.swing_yaw_max
             yaw_s = wrap_angle(yaw_sup + min(max(rel, -bound), bound))
-        else:
-            yaw_s = yaw[mode.other]
-        return mean_yaw(yaw["l"], yaw["r"]), yaw_s, yaw_sup
+            return mean_yaw(yaw_sup, yaw[mode.other]), yaw_s, yaw_sup  # the torso follows the turning sole
+        return mean_yaw(landed["l"], landed["r"]), yaw[mode.other], yaw_sup
 
     def _refs(self, e: Estimate) -> References:
         cfg, mode = self.cfg, self.mode
@@ -321,9 +364,16 @@ class Controller:
                     d.swing_height_min,
                     d.swing_reach_ahead,
                     d.swing_reach_behind,
+                    self._z_liftoff + d.swing_height_min if d.ground_map else -math.inf,
+                    side,
+                    d.swing_reach_out,
+                    d.swing_reach_out_raised,
                 )
             drop = cfg.dev.reach_lower_max - self.h_lower if pointer_below else 0.0
             floor = float(e.sole[mode.support][2])
+            if cfg.dev.ground_map:
+                self.ground_target = self._ground(p_s_ref)
+                floor = floor if self.ground_target is None else self.ground_target
             p_s_ref, sideways, beyond = clamp_to_reach(
                 p_s_ref, hip, cfg.dev.reach_max, cfg.dev.reach_lateral, drop, floor, yaw_sup
             )
@@ -332,8 +382,31 @@ class Controller:
                 self.h_lower = min(cfg.dev.reach_lower_max, self.h_lower + cfg.dev.reach_lower_rate * cfg.dt)
         elif mode is Mode.D:
             self.h_lower = max(0.0, self.h_lower - cfg.dev.reach_lower_rate * cfg.dt)
+        if mode.single and cfg.dev.ground_map and not cfg.dev.reach_clamp:
+            self.ground_target = self._ground(p_s_ref)
         r_ref = zmp_reference(mode, e.sole["l"], e.sole["r"])
-        return References(r_ref, cfg.com.h_g - self.h_lower, p_s_ref, clamped, yaw_b, yaw_s)
+        return References(r_ref, cfg.com.h_g - self.h_lower + self._ground_level(e), p_s_ref, clamped, yaw_b, yaw_s)
+
+    def _ground_level(self, e: Estimate) -> float:
+        """The level [m] the COM height of (15b) stands on, reached at ``ground_level_rate``
+        (``Deviations.com_height_follows_ground``; 0 without it): in single support the
+        support sole's, or the level the swing sole lifted off from if higher; held through
+        D, TL and TR, but within the levels of the two soles (the mean of the soles' before
+        the first step)."""
+        dev = self.cfg.dev
+        if not dev.com_height_follows_ground:
+            return 0.0
+        if self._level is None:
+            self._level = self._level_target = 0.5 * float(e.sole["l"][2] + e.sole["r"][2])
+        z_l, z_r = float(e.sole["l"][2]), float(e.sole["r"][2])
+        if self.mode.single:  # not below where the swing sole lifted off: stepping down, the COM stays up
+            self._level_target = max(float(e.sole[self.mode.support][2]), self._z_liftoff)
+        else:  # held, but within the levels of the two soles (both on one tread: that tread's)
+            self._level_target = min(max(self._level_target, min(z_l, z_r)), max(z_l, z_r))
+        target = self._level_target
+        step = dev.ground_level_rate * self.cfg.dt
+        self._level += min(max(target - self._level, -step), step)
+        return self._level
 
     def _com_acceleration(self, r_ref: np.ndarray, com: np.ndarray, com_vel: np.ndarray) -> np.ndarray:
         cfg = self.cfg

@@ -172,7 +172,16 @@ class Deviations:
     alone let it go onto the support sole's line: a left pointer sent far behind and to the
     right, (-37.5, -100, 0) m, landed the foot straight behind the right one and the robot
     fell from that stance on the way back). 0.12 m is below every shipped track's stance.
-    Only with ``reach_clamp``.
+    ``swing_reach_out`` [m]: the target's offset across the support sole toward its own side
+    is at most this (the reach clamp's 0.36 m from the hip let a left sole be held 0.46 m out
+    from the right one, 0.10-0.15 m up: the hip and ankle roll joints sat on their
+    Chan-Dubey thresholds (0.5 / -0.5 rad), the foot stayed 7 cm short and PDIK rolled the
+    torso over by 40 degrees in 3 s, seed 0; found by the property test once the code's new
+    constants changed what hypothesis draws; at 0.42 m a pointer held at 0.26 m stood at 0.05-0.25 m
+    up, one dragged from 0.30 m onto that bound did not). ``swing_reach_out_raised`` [m]: the
+    same bound from 2 ``swing_height_min`` (0.10 m) above the support sole up, linearly
+    between: 0.36 m held every case above; 0.42 m near the ground keeps the side_steps
+    stance. Only with ``reach_clamp``.
 
     ``turning``: the references of (17b) and (17d) turn about z (paper: R_B_ref = R_S_ref = I,
     so every step keeps the heading the robot started with and it can never round a
@@ -189,6 +198,31 @@ class Deviations:
     ``swing_yaw_max`` 0.6 rad: the hip yaw joints' range is +-0.6 rad with Chan-Dubey
     thresholds of (23) at +-0.5 rad; with the torso at the mean heading each hip takes half
     of the relative yaw, and the 30-degree steps of turn_in_place_90 peak at 0.33 rad.
+
+    ``ground_map``: the ground under each sole is estimated from where it landed (leg
+    odometry): the controller keeps the footprints the soles have stood on (centre, level,
+    heading; ``ground_known_margin`` [m] around each counts as the same ground), and the
+    reach rule and the landing approach take the ground under the swing target from them
+    (paper: no ground model; before this rule both took the support sole's level, so a
+    foot stepping onto an 8 cm tread met it at 0.85 m/s and one stepping down was slowed
+    8 cm too early). Over ground no sole has stood on, the swing sole descends no faster than
+    ``unknown_ground_speed`` [m/s] until the load cells report touchdown, and the reach
+    rule keeps the support sole's level. The swing workspace's height bound is then never
+    below the swing sole's lift-off level plus ``swing_height_min``: stepping down stairs the
+    trailing sole stands 8 cm above the support sole and 0.35 m behind it, where the bound
+    (0.05 m above the support sole) pushed it into its tread after e_TS and the robot fell.
+    ``com_height_follows_ground``: the reference COM height of (15b) is ``h_g`` above a
+    level that moves at no more than ``ground_level_rate`` [m/s] toward, in single support,
+    the support sole's level or the one the swing sole lifted off from if that is higher,
+    and in D, TL and TR the level it had, kept within the two soles' levels (paper: ``h_g``
+    above z = 0, so on a 0.24 m landing the knees would have to bend by 0.24 m more).
+    Stepping down, the trailing sole stands a tread higher and 0.35 m behind: a COM
+    lowered to the mean of the soles in D, or to the support sole in single support, put
+    the trailing ankle at its Chan-Dubey threshold (-0.91 rad pitch) while it lifted and the
+    robot fell (seed 0, on the first step down); kept at the upper tread's level until the
+    trailing sole has come down, the course is walked on seeds 0-4 with the ankle at
+    -0.90 to -0.91 rad (joint range -1.0). Stepping up, the level follows the upper sole
+    only once the trailing one has lifted, so the trailing leg is not stretched.
 
     ``limit_weight_outside``: Chan-Dubey weight for a joint beyond its threshold and moving
     further out (paper: 1, which frees a joint exactly when it should be held).
@@ -242,9 +276,16 @@ class Deviations:
     swing_height_min: float = 0.05
     swing_reach_ahead: float = 0.40
     swing_reach_behind: float = 0.50
+    swing_reach_out: float = 0.42
+    swing_reach_out_raised: float = 0.36
     feet_min_apart: float = 0.12
     turning: bool = True
     swing_yaw_max: float = 0.6
+    ground_map: bool = True
+    ground_known_margin: float = 0.02
+    unknown_ground_speed: float = 0.15
+    com_height_follows_ground: bool = True
+    ground_level_rate: float = 0.2
     limit_weight_outside: float = 1e4
     limit_weight_max: float = 1e4
     abort_transfer: bool = True
@@ -281,6 +322,8 @@ class Deviations:
             swing_height_max=None,
             feet_min_apart=0.0,
             turning=False,
+            ground_map=False,
+            com_height_follows_ground=False,
             limit_weight_outside=1.0,
             limit_weight_max=math.inf,
             abort_transfer=False,

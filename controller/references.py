@@ -108,18 +108,35 @@ def clamp_to_workspace(
     h_min: float,
     ahead: float = math.inf,
     behind: float = math.inf,
+    lowest_top: float = -math.inf,
+    side: float = 0.0,
+    outward: float = math.inf,
+    outward_raised: float | None = None,
 ) -> tuple[np.ndarray, bool]:
     """The swing target with its offset along the support sole's heading (``support_yaw``
     [rad]) within ``[-behind, ahead]`` [m] of the support sole and its height above that
     sole bounded by :func:`swing_height_bound`; returns the target and whether a bound
     acted. Each bound is a clip of one coordinate, so the clamp is continuous, and the
-    sideways offset is left to the reach and keep-apart rules."""
+    sideways offset is left to the reach and keep-apart rules. The height bound is never
+    below ``lowest_top`` [m] (world z): a sole that lifts off a tread higher than the
+    support sole may always rise a little above where it stood. With ``side`` (+1 for a
+    left swing sole, -1 for a right one) its offset across the support sole toward its own
+    side is at most ``outward`` [m] up to ``h_min`` above the support sole and at most
+    ``outward_raised`` [m] (default: the same) from ``2 h_min`` up, linearly between (a
+    clip whose bound moves with the clipped height by at most (outward - outward_raised) /
+    h_min per metre: still continuous)."""
     c, s = math.cos(support_yaw), math.sin(support_yaw)
     dx, dy = float(target_sole[0] - support_sole[0]), float(target_sole[1] - support_sole[1])
     forward, lateral = c * dx + s * dy, -s * dx + c * dy
     f = min(max(forward, -behind), ahead)
-    top = float(support_sole[2]) + swing_height_bound(f, h_max, back_slope, h_min)
-    if f == forward and target_sole[2] <= top:
+    top = max(float(support_sole[2]) + swing_height_bound(f, h_max, back_slope, h_min), lowest_top)
+    if outward_raised is not None and side != 0.0:
+        raised = (min(float(target_sole[2]), top) - float(support_sole[2]) - h_min) / h_min
+        outward += (outward_raised - outward) * min(max(raised, 0.0), 1.0)
+    wide = side * lateral > outward
+    if wide:
+        lateral = side * outward
+    if f == forward and target_sole[2] <= top and not wide:
         return target_sole, False
     out = target_sole.copy()
     out[0], out[1] = support_sole[0] + c * f - s * lateral, support_sole[1] + s * f + c * lateral
@@ -173,3 +190,25 @@ def keep_feet_apart(
         else:
             out[0], out[1] = support_sole[0] + c * along - s * across, support_sole[1] + s * along + c * across
     return out
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """Where a sole has stood: its centre [m] (world, leg odometry) and heading [rad]."""
+
+    centre: np.ndarray
+    yaw: float
+
+
+def ground_under(
+    point: np.ndarray, footprints: list[Footprint], length: float, width: float, margin: float
+) -> float | None:
+    """Height [m] of the ground under ``point`` (x, y) as known from where the soles have
+    stood: the level of the newest footprint whose ``length`` x ``width`` [m] rectangle,
+    grown by ``margin`` [m] on every side, contains the point; None (unknown) if none does."""
+    for f in reversed(footprints):
+        c, s = math.cos(f.yaw), math.sin(f.yaw)
+        dx, dy = float(point[0] - f.centre[0]), float(point[1] - f.centre[1])
+        if abs(c * dx + s * dy) <= 0.5 * length + margin and abs(-s * dx + c * dy) <= 0.5 * width + margin:
+            return float(f.centre[2])
+    return None

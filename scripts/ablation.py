@@ -24,6 +24,7 @@ TRACKS = (
     "careless_out_of_reach",
     "careless_high_pointer",
     "turn_in_place_90",
+    "stairs",
 )
 # Each ablation: a name and the Deviations fields that return to the paper's value.
 GROUPS = {
@@ -44,6 +45,7 @@ GROUPS = {
         "swing_height_max",
         "swing_reach_ahead",
         "swing_reach_behind",
+        "swing_reach_out",
         "feet_min_apart",
     ),
     "Chan-Dubey outside/cap": ("limit_weight_outside", "limit_weight_max"),
@@ -58,6 +60,7 @@ GROUPS = {
     "rotator W_A,1-2 floor and free pitch": ("rotator_w_l_floor", "rotator_torso_pitch_weight"),
     "rotator: the swing foot yields": ("rotator_swing_weight",),
     "turning (headings of 17b/17d, rules in the support sole's frame)": ("turning",),
+    "ground map and COM height over the support level (stairs)": ("ground_map", "com_height_follows_ground"),
 }
 
 

@@ -213,3 +213,31 @@ def test_walks_a_closed_square_and_comes_back_within_10_cm() -> None:
     mid = ((left[0] + right[0]) / 2, (left[1] + right[1]) / 2)
     assert math.hypot(*mid) < 0.10  # back where it started (the track's end: (0, 0), 0.40 m stance)
     assert abs(math.degrees(s["heading_rad"])) < 3.0
+
+
+def test_climbs_the_stairs_up_and_down() -> None:
+    """Terrain ``stairs`` (three 8 cm steps up to a landing and three down): every sole lands
+    on the tread it was sent to, without striking a riser, and the COM height follows the
+    level of the support sole (Deviations.ground_map, com_height_follows_ground)."""
+    from app.recording.replay import session_from_track
+    from app.session.loop import Session
+
+    levels, com_z = [], []
+
+    def watch(session: Session, out) -> None:
+        if out.event in ("e_SDL", "e_SDR"):
+            levels.append(round(float(session.sim.sole_position("r" if out.event == "e_SDL" else "l")[2]), 3))
+        com_z.append(float(session.sim.com()[2]))
+
+    session = session_from_track(RECORDINGS / "stairs.mcap")
+    session.listeners.append(watch)
+    session.run_until(session.source.duration + 0.5)
+    s = session.metrics.summary()
+    assert not s["fell"] and s["steps"] == 12
+    assert s["sole_riser_contacts"] == 0
+    treads = [0.08, 0.08, 0.16, 0.16, 0.24, 0.24, 0.16, 0.16, 0.08, 0.08, 0.0, 0.0]
+    assert levels == pytest.approx(treads, abs=0.01)
+    h_g = 0.765
+    assert max(com_z) == pytest.approx(0.24 + h_g, abs=0.03)  # on the landing
+    assert com_z[-1] == pytest.approx(h_g, abs=0.02)  # back on the floor
+    assert max(s["landing_error_m"]) < 0.04  # leg odometry drifts on the stairs (model errors)

@@ -82,6 +82,32 @@ box = st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0), st.floats(-1.0, 2.0)
 garbage = st.tuples(*[st.sampled_from([-100.0, -37.5, 0.0, 12.0, 100.0])] * 3)
 
 
+# Pointers the robot still falls on (issue 11), found by the property test below once new
+# code changed what it draws (Hypothesis draws partly from constants it finds in the
+# project's modules): each test fails (strict xfail), so that a fix shows. The property
+# test is left as it was and fails on them.
+KNOWN_FALLS = {
+    # far behind and across: the left sole lands 0.27 m behind and 0.24 m beside the right
+    # one; in D both soles then pivot on the floor and the robot spins (heading -0.88 rad at
+    # the fall, 5.0 s, seed 0). It stands with Deviations.turning off, yet in D the turning
+    # references differ from the paper's by 1 mrad here: a stance on the edge of falling.
+    ((-37.5, -37.5, 0.0), "l"),
+    # far ahead, across and below the floor: the right sole lands on its heel while still
+    # carried forward (ankle pitch -0.09 rad), 3 cm up, and the robot falls 3 s later;
+    # it falls the same way before issue 11's turning and stairs rules (commit 2142023).
+    ((1.4116176545465686, 1.7, -0.9660221530228039), "r"),
+    # far ahead and across, at floor level: falls at 7.4 s after two landings, heading 2.8
+    # rad, also before issue 11's rules (commit 2142023)
+    ((1.0, 0.5, 0.0), "r"),
+}
+
+
+@pytest.mark.xfail(strict=True, reason="known fall: see KNOWN_FALLS")
+@pytest.mark.parametrize(("target", "side"), sorted(KNOWN_FALLS))
+def test_known_falls_still_fall(target: tuple[float, float, float], side: str) -> None:
+    assert not _hold_and_return(target, side).metrics.fell
+
+
 @settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(st.one_of(box, garbage), st.sampled_from(["l", "r"]))
 def test_any_pointer_held_three_seconds_then_brought_back_lands_the_foot_without_a_fall(

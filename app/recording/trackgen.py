@@ -184,6 +184,44 @@ def walk_square(side_length: float = 0.6, stride: float = 0.2, turn: float = mat
     return b.hold(1.0)
 
 
+def stair_step(b: TrackBuilder, side: str, x: float, y: float, from_ground: float, to_ground: float) -> TrackBuilder:
+    """One step from a tread at ``from_ground`` onto (x, y) on a tread at ``to_ground`` [m]:
+    raise 7 cm above the higher of the two, carry level (so the toe clears the riser), lower
+    3 cm below the new tread, pause 2 s. The sole lands later than on flat ground: over
+    ground no sole has stood on the controller descends at 0.15 m/s (Deviations.ground_map);
+    with a pause of 1.3 s the next foot was raised 0.6 s after a landing, while the COM was
+    still on its way, e_TS fired at once with the COM 0.22 m behind the new support sole
+    and the robot fell back (seeds 2 and 4)."""
+    top = max(from_ground, to_ground) + 0.07
+    p = b.pos[side]
+    b.move(side, (p[0], p[1], top), 0.35).hold(0.65)
+    b.move(side, (x, y, top), 0.8)
+    b.move(side, (x, y, to_ground - 0.03), 0.6)
+    return b.hold(2.0)
+
+
+def stairs() -> TrackBuilder:
+    """Terrain ``stairs``: step-to up three treads and down three, the right foot leading,
+    both soles on each tread (0.35 m deep for 0.30 m soles), then onto the floor beyond.
+    Each sole is placed 5 cm from the edge it could strike: going up, its toe 5 cm short of
+    the next riser (the heel may overhang the drop behind); going down, its heel 5 cm past
+    the edge it came over (the toe may reach the drop ahead); on the landing, in the
+    middle. Leg odometry drifts by 1.5-3 cm over the course (the model's link lengths are
+    off by up to a few percent), which a sole placed mid-tread, 2.5 cm from each edge, does
+    not tolerate: a heel landed on the edge of the tread above."""
+    from app.sim.terrain import STAIR_DEPTH, STAIR_RISE, STAIR_START
+
+    b = TrackBuilder().hold(1.0)
+    ground = 0.0
+    # (level in rises, sole centre ahead of the tread's start [m]) of each tread, then the floor
+    for i, (k, at) in enumerate(((1, 0.15), (2, 0.15), (3, 0.175), (2, 0.20), (1, 0.20), (0, 0.20))):
+        x = STAIR_START + i * STAIR_DEPTH + at
+        for side in ("r", "l"):
+            stair_step(b, side, x, NOMINAL[side][1], ground, k * STAIR_RISE)
+        ground = k * STAIR_RISE
+    return b.hold(1.0)
+
+
 def oscillate(b: TrackBuilder, side: str, axis: int, amplitude: float, speed: float, duration: float) -> TrackBuilder:
     """Swing a pointer back and forth along ``axis`` with peak speed ``speed`` [m/s]."""
     centre = b.pos[side].copy()
@@ -289,7 +327,7 @@ SCENARIO_TRACKS = {
     "scenario4_swing_x": lambda: scenario4_fast_swing(0),
     "scenario4_swing_y": lambda: scenario4_fast_swing(1),
 }
-TRACK_TERRAIN = {"scenario1_obstacle": "scenario1"}  # the others are written for flat ground
+TRACK_TERRAIN = {"scenario1_obstacle": "scenario1", "stairs": "stairs"}  # the others are written for flat ground
 SCENARIO4_WINDOW = (2.75, 5.45)  # [s]: the fast swing, after its first 0.3 s
 
 SHIPPED = {
@@ -304,5 +342,6 @@ SHIPPED = {
     "careless_high_pointer": careless_high_pointer,
     "turn_in_place_90": turn_in_place,
     "walk_square": walk_square,
+    "stairs": stairs,
     **SCENARIO_TRACKS,
 }

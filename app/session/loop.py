@@ -57,6 +57,7 @@ class Session:
         self.listeners: list[Callable[[Session, ControlOutput], None]] = []
         self._block_names = {b.name for b in self.sim.blocks}
         self._swing_yaw_ref = 0.0  # the controller's last swing heading reference [rad]
+        self._block_top = {self.sim.model.geom(b.name).id: 2.0 * b.half[2] for b in self.sim.blocks}
 
     @property
     def time(self) -> float:
@@ -111,6 +112,21 @@ class Session:
         zmp = forces @ pts / total if total > ZMP_MIN_LOAD_N else None
         return convex_hull(pts), zmp
 
+    RISER_DEPTH = 0.005  # a sole contact this far [m] below a block's top is on its side (a riser, an edge)
+
+    def _riser_contacts(self) -> int:
+        """Soles touching a block below its top face: a toe or heel struck a riser or an edge."""
+        sim, top = self.sim, self._block_top
+        soles = set(sim.sole_geom.values())
+        n, con = sim.data.ncon, sim.data.contact
+        hit = 0
+        for i in range(n):
+            g1, g2 = int(con.geom1[i]), int(con.geom2[i])
+            block = g1 if g1 in top else g2 if g2 in top else None
+            if block is not None and (g2 if block == g1 else g1) in soles:
+                hit += bool(con.pos[i][2] < top[block] - self.RISER_DEPTH)
+        return hit
+
     def _measure(
         self,
         out: ControlOutput,
@@ -128,12 +144,14 @@ class Session:
             m.record_fall(sim.time, f"contact {foreign[0][0]}/{foreign[0][1]}")
         elif out.fell and not m.fell:
             m.record_fall(sim.time, "torso tilt or COM height beyond the fall limits")
-        hits = 0
+        hits = risers = 0
         if self._block_names:
             hits = sum(bool(sim.sole_touches(s) & self._block_names) for s in ("l", "r"))
+            risers = self._riser_contacts()
         m.update(
             out, poly, zmp, hits, single_support=prev_mode.single and out.mode.single and not loaded[out.mode.other]
         )
+        m.sole_riser_contacts += risers
         if out.event in ("e_SDL", "e_SDR") and prev_mode.single:
             side = prev_mode.other
             target = self.controller.pointer[side]

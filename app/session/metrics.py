@@ -71,6 +71,7 @@ class RunMetrics:
     fall_time_s: float | None = None
     fall_reason: str | None = None
     swing_obstacle_contacts: int = 0
+    sole_riser_contacts: int = 0  # sole contacts on a block's side, below its top (stairs: a riser struck)
     settle_s: float = 0.1  # the first instants settle the robot from the keyframe onto the floor
     feet: dict[str, np.ndarray] = field(default_factory=dict)  # where the soles are (true) [m]
     heading_rad: float = 0.0  # the torso's heading (yaw about z, true) [rad]
@@ -134,6 +135,7 @@ class RunMetrics:
             "min_zmp_margin_m": None if math.isinf(self.min_zmp_margin_m) else round(self.min_zmp_margin_m, 4),
             "max_zmp_error_single_support_m": round(self.max_zmp_error_single_support_m, 4),
             "swing_obstacle_contacts": self.swing_obstacle_contacts,
+            "sole_riser_contacts": self.sole_riser_contacts,
             "feet_final": {k: [round(float(v), 4) for v in p] for k, p in self.feet.items()},
             "heading_rad": round(self.heading_rad, 4),
         }

@@ -3,7 +3,9 @@
 ``flat`` is the bare floor; ``scenario1`` is the paper's course of Fig. 7: two blocks, a
 low one and a high one behind it, 9 cm in front of the left toe and reaching 1 cm into the
 right foot's lane, so that "the right foot was moved right-forward and the left foot was lifted
-high to avoid the obstacles" (Sec. V-B). Steps and stepping stones are more boxes.
+high to avoid the obstacles" (Sec. V-B). ``stairs``: three steps of 8 cm, each 0.35 m deep,
+up to a landing 0.24 m high and 0.35 m deep, and three down the other side, 1 m wide; the
+first riser is 5 cm in front of the toes of the standing robot (x = 0.20 m).
 """
 
 from __future__ import annotations
@@ -26,12 +28,35 @@ class Block:
     rgba: tuple[float, float, float, float] = (0.6, 0.25, 0.2, 1.0)
 
 
+STAIR_RISE, STAIR_DEPTH, STAIR_START = 0.08, 0.35, 0.20  # [m]
+
+
+def _stairs() -> tuple[Block, ...]:
+    """Boxes standing on the floor: treads at 0.08, 0.16, the landing at 0.24, then 0.16, 0.08."""
+    levels = (1, 2, 3, 2, 1)
+    out = []
+    for i, k in enumerate(levels):
+        h = k * STAIR_RISE
+        shade = 0.45 + 0.1 * k
+        out.append(
+            Block(
+                f"stair_{i}",
+                STAIR_START + (i + 0.5) * STAIR_DEPTH,
+                0.0,
+                (STAIR_DEPTH / 2, 0.5, h / 2),
+                (shade, shade, 0.5, 1.0),
+            )
+        )
+    return tuple(out)
+
+
 TERRAINS: dict[str, tuple[Block, ...]] = {
     "flat": (),
     "scenario1": (
         Block("block_low", 0.2475, 0.15, (0.0075, 0.20, 0.02), (0.55, 0.22, 0.18, 1.0)),
         Block("block_high", 0.2625, 0.15, (0.0075, 0.20, 0.04), (0.95, 0.55, 0.15, 1.0)),
     ),
+    "stairs": _stairs(),
 }
 
 

@@ -1,0 +1,89 @@
+"""Stairs (``Deviations.ground_map`` and ``com_height_follows_ground``): the ground under a
+point as known from the footprints, and the Controller's COM height reference and landing
+approach on made-up readings."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from controller import ControllerConfig, Mode
+from controller.references import Footprint, clamp_to_workspace, ground_under
+from tests.test_controller_controller import MG_CELL, Harness
+
+L, W = 0.30, 0.24
+
+
+def test_ground_is_known_inside_a_footprint_grown_by_the_margin_and_the_newest_wins() -> None:
+    prints = [Footprint(np.array([0.0, 0.16, 0.0]), 0.0), Footprint(np.array([0.4, 0.16, 0.08]), 0.0)]
+    assert ground_under(np.array([0.0, 0.16]), prints, L, W, 0.02) == 0.0
+    assert ground_under(np.array([0.4 + 0.15 + 0.019, 0.16]), prints, L, W, 0.02) == pytest.approx(0.08)  # toe + margin
+    assert ground_under(np.array([0.4 + 0.15 + 0.021, 0.16]), prints, L, W, 0.02) is None  # past it: unknown
+    assert ground_under(np.array([0.0, 0.16 - 0.12 - 0.021]), prints, L, W, 0.02) is None  # beside the sole: unknown
+    newer = [*prints, Footprint(np.array([0.05, 0.16, 0.3]), 0.0)]  # the same place stood on again, higher
+    assert ground_under(np.array([0.02, 0.16]), newer, L, W, 0.02) == pytest.approx(0.3)
+
+
+def test_a_turned_footprint_is_its_turned_rectangle() -> None:
+    prints = [Footprint(np.array([0.0, 0.0, 0.1]), math.pi / 2)]  # length along y now
+    assert ground_under(np.array([0.0, 0.14]), prints, L, W, 0.0) == pytest.approx(0.1)  # 0.14 < L/2 along it
+    assert ground_under(np.array([0.11, 0.0]), prints, L, W, 0.0) == pytest.approx(0.1)
+    assert ground_under(np.array([0.13, 0.0]), prints, L, W, 0.0) is None  # 0.13 > W/2 across it
+
+
+def test_the_workspace_height_bound_never_pushes_a_sole_into_the_tread_it_lifts_off() -> None:
+    """Stepping down: the trailing sole 0.35 m behind and 0.08 m above the support sole."""
+    target = np.array([-0.35, 0.16, 0.31])
+    low, acted = clamp_to_workspace(target, np.zeros(3), 0.0, 0.25, 0.7, 0.05)
+    assert acted and low[2] == pytest.approx(0.05)  # below the tread at 0.08 it stands on
+    kept, _ = clamp_to_workspace(target, np.zeros(3), 0.0, 0.25, 0.7, 0.05, lowest_top=0.08 + 0.05)
+    assert kept[2] == pytest.approx(0.13)
+
+
+def _standing_on(h: Harness, dz_right: float) -> None:
+    """Shift the made-up robot so that its soles are at z 0 (left) and ``dz_right`` (right):
+    the estimator's anchor is the left sole, so lifting the right one in the world means
+    changing the kinematics; instead, move the anchor of the left one."""
+    h.ctl.est.anchor = np.array([0.0, 0.16, dz_right])
+
+
+def test_the_com_height_reference_follows_the_support_sole_and_holds_through_double_support() -> None:
+    h = Harness(ControllerConfig.default())
+    out = h.step()
+    assert out.mode is Mode.D
+    h_g = 0.765
+    ref0 = h.ctl._refs(h.ctl.estimate).p_gz_ref
+    assert ref0 == pytest.approx(h_g, abs=1e-6)  # the first level: the mean of the soles (0)
+    h.to_single_support_left()
+    _standing_on(h, 0.08)  # the support sole is now 8 cm up (the robot stepped onto a tread)
+    refs = []
+    for _ in range(100):  # 0.5 s in SL
+        out = h.step(2 * MG_CELL, 0.0)
+        refs.append(h.ctl._level)
+    rate = 0.2 * 0.005
+    assert refs[0] == pytest.approx(rate, abs=1e-9)  # toward it at ground_level_rate
+    assert refs[-1] == pytest.approx(0.08, abs=1e-9)
+    paper = Harness(ControllerConfig.paper())
+    paper.to_single_support_left()
+    paper.ctl.est.anchor = np.array([0.0, 0.16, 0.08])
+    paper.step(2 * MG_CELL, 0.0)
+    assert paper.ctl._refs(paper.ctl.estimate).p_gz_ref == pytest.approx(h_g)  # (15b) as printed
+
+
+def test_over_unknown_ground_the_swing_sole_descends_at_unknown_ground_speed() -> None:
+    dev = ControllerConfig.default().dev
+    h = Harness(ControllerConfig.default())
+    h.to_single_support_left()
+    h.ctl.set_pointer("r", np.array([0.25, -0.16, -0.3]))  # far below, where no sole has stood
+    out = h.step(2 * MG_CELL, 0.0)
+    assert h.ctl.ground_target is None
+    for _ in range(40):
+        out = h.step(2 * MG_CELL, 0.0)
+    assert out.v_sd[2] == pytest.approx(-dev.unknown_ground_speed)
+    h.ctl.set_pointer("r", np.array([0.0, -0.16, -0.3]))  # back over its own footprint: known ground
+    out = h.step(2 * MG_CELL, 0.0)
+    assert h.ctl.ground_target == pytest.approx(h.ctl.footprints[1].centre[2])  # the right sole's first print
+    height = out.swing[2] - h.ctl.ground_target
+    assert out.v_sd[2] >= -(dev.landing_speed + dev.landing_approach_gain * max(height, 0.0)) - 1e-9
