@@ -366,7 +366,7 @@ class Controller:
                     d.swing_reach_behind,
                     self._z_liftoff + d.swing_height_min if d.ground_map else -math.inf,
                     side,
-                    d.swing_reach_out,
+                    math.inf if d.swing_reach_out is None else d.swing_reach_out,
                     d.swing_reach_out_raised,
                 )
             drop = cfg.dev.reach_lower_max - self.h_lower if pointer_below else 0.0

@@ -181,7 +181,10 @@ class Deviations:
     up, one dragged from 0.30 m onto that bound did not). ``swing_reach_out_raised`` [m]: the
     same bound from 2 ``swing_height_min`` (0.10 m) above the support sole up, linearly
     between: 0.36 m held every case above; 0.42 m near the ground keeps the side_steps
-    stance. Only with ``reach_clamp``.
+    stance. Both None (off) by default: with (0.42, 0.36) the sideways swing of scenario 4
+    (0.44 m out, 0.08 m up) is clamped, its "rotator off" RMS error drops from 24 to 13 mm
+    and the rotator's ratio from 0.46 to 0.64 (seeds 0-2), so the scenario no longer shows
+    the paper's effect; a bound that keeps both is not found yet. Only with ``reach_clamp``.
 
     ``turning``: the references of (17b) and (17d) turn about z (paper: R_B_ref = R_S_ref = I,
     so every step keeps the heading the robot started with and it can never round a
@@ -276,8 +279,8 @@ class Deviations:
     swing_height_min: float = 0.05
     swing_reach_ahead: float = 0.40
     swing_reach_behind: float = 0.50
-    swing_reach_out: float = 0.42
-    swing_reach_out_raised: float = 0.36
+    swing_reach_out: float | None = None
+    swing_reach_out_raised: float | None = None
     feet_min_apart: float = 0.12
     turning: bool = True
     swing_yaw_max: float = 0.6

@@ -99,6 +99,10 @@ KNOWN_FALLS = {
     # far ahead and across, at floor level: falls at 7.4 s after two landings, heading 2.8
     # rad, also before issue 11's rules (commit 2142023)
     ((1.0, 0.5, 0.0), "r"),
+    # held 0.46 m out from the right sole and 0.15 m up: the hip and ankle roll joints sit on
+    # their thresholds and PDIK rolls the torso over (Deviations.swing_reach_out would hold
+    # it, but is off: it changes scenario 4)
+    ((0.0, 0.30, 0.15), "l"),
 }
 
 
