@@ -280,7 +280,11 @@ class Controller:
         if dev.swing_acc_max is not None:
             v_sd = self._v_sd + sat(dev.swing_acc_max * dt, v_sd - self._v_sd)
         if dev.ground_map and self.ground_target is None:  # unknown ground: slowly until touchdown
-            v_sd[2] = max(v_sd[2], -dev.unknown_ground_speed)
+            limit = dev.unknown_ground_speed
+            if dev.landing_approach_gain is not None and dev.landing_speed is not None:  # fast while high above
+                above = float(e.sole[sw][2] - e.sole[self.mode.support][2]) - dev.unknown_ground_rise
+                limit = max(limit, dev.landing_speed + dev.landing_approach_gain * above)
+            v_sd[2] = max(v_sd[2], -limit)
         elif dev.landing_approach_gain is not None and dev.landing_speed is not None:
             ground = self.ground_target if dev.ground_map else float(e.sole[self.mode.support][2])
             height = max(0.0, float(e.sole[sw][2] - ground))

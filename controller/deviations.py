@@ -210,7 +210,11 @@ class Deviations:
     foot stepping onto an 8 cm tread met it at 0.85 m/s and one stepping down was slowed
     8 cm too early). Over ground no sole has stood on, the swing sole descends no faster than
     ``unknown_ground_speed`` [m/s] until the load cells report touchdown, and the reach
-    rule keeps the support sole's level. The swing workspace's height bound is then never
+    rule keeps the support sole's level; higher than ``unknown_ground_rise`` [m] above the
+    support sole (a step up is not expected higher) the landing approach's faster limit
+    applies, measured from there (at 0.15 m/s from any height, a pointer carried from 0.25 m
+    up ahead to behind the body left the sole too high behind it and the robot fell:
+    careless_high_pointer, seeds 1 and 4). The swing workspace's height bound is then never
     below the swing sole's lift-off level plus ``swing_height_min``: stepping down stairs the
     trailing sole stands 8 cm above the support sole and 0.35 m behind it, where the bound
     (0.05 m above the support sole) pushed it into its tread after e_TS and the robot fell.
@@ -287,6 +291,7 @@ class Deviations:
     ground_map: bool = True
     ground_known_margin: float = 0.02
     unknown_ground_speed: float = 0.15
+    unknown_ground_rise: float = 0.10
     com_height_follows_ground: bool = True
     ground_level_rate: float = 0.2
     limit_weight_outside: float = 1e4
