@@ -42,11 +42,10 @@ def test_the_workspace_height_bound_never_pushes_a_sole_into_the_tread_it_lifts_
     assert kept[2] == pytest.approx(0.13)
 
 
-def _standing_on(h: Harness, dz_right: float) -> None:
-    """Shift the made-up robot so that its soles are at z 0 (left) and ``dz_right`` (right):
-    the estimator's anchor is the left sole, so lifting the right one in the world means
-    changing the kinematics; instead, move the anchor of the left one."""
-    h.ctl.est.anchor = np.array([0.0, 0.16, dz_right])
+def _standing_on(h: Harness, dz: float) -> None:
+    """Move the estimator's anchor (the left sole, the support) to z = ``dz``: both soles'
+    estimates rise by ``dz``, as after a step onto a tread that high."""
+    h.ctl.est.anchor = np.array([0.0, 0.16, dz])
 
 
 def test_the_com_height_reference_follows_the_support_sole_and_holds_through_double_support() -> None:
@@ -87,3 +86,14 @@ def test_over_unknown_ground_the_swing_sole_descends_at_unknown_ground_speed() -
     assert h.ctl.ground_target == pytest.approx(h.ctl.footprints[1].centre[2])  # the right sole's first print
     height = out.swing[2] - h.ctl.ground_target
     assert out.v_sd[2] >= -(dev.landing_speed + dev.landing_approach_gain * max(height, 0.0)) - 1e-9
+
+
+def test_in_single_support_the_level_is_not_below_the_one_the_swing_sole_lifted_off_from() -> None:
+    """Stepping down: the swing sole left a tread 0.08 m above the support sole, so the COM
+    stays at that tread's level until it has come down (in D it then follows the soles)."""
+    h = Harness(ControllerConfig.default())
+    h.to_single_support_left()
+    h.ctl._z_liftoff = 0.08  # as if the right sole had lifted off a tread 8 cm up
+    for _ in range(100):
+        h.step(2 * MG_CELL, 0.0)
+    assert h.ctl._level == pytest.approx(0.08, abs=1e-9)
