@@ -15,6 +15,7 @@ run: $(BIN)/biped-teleop
 	$(BIN)/biped-teleop run
 
 test: $(BIN)/biped-teleop
+	bash scripts/system_deps.sh
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/hadolint Dockerfile

@@ -11,19 +11,6 @@ from app.errors import AppError
 from controller.errors import ControllerError
 
 
-def _session_config(args: argparse.Namespace):
-    from app.session.loop import SessionConfig
-    from controller import ControllerConfig
-
-    ctl = ControllerConfig.paper() if args.config == "paper" else ControllerConfig.default()
-    cfg = SessionConfig.seeded(ctl, args.seed, args.terrain)
-    if args.no_model_errors:
-        from controller.model import ModelErrors
-
-        cfg = SessionConfig(cfg.controller, cfg.sim, ModelErrors.off())
-    return cfg
-
-
 def cmd_info(args: argparse.Namespace) -> int:
     from app.info import format_info, robot_info
 
@@ -84,14 +71,6 @@ def _add_serve_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--share", action="store_true", help="allow a page to open a public viser share URL")
     p.add_argument("--verbose", action="store_true", help="log more")
     p.set_defaults(func=cmd_serve, no_zenoh=True)
-
-
-def _add_session_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", choices=("default", "paper"), default="default", help="controller configuration")
-    p.add_argument("--terrain", default=None, help="terrain: flat or scenario1 (default: the track's own, else flat)")
-    p.add_argument("--seed", type=int, default=0, help="seed of sensor noise and model errors")
-    p.add_argument("--no-model-errors", action="store_true", help="give the controller the exact model")
-    p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,7 +1,30 @@
-"""Where the project's files are."""
+"""Where the project's files are: in a checkout, its top-level ``assets/`` and
+``recordings/``; in an installed wheel, the same files packaged as ``app/_assets`` and
+``app/_tracks``. User recordings go to ``recordings/`` of the current directory."""
+
+from __future__ import annotations
 
 import pathlib
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-ROBOT_XML = ROOT / "assets" / "biped.xml"
-RECORDINGS = ROOT / "recordings"
+_HERE = pathlib.Path(__file__).resolve().parent
+ROOT = _HERE.parent
+_CHECKOUT = (ROOT / "pyproject.toml").is_file() and (ROOT / "assets" / "biped.xml").is_file()
+ASSETS = ROOT / "assets" if _CHECKOUT else _HERE / "_assets"
+ROBOT_XML = ASSETS / "biped.xml"
+RECORDINGS = ROOT / "recordings" if _CHECKOUT else _HERE / "_tracks"  # the shipped pointer tracks
+
+
+def user_recordings() -> pathlib.Path:
+    """Where new recordings go by default: ``recordings/`` of the current directory."""
+    return pathlib.Path.cwd() / "recordings"
+
+
+def resolve_track(name: str | pathlib.Path) -> pathlib.Path:
+    """A track's path: ``name`` as given when it exists, else the shipped track of that name
+    (``walk_forward_6`` or ``walk_forward_6.mcap``), else ``name`` unchanged (the reader
+    then says it is missing)."""
+    path = pathlib.Path(name)
+    if path.exists():
+        return path
+    shipped = RECORDINGS / (path.name if path.suffix == ".mcap" else f"{path.name}.mcap")
+    return shipped if shipped.is_file() else path

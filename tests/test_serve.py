@@ -107,7 +107,10 @@ def test_a_page_cannot_open_a_public_share_tunnel(live):
 def test_100_viewers_come_and_go_without_costing_realtime_or_memory(live):
     """Non-rendering viewers in another process connect, receive the scene and leave."""
     url = f"ws://127.0.0.1:{live.port}"
-    code = f"import asyncio; from app.live.viewer import cycles; print(min(s.bytes for s in asyncio.run(cycles({url!r}, {{n}}))))"
+    code = (
+        "import asyncio; from app.live.viewer import cycles; "
+        f"print(min(s.bytes for s in asyncio.run(cycles({url!r}, {{n}}))))"
+    )
     subprocess.run([sys.executable, "-c", code.format(n=10)], check=True, timeout=120)  # warm-up
     wait_for(lambda: not live.server.get_clients(), 10, "the warm-up viewers to leave")
     rss0, t0, w0 = _rss_mb(), live.app.loop.snapshot.t, time.monotonic()

@@ -35,6 +35,7 @@ def add_replay_args(p: argparse.ArgumentParser) -> None:
 
 
 def replay_command(args: argparse.Namespace) -> int:
+    from app.paths import resolve_track
     from app.recording.recording import format_summary, replay_file
     from app.recording.replay import print_progress
     from controller import ControllerConfig
@@ -51,7 +52,7 @@ def replay_command(args: argparse.Namespace) -> int:
     if preset is not None:
         controller = ControllerConfig.paper() if preset == "paper" else ControllerConfig.default()
     summary = replay_file(
-        args.track,
+        resolve_track(args.track),
         settings=settings,
         controller=controller,
         verify=getattr(args, "verify", False),
