@@ -1,24 +1,32 @@
-# biped-teleop in a container: for now the headless walk (`biped-teleop run`); the browser
-# app will publish its port here when it exists.
-FROM python:3.11-slim
-
-# OSMesa lets MuJoCo render offscreen (scenario snapshots); the base image fixes its version.
-# hadolint ignore=DL3008
-RUN apt-get update \
-    && apt-get install -y --no-install-recommends libosmesa6 \
-    && rm -rf /var/lib/apt/lists/*
-
-ENV MUJOCO_GL=osmesa PYTHONDONTWRITEBYTECODE=1 PIP_NO_CACHE_DIR=1
-WORKDIR /opt/biped-teleop
+# biped-teleop in a container: the browser app on port 8080 and the Zenoh device port 7447.
+#   docker build -t biped-teleop .
+#   docker run --rm -p 127.0.0.1:8080:8080 -p 127.0.0.1:7447:7447 biped-teleop
+# Inside, serve listens on every interface of the container; publish the ports on the host's
+# loopback as above unless other machines should reach them.
+FROM python:3.11.11-slim-bookworm AS build
+WORKDIR /src
 COPY pyproject.toml README.md ./
 COPY app ./app
 COPY controller ./controller
 COPY assets ./assets
 COPY recordings ./recordings
-# Editable: the robot file and the tracks are read from this folder.
-RUN pip install --no-cache-dir -e . \
-    && useradd --uid 10001 --create-home teleop \
-    && chown -R 10001 /opt/biped-teleop/recordings
+RUN pip wheel --no-cache-dir --no-deps --wheel-dir /wheels .
+
+FROM python:3.11.11-slim-bookworm
+# OSMesa lets MuJoCo render offscreen (the scenario snapshots); the base image fixes its version.
+# hadolint ignore=DL3008
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends libosmesa6 \
+    && rm -rf /var/lib/apt/lists/*
+ENV MUJOCO_GL=osmesa PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 PIP_NO_CACHE_DIR=1
+COPY --from=build /wheels /wheels
+RUN pip install --no-cache-dir /wheels/*.whl \
+    && rm -rf /wheels \
+    && useradd --uid 10001 --create-home teleop
 USER 10001
+WORKDIR /home/teleop
+EXPOSE 8080 7447
+HEALTHCHECK --interval=30s --timeout=5s --start-period=30s \
+    CMD ["python", "-c", "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8080/', timeout=4)"]
 ENTRYPOINT ["biped-teleop"]
-CMD ["run"]
+CMD ["serve", "--host", "0.0.0.0", "--port", "8080", "--zenoh-listen", "tcp/0.0.0.0:7447"]

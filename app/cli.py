@@ -69,6 +69,15 @@ def _add_serve_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of sensor noise and model errors")
     p.add_argument("--no-model-errors", action="store_true", help="give the controller the exact model")
     p.add_argument("--share", action="store_true", help="allow a page to open a public viser share URL")
+    p.add_argument(
+        "--record",
+        nargs="?",
+        const="recordings",
+        default=None,
+        metavar="DIR",
+        help="record the session from its start, one MCAP file per session (default DIR: recordings)",
+    )
+    p.add_argument("--replay", default=None, metavar="FILE", help="start by replaying a recording or pointer track")
     p.add_argument("--verbose", action="store_true", help="log more")
     p.set_defaults(func=cmd_serve, no_zenoh=True)
 

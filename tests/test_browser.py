@@ -3,6 +3,10 @@ port, driven by Debian's Chromium through Playwright, with the mouse as a person
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from browser import CHROMIUM_ARGS, VIEWPORT, canvas_rgb, chromium_path, drag, robot_fraction, set_camera, wait_for
@@ -56,15 +60,17 @@ def mouse_step(page, client, live: LiveServer, side: str, forward: float) -> Non
     single = "SL" if side == "r" else "SR"
     foot = live.app.loop.snapshot.feet[side]
     set_camera(client, (foot[0], foot[1] - 1.3, 0.35), (foot[0], foot[1], 0.2), page=page)
-    p = np.asarray(gizmo.position)
-    drag(page, client, shift(p, 0, 0, 0.15), shift(p, 0, 0, 0.35))
+
+    def drag_by(grab, move, until, what: str):
+        """Drag the gizmo from ``grab`` (offset from it) by ``move``; wait for the server to see it end."""
+        p = np.asarray(gizmo.position)
+        drag(page, client, shift(p, *grab), shift(p, *np.add(grab, move)))
+        wait_for(lambda: until(np.asarray(gizmo.position)) and not live.ui.dragging[side], 30, what)
+
+    drag_by((0, 0, 0.15), (0, 0, 0.2), lambda q: q[2] > foot[2] + 0.1, "the handle to rise")
     wait_for(lambda: live.app.loop.snapshot.mode == single, 60, f"the {side} foot to lift ({single})")
-    p = np.asarray(gizmo.position)
-    drag(page, client, shift(p, 0.15, 0, 0), shift(p, 0.15 + forward, 0, 0))
-    wait_for(lambda: gizmo.position[0] > foot[0] + 0.5 * forward, 30, "the carry")
-    p = np.asarray(gizmo.position)
-    drag(page, client, shift(p, 0, 0, 0.15), shift(p, 0, 0, -0.25))
-    wait_for(lambda: gizmo.position[2] < -0.02, 30, "the handle to go below the ground")
+    drag_by((0.15, 0, 0), (forward, 0, 0), lambda q: q[0] > foot[0] + 0.7 * forward, "the carry")
+    drag_by((0, 0, 0.15), (0, 0, -0.35), lambda q: q[2] < -0.02, "the handle to go below the ground")
     wait_for(lambda: live.app.loop.snapshot.mode == "D", 60, "the foot to land (D)")
 
 
@@ -79,7 +85,23 @@ def test_the_page_shows_the_robot_and_the_controls(chromium, live):
     page.close()
 
 
-def test_a_whole_step_with_the_mouse_then_reset(chromium, live):
+def test_a_whole_step_with_the_mouse_recorded_then_reset(chromium, tmp_path):
+    live = LiveServer(LiveSettings(), port=free_port(), record_dir=tmp_path)
+    live.app.recording.arm()  # as `serve --record DIR`
+    live.start()
+    try:
+        _whole_step(chromium, live)
+    finally:
+        live.stop()
+    # The recorded session replays exactly, headless.
+    (recording,) = tmp_path.glob("session-*.mcap")
+    r = subprocess.run([sys.executable, "-m", "app.cli", "replay", str(recording), "--verify", "--json"],
+                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    summary = json.loads(r.stdout.splitlines()[-1])
+    assert summary["verified"] and summary["steps"] == 1, summary
+
+
+def _whole_step(chromium, live):
     modes = modes_of(live)
     page, client = open_page(chromium, live)
     start = {s: live.app.loop.snapshot.feet[s].copy() for s in ("l", "r")}
@@ -92,6 +114,7 @@ def test_a_whole_step_with_the_mouse_then_reset(chromium, live):
     # The gizmo snaps back onto the landed sole.
     wait_for(lambda: np.abs(np.asarray(live.ui.scene.gizmo["r"].position) - snap.feet["r"]).max() < 0.01, 10, "snap")
 
+    live.app.stop_recording()
     page.get_by_role("button", name="Reset").click(timeout=30_000)
     wait_for(lambda: live.app.loop.snapshot.steps == 0 and live.app.loop.snapshot.t < 1.0, 30, "the reset")
     wait_for(lambda: live.app.loop.snapshot.t > 0.5, 30, "the new session to run")
@@ -141,3 +164,28 @@ def test_one_operator_at_a_time(chromium, live):
     second.get_by_text("You are driving.").wait_for(timeout=30_000)
     assert live.ui.operator == c2.client_id
     second.close()
+
+
+def test_take_over_a_replay_and_step_on_from_there(chromium, live):
+    """A replay of the shipped 6-step walk, taken over mid-way: the robot goes on from the
+    replayed state (no jump), and the mouse then drives it."""
+    live.app.start_replay("walk_forward_6")
+    page, client = open_page(chromium, live)
+    page.get_by_text("Replaying").wait_for(timeout=30_000)
+    wait_for(
+        lambda: live.app.loop.snapshot.steps >= 2 and live.app.loop.snapshot.mode == "D", 120, "two replayed steps"
+    )
+    before = live.app.loop.snapshot
+    page.get_by_role("button", name="Take over: drive from here").click(timeout=30_000)
+    wait_for(lambda: live.app.replay is None, 30, "the take-over")
+    after = live.app.loop.snapshot
+    assert after.t >= before.t and after.steps >= before.steps  # the same session goes on
+    for s in ("l", "r"):
+        assert np.linalg.norm(after.feet[s] - before.feet[s]) < 0.02, (s, before.feet[s], after.feet[s])
+    x0 = after.feet["r"][0] if after.feet["r"][0] <= after.feet["l"][0] else after.feet["l"][0]
+    side = "r" if after.feet["r"][0] <= after.feet["l"][0] else "l"  # the trailing foot steps
+    mouse_step(page, client, live, side, forward=0.25)
+    snap = live.app.loop.snapshot
+    assert snap.steps == after.steps + 1 and not snap.fell
+    assert snap.feet[side][0] > x0 + 0.1
+    page.close()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import errno
 import logging
+import pathlib
 import signal
 import socket
 import sys
@@ -23,8 +24,11 @@ import viser
 
 from app.errors import AppError
 from app.live.runner import LiveLoop
+from app.paths import resolve_track, user_recordings
+from app.recording.recorder import Recording
+from app.recording.recording import load_recording
 from app.session.loop import Session, SessionConfig
-from app.session.pointers import RejectCounter
+from app.session.pointers import PointerMessage, RejectCounter
 from app.session.sources import PointerMailbox
 from app.sim.terrain import TERRAINS
 from controller import ControllerConfig
@@ -64,12 +68,21 @@ class LiveSettings:
 class LiveApp:
     """The live session's parts: mailbox, loop and settings. Thread-safe entry points only."""
 
-    def __init__(self, settings: LiveSettings, log_fn: Callable[[str], None] | None = None) -> None:
+    def __init__(
+        self,
+        settings: LiveSettings,
+        log_fn: Callable[[str], None] | None = None,
+        record_dir: str | pathlib.Path | None = None,
+    ) -> None:
         self.settings = settings
-        self.rejects = RejectCounter(log=log_fn or log.warning, clock=time.monotonic)
-        self.mailbox = PointerMailbox(time.monotonic, self.rejects)
+        self.log = log_fn or log.warning
+        self.rejects = RejectCounter(log=self.log, clock=time.monotonic)
+        self.recording = Recording(record_dir or user_recordings(), on_error=lambda e: self.log(str(e)))
+        self.mailbox = PointerMailbox(time.monotonic, self.rejects, on_raw=self.recording.raw)
         self.loop = LiveLoop(self._new_session(settings), on_tick=self._before_tick)
+        self.loop.observers.append(self.recording)
         self.on_reset: list[Callable[[LiveApp], None]] = []
+        self.replay: dict | None = None  # what is being replayed (``load_recording``'s info), None when live
 
     def _new_session(self, settings: LiveSettings) -> Session:
         return Session(self.mailbox, settings.session_config())
@@ -84,16 +97,70 @@ class LiveApp:
 
     def stop(self) -> None:
         self.loop.stop()
+        self.recording.stop()
 
     def reset(self, settings: LiveSettings | None = None) -> None:
-        """Rebuild the robot from ``settings`` (default: the current ones), between ticks."""
+        """Rebuild the robot from ``settings`` (default: the current ones), live, between ticks."""
 
         def command(loop: LiveLoop) -> None:
             self.settings = settings or self.settings
             self.mailbox.clear()
+            self.replay = None
+            loop.speed = 1.0
             loop.replace_session(self._new_session(self.settings))
             for fn in self.on_reset:
                 fn(self)
+
+        self.loop.submit(command)
+
+    def record(self) -> None:
+        """Start recording: the robot restarts from its initial stance, so that the file
+        replays exactly (a recording always starts at a session start)."""
+        self.recording.arm()
+        self.reset()
+
+    def stop_recording(self) -> pathlib.Path | None:
+        return self.recording.stop(wait=False)
+
+    def start_replay(self, path: str | pathlib.Path) -> dict:
+        """Replay a recording or track from its start, with its own configuration; raises
+        :class:`~app.errors.TrackError` (one line) for a bad file. Returns its description."""
+        cfg, source, info = load_recording(resolve_track(path))
+
+        def command(loop: LiveLoop) -> None:
+            self.replay = {**info, "path": str(path)}
+            self.mailbox.clear()
+            loop.replace_session(Session(source, cfg))
+            for fn in self.on_reset:
+                fn(self)
+
+        self.loop.submit(command)
+        return info
+
+    def take_over(self) -> None:
+        """Turn the replay into a live session from this exact state: the pointers stay
+        where the recording left them, and the browser drives from here."""
+
+        def command(loop: LiveLoop) -> None:
+            if self.replay is None:
+                return
+            session = loop.session
+            self.mailbox.clear()
+            for side, p in session.controller.pointer.items():
+                if p is not None:
+                    self.mailbox.offer(side, PointerMessage(p.copy()), "browser")
+            session.source = self.mailbox
+            self.replay = None
+            loop.speed = 1.0
+
+        self.loop.submit(command)
+
+    def set_speed(self, speed: float) -> None:
+        """Replay speed, 0.25x to 4x (a live session always runs at 1x)."""
+        speed = min(4.0, max(0.25, float(speed)))
+
+        def command(loop: LiveLoop) -> None:
+            loop.speed = speed if self.replay is not None else 1.0
 
         self.loop.submit(command)
 
@@ -144,13 +211,19 @@ class LiveServer:
     ``zenoh_args`` are given; ``start()`` and ``stop()`` (ports freed, files closed)."""
 
     def __init__(
-        self, settings: LiveSettings, host: str = "127.0.0.1", port: int = 8080, share: bool = False, zenoh_args=None
+        self,
+        settings: LiveSettings,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        share: bool = False,
+        zenoh_args=None,
+        record_dir: str | pathlib.Path | None = None,
     ) -> None:
         if settings.terrain not in TERRAINS:
             raise ServeError(f"unknown terrain {settings.terrain!r}: choose one of {sorted(TERRAINS)}")
         self.host, self.port = host, port if port != 0 else free_port(host)
         self.share, self.zenoh_args = share, zenoh_args
-        self.app = LiveApp(settings)
+        self.app = LiveApp(settings, record_dir=record_dir)
         self.server: TeleopViserServer | None = None
         self.bridge = None
         self.ui = None
@@ -195,7 +268,12 @@ def serve(args) -> int:
     settings = LiveSettings(
         terrain=args.terrain, config=args.config, seed=args.seed, model_errors=not args.no_model_errors
     )
-    live = LiveServer(settings, args.host, args.port, args.share, zenoh_args=args)
+    live = LiveServer(settings, args.host, args.port, args.share, zenoh_args=args, record_dir=args.record)
+    if args.replay is not None:
+        info = live.app.start_replay(args.replay)  # a bad file: one line and exit 2, before any port opens
+        print(f"biped-teleop: replaying {args.replay} ({info.get('duration_s', 0):.1f} s)", flush=True)
+    elif args.record is not None:
+        live.app.recording.arm()  # the first tick opens the file
     if args.host not in ("127.0.0.1", "localhost", "::1"):
         print(f"warning: serving on {args.host}: every machine that reaches it can watch and drive the robot",
               file=sys.stderr)  # fmt: skip
@@ -210,4 +288,6 @@ def serve(args) -> int:
     finally:
         print("biped-teleop: stopping", flush=True)
         live.stop()
+        for f in live.app.recording.files:
+            print(f"biped-teleop: recorded {f}", flush=True)
     return 0

@@ -17,6 +17,7 @@ import numpy as np
 import viser
 
 from app.live.meshes import body_meshes
+from app.live.record_panel import RecordPanel
 from app.live.runner import Snapshot
 from app.live.server import COM_GENERATORS, LiveApp, LiveSettings
 from app.session.pointers import SIDE_NAME, InvalidPointer, parse_pointer
@@ -163,7 +164,7 @@ class TeleopUI:
                 color=tuple(round(c * 255) for c in blk.rgba[:3]),
                 position=(blk.x, blk.y, blk.half[2]),
             )
-            for blk in TERRAINS[self.app.settings.terrain]
+            for blk in TERRAINS[self.app.loop.session.cfg.sim.terrain or "flat"]
         ]
 
     def _build_gui(self) -> GuiHandles:
@@ -181,6 +182,7 @@ class TeleopUI:
                                        initial_value=COM_GENERATORS[st.com_generator])  # fmt: skip
             model_errors = gui.add_checkbox("Model errors", st.model_errors)
             follow = gui.add_checkbox("Camera follows", True)
+        self.record_panel = RecordPanel(gui, self.app, self._operator_only)
         with gui.add_folder("Pointer sources"):
             sources = gui.add_markdown("")
             take_back = {s: gui.add_button(f"Take the {SIDE_NAME[s]} foot back", visible=False) for s in ("l", "r")}
@@ -231,22 +233,26 @@ class TeleopUI:
         return wrapped
 
     def _on_gizmo(self, side: str, event: viser.TransformControlsEvent) -> None:
+        mailbox, raw = self.app.mailbox, {"position": [float(v) for v in event.target.position]}
         if not self._is_operator(event.client_id):
-            self.app.rejects.add(
-                f"browser {event.client_id}", "a watching browser moved a gizmo", kind="not the operator"
+            mailbox.refuse(
+                side, f"browser {event.client_id}", raw, "a watching browser moved a gizmo", "not the operator"
             )
             return
         self.dragging[side] = event.phase != "end"
         snap = self.app.loop.snapshot
         if snap is not None and snap.fell:  # a fallen robot takes no pointer input until Reset
-            self.app.rejects.add("browser", "the robot has fallen: press Reset", "fallen")
+            mailbox.refuse(side, "browser", raw, "the robot has fallen: press Reset", "fallen")
+            return
+        if self.app.replay is not None:
+            mailbox.refuse(side, "browser", raw, "a replay drives the feet: press Take over", "replaying")
             return
         try:
-            msg = parse_pointer({"position": [float(v) for v in event.target.position]})
+            msg = parse_pointer(raw)
         except InvalidPointer as exc:
-            self.app.rejects.add("browser", str(exc))
+            mailbox.refuse(side, "browser", raw, str(exc))
             return
-        self.app.mailbox.offer(side, msg, "browser")
+        mailbox.offer(side, msg, "browser")
 
     def _toggle_pause(self) -> None:
         paused = not self.app.loop.paused
@@ -367,7 +373,9 @@ class TeleopUI:
         sole = snap.feet[s]
         grounded = snap.mode == "D" or s == ("r" if snap.mode in ("TR", "SR") else "l")
         raised = target is not None and target[2] - sole[2] > LIFT_HEIGHT
-        if status["source"] != "browser":
+        if self.app.replay is not None:
+            rest = target if target is not None else sole
+        elif status["source"] != "browser":
             rest = np.array(status["position"]) if status["position"] is not None else sole
         elif grounded and not raised:
             # A grounded foot's gizmo rests on its sole and snaps back there after a step; its
@@ -425,6 +433,7 @@ class TeleopUI:
             devices = self.bridge.devices()
             lines.append("- devices: " + (", ".join(sorted(devices)) if devices else "none connected"))
         g.sources.content = "\n".join(lines)
+        self.record_panel.write()
         hist = list(self.app.loop.history)[::4]
         if hist:
             a = np.array(hist)

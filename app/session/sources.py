@@ -19,6 +19,9 @@ import numpy as np
 from app.session.pointers import SIDE_NAME, PointerMessage, RejectCounter, Workspace
 
 SIDES = ("l", "r")
+# A sample stamped t applies at the tick whose clock reads t within this [s]: log times are
+# whole nanoseconds, the simulation clock a float sum of 1 ms steps (both far below a 5 ms tick).
+TIME_TOLERANCE_S = 1e-6
 
 
 class PointerSource(Protocol):
@@ -48,7 +51,7 @@ class SampleSource:
     def poll(self, t: float) -> dict[str, np.ndarray]:
         out = {}
         for side in SIDES:
-            i = bisect.bisect_right(self.times[side], t + 1e-12) - 1
+            i = bisect.bisect_right(self.times[side], t + TIME_TOLERANCE_S) - 1
             if i >= 0:
                 out[side] = self.pos[side][i]
         return out
@@ -82,8 +85,10 @@ class PointerMailbox:
         rejects: RejectCounter | None = None,
         workspace: Workspace | None = None,
         stale_s: float = 0.2,
+        on_raw: Callable[[str, str, object, bool, str | None], None] | None = None,
     ) -> None:
         self.clock = clock
+        self.on_raw = on_raw  # (side, source, message, accepted, reason): every offer, for a recorder
         self.rejects = rejects or RejectCounter()
         self.workspace = workspace or Workspace()
         self.stale_s = stale_s
@@ -117,6 +122,9 @@ class PointerMailbox:
                     self._owner[side] = owner = source
             if owner is not None:
                 self._feed[side] = Feed(pos, msg.yaw, source, now)
+        if self.on_raw is not None:
+            self.on_raw(side, source, {"position": msg.position.tolist(), "yaw": msg.yaw}, owner is not None,
+                        None if owner is not None else refused)  # fmt: skip
         if owner is None:
             self.rejects.add(source, refused, kind="not the owner")
             return False
@@ -124,6 +132,12 @@ class PointerMailbox:
             self.rejects.add(source, f"{SIDE_NAME[side]} pointer {np.round(msg.position, 3).tolist()} outside the "
                              f"workspace, clamped", kind="outside workspace (clamped)")  # fmt: skip
         return True
+
+    def refuse(self, side: str, source: str, message: object, reason: str, kind: str | None = None) -> None:
+        """Count (and pass on to ``on_raw``) a message refused before it reached :meth:`offer`."""
+        self.rejects.add(source, reason, kind)
+        if self.on_raw is not None:
+            self.on_raw(side, source, message, False, reason)
 
     def clear(self) -> None:
         """Forget every target (after a reset): the feet hold until a producer moves."""

@@ -1,0 +1,104 @@
+"""The page's "Record and replay" panel: Record / Stop, a recordings list, play, speed,
+restart and take over. Callbacks only call :class:`LiveApp` methods (commands for the loop)."""
+
+from __future__ import annotations
+
+import pathlib
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import viser
+
+from app.errors import AppError
+from app.live.server import LiveApp
+from app.paths import RECORDINGS
+
+
+@dataclass
+class RecordHandles:
+    record: viser.GuiButtonHandle
+    record_status: viser.GuiMarkdownHandle
+    files: viser.GuiDropdownHandle
+    play: viser.GuiButtonHandle
+    speed: viser.GuiSliderHandle
+    take_over: viser.GuiButtonHandle
+    replay_status: viser.GuiMarkdownHandle
+
+
+def recording_choices(user_dir: pathlib.Path) -> dict[str, pathlib.Path]:
+    """The user's recordings (newest first), then the shipped tracks, by display name."""
+    user = sorted(user_dir.glob("session-*.mcap"), reverse=True) if user_dir.is_dir() else []
+    shipped = sorted(p for p in RECORDINGS.glob("*.mcap") if not p.name.startswith("session-"))
+    return {**{p.name: p for p in user}, **{f"track: {p.stem}": p for p in shipped}}
+
+
+def _size(n: int) -> str:
+    return f"{n / 1e6:.1f} MB" if n >= 1e5 else f"{n / 1e3:.0f} kB"
+
+
+class RecordPanel:
+    def __init__(self, gui: viser.GuiApi, app: LiveApp, guard: Callable) -> None:
+        """``guard(fn)`` wraps a callback so that only the operator's browser acts."""
+        self.app = app
+        self.choices = recording_choices(app.recording.folder)
+        with gui.add_folder("Record and replay"):
+            h = RecordHandles(
+                record=gui.add_button("Record (restarts the robot)", icon=viser.Icon.PLAYER_RECORD),
+                record_status=gui.add_markdown("Not recording."),
+                files=gui.add_dropdown("Recording", tuple(self.choices) or ("(none)",)),
+                play=gui.add_button("Replay from the start", icon=viser.Icon.PLAYER_PLAY),
+                speed=gui.add_slider("Replay speed", min=0.25, max=4.0, step=0.25, initial_value=1.0),
+                take_over=gui.add_button("Take over: drive from here", icon=viser.Icon.HAND_GRAB, disabled=True),
+                replay_status=gui.add_markdown("Live: the browser and the devices drive."),
+            )
+        self.h = h
+        h.record.on_click(guard(lambda _e: self._toggle_record()))
+        h.play.on_click(guard(lambda e: self._play(e.client)))
+        h.speed.on_update(guard(lambda _e: app.set_speed(h.speed.value)))
+        h.take_over.on_click(guard(lambda _e: app.take_over()))
+
+    def _toggle_record(self) -> None:
+        if self.app.recording.armed or self.app.recording.recorder is not None:
+            self.app.stop_recording()
+        else:
+            self.app.record()
+
+    def _play(self, client: viser.ClientHandle | None) -> None:
+        path = self.choices.get(self.h.files.value)
+        if path is None:
+            return
+        try:
+            self.app.start_replay(path)
+        except AppError as exc:
+            if client is not None:
+                client.add_notification("Cannot replay", str(exc), color="red", auto_close_seconds=8.0)
+            return
+        self.app.set_speed(self.h.speed.value)
+
+    def write(self) -> None:
+        """Refresh the texts and the list (the UI thread, a few times a second)."""
+        h, st = self.h, self.app.recording.status()
+        if st.get("error"):
+            h.record_status.content = f"**Recording failed:** {st['error']}"
+        elif st["recording"]:
+            h.record_status.content = f"Recording **{st['name']}**: {_size(st['bytes'])}"
+        elif st["armed"]:
+            h.record_status.content = "Recording starts with the next session start."
+        else:
+            files = self.app.recording.files
+            h.record_status.content = f"Saved {files[-1].name}." if files else "Not recording."
+        recording = st["recording"] or st["armed"]
+        h.record.label = "Stop recording" if recording else "Record (restarts the robot)"
+        h.record.icon = viser.Icon.PLAYER_STOP if recording else viser.Icon.PLAYER_RECORD
+        choices = recording_choices(self.app.recording.folder)
+        if choices.keys() != self.choices.keys():
+            self.choices = choices
+            h.files.options = tuple(choices) or ("(none)",)
+        replay = self.app.replay
+        h.take_over.disabled = replay is None
+        h.replay_status.content = (
+            "Live: the browser and the devices drive."
+            if replay is None
+            else f"Replaying **{pathlib.Path(replay['path']).name}** at x{self.app.loop.speed:g}: "
+            "press Take over to drive from here."
+        )
