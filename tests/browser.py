@@ -28,15 +28,16 @@ def chromium_path() -> str:
     return path
 
 
-def wait_for(cond: Callable[[], object], timeout: float, what: str, every: float = 0.05):
-    """Poll ``cond`` until it returns something truthy; fail with ``what`` after ``timeout`` s."""
+def wait_for(cond: Callable[[], object], timeout: float, what: str | Callable[[], str], every: float = 0.05):
+    """Poll ``cond`` until it returns something truthy; fail with ``what`` (or what it
+    returns then) after ``timeout`` s."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         value = cond()
         if value:
             return value
         time.sleep(every)
-    raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}")
+    raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what() if callable(what) else what}")
 
 
 def _rot(wxyz) -> np.ndarray:
@@ -55,32 +56,52 @@ def set_camera(client, position, look_at, page=None) -> None:
     given its ``page``, until it has drawn the robot in the new view."""
     wait_for(lambda: client.camera.update_timestamp > 0, 30, "the browser's first camera message")
     client.camera.position, client.camera.look_at = position, look_at
-    wait_for(
-        lambda: (
-            np.allclose(client.camera.position, position, atol=1e-3)
-            and np.allclose(client.camera.look_at, look_at, atol=1e-3)
-        ),
-        15,
-        "the browser to take the camera pose",
-    )
+    forward = np.subtract(look_at, position) / np.linalg.norm(np.subtract(look_at, position))
+
+    def settled() -> bool:  # viser animates a camera move: the reported pose must be the final one
+        cam = client.camera
+        return (
+            np.allclose(cam.position, position, atol=1e-3)
+            and np.allclose(cam.look_at, look_at, atol=1e-3)
+            and np.allclose(_rot(cam.wxyz)[:, 2], forward, atol=1e-3)  # the optical axis looks at look_at
+        )
+
+    wait_for(settled, 15, "the browser to take the camera pose")
     if page is not None:
         wait_drawn(page)
 
 
-def project(client, p) -> tuple[float, float]:
-    """Pixel (u, v) of world point ``p`` in a browser's view (OpenCV camera, +z forward)."""
+def canvas_box(page) -> dict:
+    """The 3D canvas (the largest of the page's canvases) on the page, CSS pixels."""
+    canvases = page.locator("canvas")
+    return max((canvases.nth(i).bounding_box() for i in range(canvases.count())), key=lambda b: b["width"])
+
+
+def project(client, p, box: dict | None = None) -> tuple[float, float]:
+    """Pixel (u, v) of world point ``p`` in a browser's view (OpenCV camera, +z forward).
+
+    The browser reports its camera in render pixels, which viser lowers when frames are slow
+    (software WebGL under load); given the canvas ``box`` on the page, the result is in the
+    page's CSS pixels, where the mouse moves."""
     cam = client.camera
     pc = _rot(cam.wxyz).T @ (np.asarray(p, dtype=float) - np.asarray(cam.position))
     f = (cam.image_height / 2) / math.tan(cam.fov / 2)
-    return cam.image_width / 2 + f * pc[0] / pc[2], cam.image_height / 2 + f * pc[1] / pc[2]
+    u, v = cam.image_width / 2 + f * pc[0] / pc[2], cam.image_height / 2 + f * pc[1] / pc[2]
+    if box is None:
+        return u, v
+    return box["x"] + u * box["width"] / cam.image_width, box["y"] + v * box["height"] / cam.image_height
 
 
 def drag(page, client, start, end, steps: int = 12) -> None:
     """Press the mouse on world point ``start`` and release it on world point ``end``."""
-    (u0, v0), (u1, v1) = project(client, start), project(client, end)
+    box = canvas_box(page)
+    (u0, v0), (u1, v1) = project(client, start, box), project(client, end, box)
     page.mouse.move(u0, v0)
     page.mouse.down()
     page.mouse.move(u1, v1, steps=steps)
+    for _ in range(3):  # hold at the end for a few frames: a slow page must not see the release first
+        page.evaluate("() => new Promise(r => requestAnimationFrame(() => r()))")
+        page.mouse.move(u1, v1)
     page.mouse.up()
 
 
@@ -90,7 +111,7 @@ def canvas_rgb(page) -> np.ndarray:
 
     canvases = page.locator("canvas")
     best = max(range(canvases.count()), key=lambda i: canvases.nth(i).bounding_box()["width"])
-    png = canvases.nth(best).screenshot()
+    png = canvases.nth(best).screenshot()  # (the element, at its CSS size)
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(float)
 
 

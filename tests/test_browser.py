@@ -54,24 +54,52 @@ def modes_of(live: LiveServer) -> list[str]:
     return seen
 
 
+class Mouse:
+    """Moves one foot's gizmo with the mouse, by its arrows, seen from that foot's own side
+    (the other gizmo is then behind it); the camera is aimed at the gizmo before each drag."""
+
+    def __init__(self, page, client, live: LiveServer, side: str) -> None:
+        self.page, self.client, self.live, self.side = page, client, live, side
+        self.gizmo = live.ui.scene.gizmo[side]
+        self.eye = (0.0, 1.3 if side == "l" else -1.3, 0.35)  # from the foot's own side: the other gizmo is behind
+        live.ui.gui.follow.value = False  # the camera stays where the test aims it
+
+    def drag(self, grab, move, until, what: str) -> None:
+        """Drag from ``grab`` (offset from the gizmo) by ``move``; wait for the server to see it end."""
+        p = np.asarray(self.gizmo.position)
+        set_camera(self.client, shift(p, *self.eye), shift(p, 0, 0, 0.2), page=self.page)
+        drag(self.page, self.client, shift(p, *grab), shift(p, *np.add(grab, move)))
+        wait_for(
+            lambda: until(np.asarray(self.gizmo.position)) and not self.live.ui.dragging[self.side],
+            30,
+            lambda: (
+                f"{what} (gizmo at {np.round(self.gizmo.position, 3)} from {np.round(p, 3)}, "
+                f"dragging {self.live.ui.dragging[self.side]}, mode {self.live.app.loop.snapshot.mode})"
+            ),
+        )
+
+    def lift(self) -> None:
+        z = self.live.app.loop.snapshot.feet[self.side][2]
+        self.drag((0, 0, 0.15), (0, 0, 0.2), lambda q: q[2] > z + 0.1, "the handle to rise")
+        single = "SL" if self.side == "r" else "SR"
+        wait_for(lambda: self.live.app.loop.snapshot.mode == single, 60, f"the {self.side} foot to lift ({single})")
+
+    def carry(self, forward: float) -> None:
+        x = np.asarray(self.gizmo.position)[0]
+        self.drag((0.15, 0, 0), (forward, 0, 0), lambda q: q[0] > x + 0.7 * forward, "the carry")
+
+    def lower(self) -> None:
+        landed = lambda q: q[2] < -0.02 or self.live.app.loop.snapshot.mode == "D"  # noqa: E731 (it snaps back on landing)
+        self.drag((0, 0, 0.15), (0, 0, -0.35), landed, "the handle to go below the ground")
+        wait_for(lambda: self.live.app.loop.snapshot.mode == "D", 60, "the foot to land (D)")
+
+
 def mouse_step(page, client, live: LiveServer, side: str, forward: float) -> None:
     """Raise a gizmo by its vertical arrow, carry it forward by its x arrow, lower it: one step."""
-    gizmo = live.ui.scene.gizmo[side]
-    single = "SL" if side == "r" else "SR"
-    foot = live.app.loop.snapshot.feet[side]
-    set_camera(client, (foot[0], foot[1] - 1.3, 0.35), (foot[0], foot[1], 0.2), page=page)
-
-    def drag_by(grab, move, until, what: str):
-        """Drag the gizmo from ``grab`` (offset from it) by ``move``; wait for the server to see it end."""
-        p = np.asarray(gizmo.position)
-        drag(page, client, shift(p, *grab), shift(p, *np.add(grab, move)))
-        wait_for(lambda: until(np.asarray(gizmo.position)) and not live.ui.dragging[side], 30, what)
-
-    drag_by((0, 0, 0.15), (0, 0, 0.2), lambda q: q[2] > foot[2] + 0.1, "the handle to rise")
-    wait_for(lambda: live.app.loop.snapshot.mode == single, 60, f"the {side} foot to lift ({single})")
-    drag_by((0.15, 0, 0), (forward, 0, 0), lambda q: q[0] > foot[0] + 0.7 * forward, "the carry")
-    drag_by((0, 0, 0.15), (0, 0, -0.35), lambda q: q[2] < -0.02, "the handle to go below the ground")
-    wait_for(lambda: live.app.loop.snapshot.mode == "D", 60, "the foot to land (D)")
+    mouse = Mouse(page, client, live, side)
+    mouse.lift()
+    mouse.carry(forward)
+    mouse.lower()
 
 
 def test_the_page_shows_the_robot_and_the_controls(chromium, live):
@@ -167,25 +195,38 @@ def test_one_operator_at_a_time(chromium, live):
 
 
 def test_take_over_a_replay_and_step_on_from_there(chromium, live):
-    """A replay of the shipped 6-step walk, taken over mid-way: the robot goes on from the
-    replayed state (no jump), and the mouse then drives it."""
+    """A replay of the shipped 6-step walk, paused and taken over mid-way: the same session goes
+    on from the replayed state without a jump, and the mouse then drives it (a step in place)."""
     live.app.start_replay("walk_forward_6")
+    ticks: list[tuple[float, bool, np.ndarray]] = []  # (t, replaying, both soles) every tick
+
+    def watch(s, out) -> None:
+        ticks.append((s.time, live.app.replay is not None, np.r_[s.sim.sole_position("l"), s.sim.sole_position("r")]))
+        if live.app.replay is not None and out.event in ("e_SDL", "e_SDR") and s.metrics.steps >= 2:
+            live.app.loop.paused = True  # the test pauses on the loop thread right at a landing
+
+    live.app.loop.observers.append(watch)
     page, client = open_page(chromium, live)
     page.get_by_text("Replaying").wait_for(timeout=30_000)
-    wait_for(
-        lambda: live.app.loop.snapshot.steps >= 2 and live.app.loop.snapshot.mode == "D", 120, "two replayed steps"
-    )
+    wait_for(lambda: live.app.loop.snapshot.paused, 120, "2 replayed steps and the pause")
     before = live.app.loop.snapshot
     page.get_by_role("button", name="Take over: drive from here").click(timeout=30_000)
     wait_for(lambda: live.app.replay is None, 30, "the take-over")
+    page.get_by_role("button", name="Resume").click(timeout=30_000)
+    wait_for(lambda: live.app.loop.snapshot.t > before.t + 0.1, 30, "the live session to run on")
     after = live.app.loop.snapshot
-    assert after.t >= before.t and after.steps >= before.steps  # the same session goes on
-    for s in ("l", "r"):
-        assert np.linalg.norm(after.feet[s] - before.feet[s]) < 0.02, (s, before.feet[s], after.feet[s])
-    x0 = after.feet["r"][0] if after.feet["r"][0] <= after.feet["l"][0] else after.feet["l"][0]
-    side = "r" if after.feet["r"][0] <= after.feet["l"][0] else "l"  # the trailing foot steps
-    mouse_step(page, client, live, side, forward=0.25)
+    assert after.steps >= before.steps  # the same session goes on (a landing under way completes)
+    i = 1 + max(k for k, (_, replaying, _) in enumerate(ticks) if replaying)  # the first live tick
+    (t0, _, p0), (t1, _, p1) = ticks[i - 1], ticks[i]
+    assert t1 - t0 == pytest.approx(0.005)  # no reset: simulation time runs on
+    assert np.abs(p1 - p0).max() < 0.006  # no jump: the soles move at most a tick's travel
+    assert after.mode == "D"
+    side = "r" if after.feet["r"][0] <= after.feet["l"][0] else "l"  # the trailing foot
+    start = after.feet[side].copy()
+    mouse = Mouse(page, client, live, side)  # the browser drives: lift the foot, set it down again
+    mouse.lift()
+    mouse.lower()
     snap = live.app.loop.snapshot
     assert snap.steps == after.steps + 1 and not snap.fell
-    assert snap.feet[side][0] > x0 + 0.1
+    assert np.linalg.norm(snap.feet[side][:2] - start[:2]) < 0.03
     page.close()

@@ -97,6 +97,7 @@ class TeleopUI:
         self.operator: int | None = None  # client id of the browser that drives
         self.panels: dict[int, ClientPanel] = {}
         self.dragging = {"l": False, "r": False}
+        self._placed: dict[str, np.ndarray | None] = {"l": None, "r": None}  # where we last put each gizmo
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -133,7 +134,7 @@ class TeleopUI:
             )
             sc.add_label(f"/pointer/{name}/label", f"{name} foot", position=(0.0, 0.0, 0.32))
             sc.add_icosphere(f"/pointer/{name}/handle", radius=0.03, color=SIDE_RGB[s])
-            g.on_update(lambda event, s=s: self._on_gizmo(s, event))
+            g.on_update(self._gizmo_callback(s))
             gizmo[s] = g
             target[s] = sc.add_icosphere(f"/target/{name}", radius=0.022, color=TARGET_RGB, position=snap.feet[s])
             footprint[s] = sc.add_box(
@@ -232,8 +233,19 @@ class TeleopUI:
 
         return wrapped
 
+    def _gizmo_callback(self, side: str):
+        """An ``async`` callback: viser runs those in order on its event loop (synchronous ones
+        run on a thread pool, concurrently and out of order, so a late "update" could follow
+        the "end" of a drag). It only validates and hands the target to the mailbox."""
+
+        async def on_update(event: viser.TransformControlsEvent) -> None:
+            self._on_gizmo(side, event)
+
+        return on_update
+
     def _on_gizmo(self, side: str, event: viser.TransformControlsEvent) -> None:
         mailbox, raw = self.app.mailbox, {"position": [float(v) for v in event.target.position]}
+        self._placed[side] = None  # a refused drag is undone: the gizmo goes back where it rests
         if not self._is_operator(event.client_id):
             mailbox.refuse(
                 side, f"browser {event.client_id}", raw, "a watching browser moved a gizmo", "not the operator"
@@ -255,10 +267,7 @@ class TeleopUI:
         mailbox.offer(side, msg, "browser")
 
     def _toggle_pause(self) -> None:
-        paused = not self.app.loop.paused
-        self.app.set_paused(paused)
-        self.gui.pause.label = "Resume" if paused else "Pause"
-        self.gui.pause.icon = viser.Icon.PLAYER_PLAY if paused else viser.Icon.PLAYER_PAUSE
+        self.app.set_paused(not self.app.loop.paused)
 
     def _apply_settings(self) -> None:
         g = self.gui
@@ -386,8 +395,13 @@ class TeleopUI:
                 self.app.mailbox.offer(s, parse_pointer({"position": resting.tolist()}), "browser")
         else:
             rest = target if target is not None else sole
-        if not self.dragging[s] and np.abs(np.asarray(sc.gizmo[s].position) - rest).max() > 1e-3:
+        # Re-place the gizmo only when where it rests changes (or after a refused drag): comparing
+        # with its current position, which the browser moves during a drag, would undo drags
+        # whose "start" has not reached us yet.
+        placed = self._placed[s]
+        if not self.dragging[s] and (placed is None or np.abs(placed - rest).max() > 1e-3):
             sc.gizmo[s].position = rest
+            self._placed[s] = np.array(rest, dtype=float)
         sc.target[s].position = target if target is not None else sole
         sc.target[s].visible = not (grounded and not raised)
         swinging = snap.mode in ("SL", "SR") and s != ("l" if snap.mode == "SL" else "r")
@@ -418,6 +432,9 @@ class TeleopUI:
             g.banner.content = f"## The robot fell\n{snap.fall_reason}. Pointer input is ignored: press **Reset**."
         g.banner.visible = snap.fell
         g.mode.content = "**Paused.** Press Resume." if snap.paused else MODE_TEXT[snap.mode]
+        if g.pause.label != ("Resume" if snap.paused else "Pause"):
+            g.pause.label = "Resume" if snap.paused else "Pause"
+            g.pause.icon = viser.Icon.PLAYER_PLAY if snap.paused else viser.Icon.PLAYER_PAUSE
         rej = self.app.rejects.total
         g.stats.content = f"t = {snap.t:6.1f} s · realtime x{snap.realtime_factor:.2f} · steps {snap.steps}" + (
             f" · {rej} pointer samples refused" if rej else ""
