@@ -78,6 +78,71 @@ def _add_session_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
 
+# ---------------------------------------------------------------------------------------- devices (Zenoh)
+def _device_link(args: argparse.Namespace):
+    from app.devices.link import DeviceLink
+
+    return DeviceLink(args.name, args.connect, args.prefix, args.zenoh_config)
+
+
+def cmd_device_play(args: argparse.Namespace) -> int:
+    from app.devices.play import play_track
+
+    with _device_link(args) as link:
+        summary = play_track(
+            args.track, link, until=args.until, speed=args.speed, relative=args.relative, wait_s=args.wait,
+            progress=None if args.json else print,
+        )  # fmt: skip
+    print(json.dumps(summary) if args.json else f"played: {summary}")
+    return 0
+
+
+def cmd_device_keyboard(args: argparse.Namespace) -> int:
+    from app.devices.keyboard import run_keyboard
+
+    with _device_link(args) as link:
+        return run_keyboard(link, wait_s=args.wait)
+
+
+def cmd_device_spacemouse(args: argparse.Namespace) -> int:
+    from app.devices.spacemouse import open_spacemouse, run_spacemouse
+
+    open_spacemouse()  # says what is missing before any network
+    with _device_link(args) as link:
+        return run_spacemouse(link, wait_s=args.wait)
+
+
+def add_device_parser(sub) -> None:
+    """``biped-teleop device play|keyboard|spacemouse``: pointer devices over Zenoh."""
+    dev = sub.add_parser("device", help="a pointer device over Zenoh: play a track, keyboard, SpaceMouse")
+    dsub = dev.add_subparsers(dest="device", required=True)
+
+    def common(p: argparse.ArgumentParser, name: str) -> None:
+        p.add_argument(
+            "--connect", metavar="ENDPOINT", action="append", default=None,
+            help="the server's (or a router's) Zenoh endpoint, repeatable (default tcp/127.0.0.1:7447)",
+        )  # fmt: skip
+        p.add_argument("--name", default=name, help=f"device name, its liveliness token PREFIX/device/NAME ({name})")
+        p.add_argument("--prefix", default="biped", help="key prefix (default biped)")
+        p.add_argument("--zenoh-config", metavar="FILE.json5", default=None, help="a Zenoh config (TLS, user...)")
+        p.add_argument("--wait", type=float, default=10.0, help="seconds to wait for the server (default 10)")
+
+    p = dsub.add_parser("play", help="play a pointer track (MCAP) over Zenoh in realtime")
+    p.add_argument("track", help="an .mcap file with /pointer/left and /pointer/right (see recordings/)")
+    p.add_argument("--until", type=float, default=None, help="stop at this track time [s]")
+    p.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = realtime)")
+    p.add_argument("--relative", action="store_true", help="start the track under the robot's feet, where it is")
+    p.add_argument("--json", action="store_true", help="print one JSON summary line")
+    common(p, "play")
+    p.set_defaults(func=cmd_device_play)
+    p = dsub.add_parser("keyboard", help="drive the pointers from this terminal")
+    common(p, "keyboard")
+    p.set_defaults(func=cmd_device_keyboard)
+    p = dsub.add_parser("spacemouse", help="drive the pointers with a 3Dconnexion SpaceMouse (needs pyspacemouse)")
+    common(p, "spacemouse")
+    p.set_defaults(func=cmd_device_spacemouse)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="biped-teleop", description="Step-by-step teleoperation of a simulated biped."
@@ -104,6 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=float, default=6.0, help="simulated seconds to time")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench)
+    add_device_parser(sub)
     return parser
 
 

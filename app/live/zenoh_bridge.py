@@ -1,0 +1,676 @@
+"""The Zenoh side of the live server: pointer streams in, the robot's state out.
+
+One Zenoh session per server. By default a peer that listens on ``tcp/127.0.0.1:7447``
+only (loopback), with multicast scouting and gossip off: Zenoh's own defaults listen on
+every interface and advertise themselves. Key expressions under ``PREFIX`` (``biped``):
+
+- ``PREFIX/pointer/left``, ``PREFIX/pointer/right``: pointer messages in (JSON, see
+  :data:`app.session.pointers.POINTER_SCHEMA`); the sender's device name may come as the
+  sample's attachment (UTF-8, ``[A-Za-z0-9_.-]``, at most 64 bytes).
+- ``PREFIX/state``: the robot's state out, JSON at ``state_hz`` (50 Hz), see :data:`STATE_SCHEMA`.
+- ``PREFIX/device/NAME``: a liveliness token per device; :meth:`ZenohBridge.devices` lists them.
+
+Nothing that arrives is trusted. A subscriber callback only measures, validates
+(:func:`~app.session.pointers.parse_pointer`) and hands the message to the
+:class:`~app.session.sources.PointerMailbox` (which clamps it into the workspace and
+checks who owns the foot); a refused sample is counted by a fixed reason kind (never by
+text taken from the sample) and logged at most once per kind per second. Callbacks never
+call Zenoh and never block; the state is published from the bridge's own thread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import logging
+import math
+import os
+import re
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import zenoh
+
+from app.errors import AppError
+from app.session.pointers import MAX_PAYLOAD_BYTES, SIDE_NAME, InvalidPointer, RejectCounter, parse_pointer
+
+log = logging.getLogger("biped.zenoh")
+
+DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
+DEFAULT_PREFIX = "biped"
+STATE_HZ = 50.0
+DEVICE_NAME = re.compile(r"[A-Za-z0-9_.-]{1,64}")
+ANONYMOUS = "anonymous"  # the device name of samples without a (valid) attachment
+MAX_DEVICES = 64  # names tracked at most (a flood of names must not grow memory)
+GONE_KEEP_S = 30.0  # a device whose token went away stays listed (alive: false) this long
+_PREFIX = re.compile(r"[A-Za-z0-9_.-]+(/[A-Za-z0-9_.-]+)*")
+_ENDPOINT = re.compile(r"(?P<proto>[a-z0-9]+)/(?P<addr>[^?#]+)(?P<rest>[?#].*)?")
+_PORTED = ("tcp", "udp", "tls", "quic", "ws")
+
+STATE_SCHEMA: dict = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "State",
+    "description": "The simulated robot, published on PREFIX/state at 50 Hz; world frame, metres, radians.",
+    "type": "object",
+    "$defs": {
+        "xy": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+        "xyz": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+        "pointer": {
+            "type": "object",
+            "properties": {
+                "source": {"type": "string", "description": '"browser" or "device:NAME": who drives this foot'},
+                "position": {"oneOf": [{"$ref": "#/$defs/xyz"}, {"type": "null"}]},
+                "yaw": {"type": ["number", "null"]},
+                "age_s": {"type": ["number", "null"], "description": "since the last accepted sample [s]"},
+                "stale": {"type": "boolean", "description": "no sample for 0.2 s: the last target holds"},
+            },
+        },
+    },
+    "properties": {
+        "t": {"type": "number", "description": "simulation time [s]"},
+        "seq": {"type": "integer", "description": "counts the state messages of this server"},
+        "stamp": {"type": "number", "description": "server's wall clock (Unix time) [s]"},
+        "mode": {"enum": ["D", "TL", "TR", "SL", "SR"], "description": "the mode of Fig. 4"},
+        "status": {"type": "string"},
+        "fallen": {"type": "boolean"},
+        "fall_reason": {"type": "string"},
+        "paused": {"type": "boolean"},
+        "zmp": {"$ref": "#/$defs/xy"},
+        "zmp_ref": {"$ref": "#/$defs/xy"},
+        "com": {"$ref": "#/$defs/xyz"},
+        "feet": {
+            "type": "object",
+            "properties": {"left": {"$ref": "#/$defs/xyz"}, "right": {"$ref": "#/$defs/xyz"}},
+            "description": "true sole centres",
+        },
+        "targets": {
+            "type": "object",
+            "description": "pointers as the controller applied them (null before the first)",
+            "properties": {"left": {"type": ["array", "null"]}, "right": {"type": ["array", "null"]}},
+        },
+        "pointers": {
+            "type": "object",
+            "properties": {"left": {"$ref": "#/$defs/pointer"}, "right": {"$ref": "#/$defs/pointer"}},
+        },
+        "joints": {"type": "object", "additionalProperties": {"type": "number"}, "description": "angles [rad]"},
+        "realtime_factor": {"type": "number"},
+        "steps": {"type": "integer"},
+        "rejected": {
+            "type": "object",
+            "additionalProperties": {"type": "integer"},
+            "description": "running count of refused (or clamped) pointer samples by reason",
+        },
+        "devices": {"type": "object", "description": "as ZenohBridge.devices()"},
+    },
+    "required": ["t", "mode", "fallen", "zmp", "zmp_ref", "com", "feet", "pointers", "joints", "realtime_factor"],
+}
+
+
+class ZenohError(AppError):
+    """Zenoh cannot start as asked: a bad endpoint, a port in use, an unreadable config."""
+
+
+# ---------------------------------------------------------------------------------------- configuration
+def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
+    """The server's Zenoh options."""
+    g = parser.add_argument_group("Zenoh (pointer devices and state)")
+    g.add_argument(
+        "--zenoh-listen",
+        metavar="ENDPOINT",
+        action="append",
+        default=None,
+        help=f"where devices connect (repeatable; default {DEFAULT_LISTEN}, loopback only; "
+        "tcp/0.0.0.0:7447 for other machines)",
+    )
+    g.add_argument(
+        "--zenoh-connect",
+        metavar="ENDPOINT",
+        action="append",
+        default=[],
+        help="a Zenoh router or peer to connect to (repeatable), e.g. tcp/192.168.1.10:7447",
+    )
+    g.add_argument("--zenoh-prefix", metavar="PREFIX", default=DEFAULT_PREFIX, help="key prefix (default biped)")
+    g.add_argument(
+        "--zenoh-config",
+        metavar="FILE.json5",
+        default=None,
+        help="a Zenoh config file (router mode, TLS, user/password...); the options above override it",
+    )
+    g.add_argument("--no-zenoh", action="store_true", help="no Zenoh session: browser only")
+
+
+def _zenoh_reason(exc: BaseException) -> str:
+    """Zenoh's message without its source locations and wrapping."""
+    text = str(exc)
+    text = re.sub(r"\s*at /\S+\.rs:\d+\.?", "", text)
+    text = re.sub(r'^Json5Err\(Message \{ msg: "(.*?)".*$', r"\1", text, flags=re.S)
+    return " ".join(text.split())[:300]
+
+
+def check_endpoint(endpoint: str, what: str = "endpoint") -> str:
+    """``endpoint`` if it looks like ``proto/host:port``, else :class:`ZenohError`."""
+    m = _ENDPOINT.fullmatch(endpoint or "")
+    if m is None:
+        raise ZenohError(f"bad Zenoh {what} {endpoint!r}: write it as PROTOCOL/HOST:PORT, e.g. {DEFAULT_LISTEN}")
+    if m["proto"] in _PORTED:
+        host, _, port = m["addr"].rpartition(":")
+        if not host or not port.isdigit() or not 0 <= int(port) <= 65535:
+            raise ZenohError(
+                f"bad Zenoh {what} {endpoint!r}: {m['proto']} needs HOST:PORT, a port 0-65535 (e.g. {DEFAULT_LISTEN})"
+            )
+    return endpoint
+
+
+def check_prefix(prefix: str) -> str:
+    if not _PREFIX.fullmatch(prefix or ""):
+        raise ZenohError(f"bad Zenoh prefix {prefix!r}: use letters, digits, '_', '-', '.' and '/' (e.g. biped)")
+    return prefix
+
+
+def zenoh_config(
+    listen: list[str] | None = None,
+    connect: list[str] | None = None,
+    config_file: str | None = None,
+    default_listen: list[str] | None = None,
+) -> zenoh.Config:
+    """A Zenoh config: ``config_file`` (JSON5) if given, then the endpoints given here.
+
+    What neither sets gets the safe defaults: peer mode, listening on ``default_listen``
+    (``[DEFAULT_LISTEN]``; ``[]`` for a device that only connects), multicast scouting
+    and gossip off. Raises :class:`ZenohError` for an unreadable file or a bad endpoint.
+    """
+    default_listen = [DEFAULT_LISTEN] if default_listen is None else default_listen
+    stock = zenoh.Config()
+    if config_file is not None:
+        if not os.path.isfile(config_file) or not os.access(config_file, os.R_OK):
+            raise ZenohError(f"cannot read the Zenoh config {config_file}: no such readable file")
+        try:
+            cfg = zenoh.Config.from_file(config_file)
+        except zenoh.ZError as exc:
+            raise ZenohError(f"the Zenoh config {config_file} is not valid: {_zenoh_reason(exc)}") from None
+    else:
+        cfg = zenoh.Config()
+
+    def unset(key: str) -> bool:
+        return cfg.get_json(key) == stock.get_json(key)
+
+    try:
+        if unset("mode"):
+            cfg.insert_json5("mode", '"peer"')
+        for key in ("scouting/multicast/enabled", "scouting/gossip/enabled"):
+            if unset(key):
+                cfg.insert_json5(key, "false")
+        if listen:
+            cfg.insert_json5("listen/endpoints", json.dumps([check_endpoint(e, "listen endpoint") for e in listen]))
+        elif unset("listen/endpoints"):
+            cfg.insert_json5("listen/endpoints", json.dumps(default_listen))
+        if connect:
+            cfg.insert_json5("connect/endpoints", json.dumps([check_endpoint(e, "connect endpoint") for e in connect]))
+    except zenoh.ZError as exc:
+        raise ZenohError(f"bad Zenoh endpoint: {_zenoh_reason(exc)}") from None
+    return cfg
+
+
+def open_session(cfg: zenoh.Config) -> zenoh.Session:
+    """``zenoh.open`` with one clear line for what goes wrong (a port in use, an address not here)."""
+    try:
+        return zenoh.open(cfg)
+    except zenoh.ZError as exc:
+        reason = _zenoh_reason(exc)
+        m = re.search(r"bound to (\S+?):? \[.*?(Address already in use|Cannot assign requested address)", reason)
+        if m and m[2] == "Address already in use":
+            raise ZenohError(
+                f"Zenoh cannot listen on {m[1]}: the port is in use (another server?); "
+                "choose another with --zenoh-listen, or --no-zenoh"
+            ) from None
+        if m:
+            raise ZenohError(f"Zenoh cannot listen on {m[1]}: no such address on this machine") from None
+        raise ZenohError(f"Zenoh cannot start: {reason}") from None
+
+
+# ---------------------------------------------------------------------------------------- reasons
+_KINDS = (  # (start of parse_pointer's reason, the kind it is counted under)
+    ("message of", "too large"),
+    ("not JSON", "not JSON"),
+    ('no "position"', "no position"),
+    ('"position" must be a list', "position not a list of 3"),
+    ('"position" must hold numbers', "position not numbers"),
+    ('"position" must be finite', "position not finite"),
+    ('"yaw"', "bad yaw"),
+    ('"seq"', "bad seq"),
+    ('"stamp"', "bad stamp"),
+)
+
+
+def reason_kind(reason: str) -> str:
+    """A fixed, short kind for one of :func:`parse_pointer`'s reasons (its text holds the
+    sample's content, which must not become a counter key)."""
+    for start, kind in _KINDS:
+        if reason.startswith(start):
+            return kind
+    if reason.startswith('"position"') and "from the origin" in reason:
+        return "position too far"
+    return "invalid"
+
+
+# ---------------------------------------------------------------------------------------- devices
+@dataclass
+class DeviceInfo:
+    """What the bridge knows of one device name."""
+
+    token: bool = False  # its liveliness token is declared
+    token_since: float | None = None
+    gone_at: float | None = None
+    last_sample: float | None = None
+    sides: set[str] = field(default_factory=set)  # sides it has sent accepted samples for
+    accepted: int = 0
+    refused: int = 0
+
+
+class ZenohBridge:
+    """Pointer samples from Zenoh into ``mailbox``; ``loop``'s state out to ``PREFIX/state``.
+
+    Build it with :meth:`from_args` (it opens the session, so a bad endpoint or a port in
+    use fails there), then :meth:`start`, :meth:`devices`, :meth:`close`. A bridge built
+    with ``session=None`` (``--no-zenoh``) does nothing.
+    """
+
+    def __init__(
+        self,
+        session: zenoh.Session | None,
+        loop,
+        mailbox,
+        rejects: RejectCounter,
+        prefix: str = DEFAULT_PREFIX,
+        state_hz: float = STATE_HZ,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.session = session
+        self.loop = loop
+        self.mailbox = mailbox
+        self.rejects = rejects
+        self.prefix = check_prefix(prefix)
+        self.state_hz = state_hz
+        self.clock = clock
+        self.states_published = 0
+        self.samples_seen = 0
+        self._lock = threading.Lock()
+        self._devices: dict[str, DeviceInfo] = {}
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._entities: list = []
+        self._publisher = None
+        self._started = False
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace, loop, mailbox, rejects: RejectCounter) -> ZenohBridge:
+        """A bridge as the options of :func:`add_zenoh_arguments` ask, its session open."""
+        if rejects.log is None:  # log each reason at most once a second
+            rejects.log, rejects.clock = log.warning, time.monotonic
+        if getattr(args, "no_zenoh", False):
+            return cls(None, loop, mailbox, rejects, args.zenoh_prefix)
+        prefix = check_prefix(args.zenoh_prefix)
+        cfg = zenoh_config(args.zenoh_listen, args.zenoh_connect, args.zenoh_config)
+        return cls(open_session(cfg), loop, mailbox, rejects, prefix)
+
+    @property
+    def enabled(self) -> bool:
+        return self.session is not None
+
+    # ------------------------------------------------------------------ lifecycle
+    def start(self) -> ZenohBridge:
+        if self.session is None or self._started:
+            return self
+        self._started = True
+        s, p = self.session, self.prefix
+        for side, name in SIDE_NAME.items():
+            self._entities.append(s.declare_subscriber(f"{p}/pointer/{name}", self._pointer_callback(side)))
+        self._entities.append(s.liveliness().declare_subscriber(f"{p}/device/**", self._on_liveliness, history=True))
+        self._publisher = s.declare_publisher(f"{p}/state", encoding=zenoh.Encoding.APPLICATION_JSON, express=True)
+        self._entities.append(self._publisher)
+        self._thread = threading.Thread(target=self._publish_loop, name="biped-zenoh-state", daemon=True)
+        self._thread.start()
+        log.info("Zenoh: pointers on %s/pointer/{left,right}, state on %s/state", p, p)
+        return self
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(2.0)
+            self._thread = None
+        if self.session is not None:
+            for e in self._entities:
+                with contextlib.suppress(zenoh.ZError):
+                    e.undeclare()
+            self._entities.clear()
+            self.session.close()
+            self.session = None
+
+    # ------------------------------------------------------------------ callbacks (Zenoh's threads)
+    def _pointer_callback(self, side: str) -> Callable[[zenoh.Sample], None]:
+        def on_sample(sample: zenoh.Sample) -> None:
+            try:
+                self._on_pointer(side, sample)
+            except Exception:  # a callback must never raise into Zenoh
+                log.exception("pointer sample handling failed")
+
+        return on_sample
+
+    def _device_of(self, sample: zenoh.Sample) -> str:
+        att = sample.attachment
+        if att is None or len(att) > 64:
+            return ANONYMOUS
+        try:
+            name = att.to_bytes().decode("ascii")
+        except UnicodeDecodeError:
+            return ANONYMOUS
+        return name if DEVICE_NAME.fullmatch(name) else ANONYMOUS
+
+    def _on_pointer(self, side: str, sample: zenoh.Sample) -> None:
+        """Validate one sample and offer it; never calls Zenoh, never blocks (beyond a lock)."""
+        self.samples_seen += 1
+        name = self._device_of(sample)
+        source = f"device:{name}"
+        if sample.kind != zenoh.SampleKind.PUT:
+            self._refuse(name, source, "a delete, not a pointer message", "delete")
+            return
+        n = len(sample.payload)
+        if n > MAX_PAYLOAD_BYTES:  # before copying it out of Zenoh
+            self._refuse(name, source, f"message of {n} bytes, over {MAX_PAYLOAD_BYTES}", "too large")
+            return
+        try:
+            msg = parse_pointer(sample.payload.to_bytes())
+        except InvalidPointer as exc:
+            self._refuse(name, source, str(exc), reason_kind(str(exc)))
+            return
+        accepted = self.mailbox.offer(side, msg, source, auto_claim=True)
+        now = self.clock()
+        with self._lock:
+            info = self._device(name)
+            if info is not None:
+                info.last_sample = now
+                if accepted:
+                    info.accepted += 1
+                    info.sides.add(SIDE_NAME[side])
+                else:
+                    info.refused += 1
+
+    def _refuse(self, name: str, source: str, reason: str, kind: str) -> None:
+        self.rejects.add(source, reason, kind=kind)
+        now = self.clock()
+        with self._lock:
+            info = self._device(name)
+            if info is not None:
+                info.refused += 1
+                info.last_sample = now
+
+    def _device(self, name: str) -> DeviceInfo | None:
+        """The record of ``name`` (created if there is room); call with the lock held."""
+        info = self._devices.get(name)
+        if info is None:
+            if len(self._devices) >= MAX_DEVICES:
+                self._forget_gone()
+                if len(self._devices) >= MAX_DEVICES:
+                    return None
+            info = self._devices[name] = DeviceInfo()
+        return info
+
+    def _forget_gone(self) -> None:
+        now = self.clock()
+        for name, info in list(self._devices.items()):
+            old = now - GONE_KEEP_S
+            if not info.token and (info.gone_at or -math.inf) < old and (info.last_sample or -math.inf) < old:
+                del self._devices[name]
+
+    def _on_liveliness(self, sample: zenoh.Sample) -> None:
+        try:
+            key = str(sample.key_expr)
+            name = key[len(self.prefix) + len("/device/") :]
+            if not DEVICE_NAME.fullmatch(name):
+                return
+            now = self.clock()
+            with self._lock:
+                info = self._device(name)
+                if info is None:
+                    return
+                if sample.kind == zenoh.SampleKind.PUT:
+                    info.token, info.token_since, info.gone_at = True, now, None
+                else:
+                    info.token, info.gone_at = False, now
+            log.info("Zenoh device %s %s", name, "connected" if sample.kind == zenoh.SampleKind.PUT else "gone")
+        except Exception:
+            log.exception("liveliness handling failed")
+
+    # ------------------------------------------------------------------ what the page shows
+    def devices(self) -> dict[str, dict]:
+        """Devices by name: ``alive`` (its liveliness token is there), ``sides`` it has sent
+        for, ``drives`` (the sides it owns now), ``last_sample_age_s``, ``stale`` (no sample
+        for the mailbox's stale time), ``accepted``/``refused`` sample counts. A device
+        that went away stays listed (alive false) for 30 s."""
+        now = self.clock()
+        owners = {SIDE_NAME[s]: self.mailbox.owner(s) for s in SIDE_NAME}
+        out = {}
+        with self._lock:
+            self._forget_gone()
+            for name, info in self._devices.items():
+                age = None if info.last_sample is None else round(now - info.last_sample, 3)
+                out[name] = {
+                    "alive": info.token,
+                    "sides": sorted(info.sides),
+                    "drives": sorted(side for side, owner in owners.items() if owner == f"device:{name}"),
+                    "last_sample_age_s": age,
+                    "stale": age is None or age > self.mailbox.stale_s,
+                    "accepted": info.accepted,
+                    "refused": info.refused,
+                }
+        return out
+
+    # ------------------------------------------------------------------ state out (own thread)
+    def state_message(self, seq: int = 0) -> dict | None:
+        """The state message of ``loop``'s latest snapshot (None before the first)."""
+        snap = self.loop.snapshot
+        if snap is None:
+            return None
+        return state_message(snap, self.mailbox.status(), self.rejects.by_reason(), self.devices(), seq)
+
+    def _publish_loop(self) -> None:
+        period = 1.0 / self.state_hz
+        next_t = time.monotonic()
+        while not self._stop.is_set():
+            try:
+                msg = self.state_message(self.states_published)
+                if msg is not None:
+                    self._publisher.put(json.dumps(msg, separators=(",", ":")).encode())
+                    self.states_published += 1
+            except Exception:
+                if self._stop.is_set():
+                    return
+                log.exception("state publication failed")
+            next_t += period
+            now = time.monotonic()
+            if next_t < now - period:  # fell behind (a stalled machine): no burst to catch up
+                next_t = now
+            self._stop.wait(max(0.0, next_t - now))
+
+
+def _r(a, nd: int = 5) -> list[float]:
+    return [round(float(v), nd) for v in a]
+
+
+def state_message(snap, pointers: dict, rejected: dict, devices: dict, seq: int = 0) -> dict:
+    """The ``PREFIX/state`` JSON object of one :class:`~app.live.runner.Snapshot`."""
+    return {
+        "t": round(snap.t, 4),
+        "seq": seq,
+        "stamp": round(time.time(), 4),
+        "mode": snap.mode,
+        "status": snap.status,
+        "fallen": bool(snap.fell),
+        "fall_reason": snap.fall_reason,
+        "paused": bool(snap.paused),
+        "zmp": _r(snap.zmp),
+        "zmp_ref": _r(snap.zmp_ref),
+        "com": _r(snap.com),
+        "feet": {SIDE_NAME[s]: _r(p) for s, p in snap.feet.items()},
+        "targets": {SIDE_NAME[s]: None if p is None else _r(p) for s, p in snap.targets.items()},
+        "pointers": pointers,
+        "joints": {k: round(float(v), 5) for k, v in snap.joints.items()},
+        "realtime_factor": round(float(snap.realtime_factor), 3),
+        "steps": int(snap.steps),
+        "rejected": rejected,
+        "devices": devices,
+    }
+
+
+# ---------------------------------------------------------------------------------------- latency benchmark
+_BENCH_PUBLISHER = r"""
+import json, random, sys, time, zenoh
+endpoint, prefix, n, hz = sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
+x0, y0 = float(sys.argv[5]), float(sys.argv[6])
+c = zenoh.Config()
+c.insert_json5("mode", '"peer"'); c.insert_json5("listen/endpoints", "[]")
+c.insert_json5("connect/endpoints", json.dumps([endpoint]))
+c.insert_json5("scouting/multicast/enabled", "false"); c.insert_json5("scouting/gossip/enabled", "false")
+s = zenoh.open(c)
+pub = s.declare_publisher(prefix + "/pointer/left", express=True)
+t_end = time.monotonic() + 10
+while not pub.matching_status.matching and time.monotonic() < t_end:
+    time.sleep(0.005)
+rng = random.Random(1)
+next_t = time.monotonic()
+for i in range(n):
+    next_t += rng.uniform(0.5, 1.5) / hz  # random phases against the control period
+    while time.monotonic() < next_t:
+        time.sleep(min(0.001, max(0.0, next_t - time.monotonic())))
+    pos = [x0 + 1e-5 * (i + 1), y0, 0.0]
+    pub.put(json.dumps({"position": pos, "seq": i, "stamp": time.clock_gettime(time.CLOCK_MONOTONIC)}),
+            attachment=b"bench")
+time.sleep(0.2)
+s.close()
+"""
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def zenoh_latency_bench(samples: int = 1000, rate_hz: float = 100.0, prefix: str = DEFAULT_PREFIX) -> dict:
+    """Latency from a pointer sample's publication (in another process, over loopback TCP)
+    to the control tick that applies it, with the realtime loop running.
+
+    ``applied_ms``: publication to the start of the tick whose controller reads the new
+    pointer (the session polls pointers first thing in a tick); ``tick_done_ms``: to the end
+    of that tick. Both clocks are CLOCK_MONOTONIC (one per machine). Goal: applied p99 under
+    6 ms (one 5 ms control period plus transport). Takes about ``samples / rate_hz`` + 3 s.
+    """
+    import numpy as np
+
+    from app.live.runner import LiveLoop
+    from app.session.loop import Session, SessionConfig
+    from app.session.sources import PointerMailbox
+
+    def mono() -> float:
+        return time.clock_gettime(time.CLOCK_MONOTONIC)
+
+    stamps: dict[tuple, float] = {}
+
+    class StampedMailbox(PointerMailbox):
+        def offer(self, side, msg, source, auto_claim=False):
+            if msg.stamp is not None:
+                stamps[tuple(msg.position.tolist())] = msg.stamp
+            return super().offer(side, msg, source, auto_claim)
+
+    rejects = RejectCounter()
+    mailbox = StampedMailbox(time.monotonic, rejects)
+    session = Session(mailbox, SessionConfig())
+    x0, y0 = (float(v) for v in session.sim.sole_position("l")[:2])
+    applied: list[float] = []
+    done: list[float] = []
+    pending: list[tuple] = []
+
+    class TimingSource:
+        def poll(self, t):
+            out = mailbox.poll(t)
+            p = out.get("l")
+            if p is not None:
+                key = tuple(p.tolist())
+                stamp = stamps.pop(key, None)
+                if stamp is not None:
+                    applied.append((mono() - stamp) * 1e3)
+                    pending.append(stamp)
+            return out
+
+    session.source = TimingSource()
+
+    def on_tick(s):
+        mailbox.centre = 0.5 * (s.sim.sole_position("l")[:2] + s.sim.sole_position("r")[:2])
+
+    def observer(s, out):
+        while pending:
+            done.append((mono() - pending.pop()) * 1e3)
+
+    loop = LiveLoop(session, on_tick=on_tick)
+    loop.observers.append(observer)
+    port = _free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    bridge = ZenohBridge(open_session(zenoh_config([endpoint])), loop, mailbox, rejects, prefix)
+    loop.start()
+    bridge.start()
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-c", _BENCH_PUBLISHER, endpoint, prefix, str(samples), str(rate_hz), str(x0), str(y0)],
+            timeout=samples / rate_hz + 30,
+            capture_output=True,
+            text=True,
+        )
+        if proc.returncode != 0:
+            raise AppError(f"the latency benchmark's publisher failed: {proc.stderr.strip()[-300:]}")
+        deadline = time.monotonic() + 1.0
+        while len(applied) < samples and time.monotonic() < deadline:
+            time.sleep(0.01)
+    finally:
+        bridge.close()
+        loop.stop()
+
+    def stats(ms: list[float]) -> dict:
+        a = np.array(ms) if ms else np.array([math.nan])
+        return {
+            "median": round(float(np.median(a)), 3),
+            "p99": round(float(np.percentile(a, 99)), 3),
+            "max": round(float(a.max()), 3),
+        }
+
+    return {
+        "zenoh_latency": {
+            "samples_sent": samples,
+            "samples_applied": len(applied),
+            "rate_hz": rate_hz,
+            "applied_ms": stats(applied),
+            "tick_done_ms": stats(done),
+            "control_period_ms": round(session.controller.cfg.dt * 1e3, 3),
+            "loop_lateness_ms_p99": round(float(np.percentile(list(loop.stats.lateness_ms) or [0.0], 99)), 3),
+            "realtime_factor": round(loop.realtime_factor, 3),
+            "goal": "applied p99 < 6 ms",
+            "met": bool(applied) and float(np.percentile(applied, 99)) < 6.0,
+        }
+    }
+
+
+def format_latency(r: dict) -> str:
+    z = r["zenoh_latency"]
+    a, d = z["applied_ms"], z["tick_done_ms"]
+    return (
+        f"zenoh latency  publication -> applying tick: median {a['median']} ms, p99 {a['p99']} ms, max {a['max']} ms"
+        f" ({z['samples_applied']}/{z['samples_sent']} samples at {z['rate_hz']:g} Hz; goal p99 < 6 ms:"
+        f" {'met' if z['met'] else 'NOT met'})\n"
+        f"               -> end of that tick: median {d['median']} ms, p99 {d['p99']} ms"
+    )
