@@ -40,3 +40,82 @@ def test_device_play_walks_two_steps_through_zenoh_alone():
         assert rate > 45, rate
         # gone within a second of the device's exit
         wait_until(lambda: not watch.latest()["devices"]["walker"]["alive"], 1.0, "the device to show as gone")
+
+
+def _peer(endpoint: str):
+    from app.live.zenoh_bridge import open_session, zenoh_config
+
+    return open_session(zenoh_config(connect=[endpoint], default_listen=[]))
+
+
+MALFORMED = [  # (what, payload, the kind it is counted under)
+    ("empty", b"", "not JSON"),
+    ("not JSON", b"hello robot", "not JSON"),
+    ("a JSON list", b"[0.0, 0.16, 0.0]", "no position"),
+    ("wrong shape", b'{"position": [0.0, 0.16]}', "position not a list of 3"),
+    ("strings", b'{"position": ["0", "0.16", "0"]}', "position not numbers"),
+    ("NaN", b'{"position": [NaN, 0.16, 0.0]}', "position not finite"),
+    ("Infinity", b'{"position": [0.0, Infinity, 0.0]}', "position not finite"),
+    ("1e308", b'{"position": [1e308, 0.16, 0.0]}', "position too far"),
+    ("binary garbage", bytes(range(256)) * 4, "not JSON"),
+    ("an object for position", b'{"position": {"x": 0, "y": 0.16, "z": 0}}', "position not a list of 3"),
+    ("a 2 MB payload", b'{"position": [0, 0.16, 0], "pad": "' + b"x" * 2_000_000 + b'"}', "too large"),
+    ("a bool", b"true", "no position"),
+    ("bools in position", b'{"position": [true, false, true]}', "position not numbers"),
+    ("no position", b'{"pos": [0.0, 0.16, 0.0]}', "no position"),
+    ("deep nesting", b"[" * 2000 + b"]" * 2000, "not JSON"),
+    ("a string yaw", b'{"position": [0.0, 0.16, 0.0], "yaw": "north"}', "bad yaw"),
+    ("a float seq", b'{"position": [0.0, 0.16, 0.0], "seq": 1.5}', "bad seq"),
+    ("null position", b'{"position": null}', "position not a list of 3"),
+]
+
+
+def test_malformed_samples_are_rejected_and_counted_and_a_flood_keeps_realtime():
+    with Server() as srv, StateWatcher(srv.endpoint) as watch:
+        first = wait_until(watch.latest, 10, "the first state")
+        left0 = first["feet"]["left"]
+        peer = _peer(srv.endpoint)
+        pub = peer.declare_publisher("biped/pointer/left")
+        wait_until(lambda: pub.matching_status.matching, 10, "the server's subscriber")
+        good = [round(v, 4) for v in left0]
+        pub.put(f'{{"position": {good}}}'.encode(), attachment=b"tester")
+        wait_until(lambda: watch.latest()["pointers"]["left"]["source"] == "device:tester", 5, "the good sample")
+
+        expected: dict[str, int] = {}
+        for what, payload, kind in MALFORMED:
+            expected[kind] = expected.get(kind, 0) + 1
+            pub.put(payload, attachment=b"tester")
+            n = expected[kind]
+            wait_until(lambda k=kind, n=n: watch.latest()["rejected"].get(k, 0) >= n, 5, f"{what} to be counted")
+        pub.delete(attachment=b"tester")
+        expected["delete"] = 1
+        wait_until(lambda: watch.latest()["rejected"].get("delete", 0) >= 1, 5, "a delete to be counted")
+        state = watch.latest()
+        assert state["rejected"] == expected
+        assert len(MALFORMED) >= 12 and len(expected) >= 9
+        assert state["pointers"]["left"]["position"] == good  # the last accepted target holds
+        assert state["devices"]["tester"]["refused"] == len(MALFORMED) + 1
+
+        # a flood of garbage: 10 000 samples a second for 2 s, from a second sender
+        t_start = time.monotonic()
+        sent = 0
+        while (el := time.monotonic() - t_start) < 2.0:
+            while sent < el * 10_000:
+                pub.put(b'{"position": [NaN, 0, 0]}')
+                sent += 1
+            time.sleep(0.002)
+        t_end = time.monotonic()
+        during = [m for t, m in watch.states if t_start + 0.3 <= t <= t_end]
+        rate = len(during) / (t_end - t_start - 0.3)
+        wait_until(lambda: watch.latest()["rejected"]["position not finite"] >= 2 + 0.9 * sent, 5, "the flood counted")
+        after = watch.latest()
+        assert rate > 45, f"state rate {rate:.1f} Hz under the flood"
+        rtf = sorted(m["realtime_factor"] for m in during)
+        assert rtf[len(rtf) // 2] > 0.97 and rtf[0] > 0.85, rtf[:: max(1, len(rtf) // 10)]  # the machine is shared
+        assert not after["fallen"] and after["mode"] == "D"
+        assert after["pointers"]["left"]["position"] == good
+        peer.close()
+        err = srv.close()
+    logged = [line for line in err.splitlines() if "rejected pointer" in line]
+    flood_logs = [line for line in logged if "device:anonymous" in line]
+    assert 1 <= len(flood_logs) <= 4, flood_logs  # once per reason per second over ~2 s

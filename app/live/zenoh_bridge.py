@@ -48,6 +48,11 @@ DEVICE_NAME = re.compile(r"[A-Za-z0-9_.-]{1,64}")
 ANONYMOUS = "anonymous"  # the device name of samples without a (valid) attachment
 MAX_DEVICES = 64  # names tracked at most (a flood of names must not grow memory)
 GONE_KEEP_S = 30.0  # a device whose token went away stays listed (alive: false) this long
+RING_SIZE = 128  # pointer samples kept per side between two drains (beyond: the oldest are dropped)
+INTAKE_POLL_S = 0.0005  # the intake thread's sleep between drains [s]
+INTAKE_BUDGET_S = (
+    0.0003  # at most this long per drain [s]  # a device whose token went away stays listed (alive: false) this long
+)
 _PREFIX = re.compile(r"[A-Za-z0-9_.-]+(/[A-Za-z0-9_.-]+)*")
 _ENDPOINT = re.compile(r"(?P<proto>[a-z0-9]+)/(?P<addr>[^?#]+)(?P<rest>[?#].*)?")
 _PORTED = ("tcp", "udp", "tls", "quic", "ws")
@@ -302,7 +307,8 @@ class ZenohBridge:
         self._lock = threading.Lock()
         self._devices: dict[str, DeviceInfo] = {}
         self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._threads: list[threading.Thread] = []
+        self._rings: list = []
         self._entities: list = []
         self._publisher = None
         self._started = False
@@ -328,21 +334,28 @@ class ZenohBridge:
             return self
         self._started = True
         s, p = self.session, self.prefix
-        for side, name in SIDE_NAME.items():
-            self._entities.append(s.declare_subscriber(f"{p}/pointer/{name}", self._pointer_callback(side)))
+        self._rings = [
+            (side, s.declare_subscriber(f"{p}/pointer/{name}", zenoh.handlers.RingChannel(RING_SIZE)))
+            for side, name in SIDE_NAME.items()
+        ]
+        self._entities += [sub for _, sub in self._rings]
         self._entities.append(s.liveliness().declare_subscriber(f"{p}/device/**", self._on_liveliness, history=True))
         self._publisher = s.declare_publisher(f"{p}/state", encoding=zenoh.Encoding.APPLICATION_JSON, express=True)
         self._entities.append(self._publisher)
-        self._thread = threading.Thread(target=self._publish_loop, name="biped-zenoh-state", daemon=True)
-        self._thread.start()
+        self._threads = [
+            threading.Thread(target=self._intake_loop, name="biped-zenoh-pointers", daemon=True),
+            threading.Thread(target=self._publish_loop, name="biped-zenoh-state", daemon=True),
+        ]
+        for t in self._threads:
+            t.start()
         log.info("Zenoh: pointers on %s/pointer/{left,right}, state on %s/state", p, p)
         return self
 
     def close(self) -> None:
         self._stop.set()
-        if self._thread is not None:
-            self._thread.join(2.0)
-            self._thread = None
+        for t in self._threads:  # before undeclaring: a handler must not be read while it is undeclared
+            t.join(2.0)
+        self._threads = []
         if self.session is not None:
             for e in self._entities:
                 with contextlib.suppress(zenoh.ZError):
@@ -351,15 +364,26 @@ class ZenohBridge:
             self.session.close()
             self.session = None
 
-    # ------------------------------------------------------------------ callbacks (Zenoh's threads)
-    def _pointer_callback(self, side: str) -> Callable[[zenoh.Sample], None]:
-        def on_sample(sample: zenoh.Sample) -> None:
-            try:
-                self._on_pointer(side, sample)
-            except Exception:  # a callback must never raise into Zenoh
-                log.exception("pointer sample handling failed")
-
-        return on_sample
+    # ------------------------------------------------------------------ pointer intake (own thread)
+    def _intake_loop(self) -> None:
+        """Drain the pointer rings: everything waiting, for at most ``INTAKE_BUDGET_S``, then
+        sleep ``INTAKE_POLL_S``. One thread taking the GIL about 2000 times a second, whatever
+        arrives: a callback per sample would take it 10 000 times a second under a flood and
+        starve the control loop (its ticks then run up to 40 ms late on this machine)."""
+        while not self._stop.is_set():
+            t_end = time.perf_counter() + INTAKE_BUDGET_S
+            got = True
+            while got and time.perf_counter() < t_end:
+                got = False
+                for side, ring in self._rings:
+                    sample = ring.try_recv()
+                    if sample is not None:
+                        got = True
+                        try:
+                            self._on_pointer(side, sample)
+                        except Exception:  # one bad sample must not stop the intake
+                            log.exception("pointer sample handling failed")
+            time.sleep(INTAKE_POLL_S)
 
     def _device_of(self, sample: zenoh.Sample) -> str:
         att = sample.attachment
@@ -372,7 +396,7 @@ class ZenohBridge:
         return name if DEVICE_NAME.fullmatch(name) else ANONYMOUS
 
     def _on_pointer(self, side: str, sample: zenoh.Sample) -> None:
-        """Validate one sample and offer it; never calls Zenoh, never blocks (beyond a lock)."""
+        """Validate one sample and offer it to the mailbox."""
         self.samples_seen += 1
         name = self._device_of(sample)
         source = f"device:{name}"
