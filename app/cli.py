@@ -82,7 +82,7 @@ def _add_session_args(p: argparse.ArgumentParser) -> None:
 def _device_link(args: argparse.Namespace):
     from app.devices.link import DeviceLink
 
-    return DeviceLink(args.name, args.connect, args.prefix, args.zenoh_config)
+    return DeviceLink(args.name, args.connect, args.prefix, args.zenoh_config, wait_s=args.wait)
 
 
 def cmd_device_play(args: argparse.Namespace) -> int:

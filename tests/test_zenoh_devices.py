@@ -45,7 +45,7 @@ def test_device_play_walks_two_steps_through_zenoh_alone():
 def _peer(endpoint: str):
     from app.live.zenoh_bridge import open_session, zenoh_config
 
-    return open_session(zenoh_config(connect=[endpoint], default_listen=[]))
+    return open_session(zenoh_config(connect=[endpoint], default_listen=[], mode="client"))
 
 
 MALFORMED = [  # (what, payload, the kind it is counted under)
@@ -119,3 +119,79 @@ def test_malformed_samples_are_rejected_and_counted_and_a_flood_keeps_realtime()
     logged = [line for line in err.splitlines() if "rejected pointer" in line]
     flood_logs = [line for line in logged if "device:anonymous" in line]
     assert 1 <= len(flood_logs) <= 4, flood_logs  # once per reason per second over ~2 s
+
+
+def test_stream_stops_in_single_support_the_swing_foot_holds_then_another_device_takes_over():
+    from app.devices.link import DeviceLink
+
+    lift = str(ROOT / "recordings" / "lift_hold_right.mcap")
+    with Server() as srv, StateWatcher(srv.endpoint) as watch:
+        wait_until(watch.latest, 10, "the first state")
+        play = device("play", lift, "--until", "4.5", "--connect", srv.endpoint, "--name", "lifter")
+        try:
+
+            def lifted():
+                s = watch.latest()
+                return s["mode"] == "SL" and s["feet"]["right"][2] > 0.06 and s["devices"].get("lifter")
+
+            wait_until(lifted, 15, "single support with the right foot lifted")
+        finally:
+            play.kill()  # the stream stops: a device whose process dies
+        t_kill = time.monotonic()
+        play.wait(5)
+        wait_until(lambda: not watch.latest()["devices"]["lifter"]["alive"], 1.0, "the killed device to show as gone")
+        gone_after = time.monotonic() - t_kill
+        wait_until(lambda: (watch.latest()["pointers"]["right"]["age_s"] or 0) > 0.8, 5, "0.8 s without samples")
+        held = watch.since(t_kill + 0.25)
+        target = held[-1]["pointers"]["right"]["position"]
+        assert all(s["pointers"]["right"]["stale"] for s in held)
+        assert {s["mode"] for s in held} == {"SL"} and not any(s["fallen"] for s in held)
+        for s in held:  # the swing foot holds at the last accepted target: no drop, no chase
+            foot = s["feet"]["right"]
+            assert abs(foot[2] - target[2]) < 0.015 and abs(foot[0] - target[0]) < 0.015, (foot, target)
+        assert held[-1]["pointers"]["right"]["source"] == "device:lifter"
+
+        # the stream resumes from another device: it takes the idle foot, and the foot follows
+        with DeviceLink("taker", [srv.endpoint]) as link:
+            assert link.wait_for_server(10)
+            goal = [target[0] + 0.12, target[1], target[2]]
+            deadline = time.monotonic() + 8
+            while watch.latest()["feet"]["right"][0] < goal[0] - 0.03:
+                assert time.monotonic() < deadline, watch.latest()["feet"]["right"]
+                link.send("r", goal)
+                time.sleep(0.02)  # the device's 50 Hz stream
+            state = watch.latest()
+        assert state["pointers"]["right"]["source"] == "device:taker"
+        assert state["mode"] == "SL" and not state["fallen"]
+    assert gone_after < 1.0
+
+
+def test_through_a_router_device_and_server_on_two_machines():
+    import subprocess
+
+    from zenoh_harness import ENV, PYTHON, free_port
+
+    lift = str(ROOT / "recordings" / "lift_hold_right.mcap")
+    rport = free_port()
+    router_ep = f"tcp/127.0.0.1:{rport}"
+    router = subprocess.Popen(
+        [PYTHON, "-m", "app.devices.router", "--listen", router_ep, "--until-stdin-closes"],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT,
+    )  # fmt: skip
+    try:
+        assert "listening on" in router.stdout.readline()
+        # the server and the device only know the router; the watcher too
+        with Server("--zenoh-connect", router_ep), StateWatcher(router_ep) as watch:
+            wait_until(watch.latest, 15, "the state through the router")
+            t0 = time.monotonic()
+            play = device("play", lift, "--until", "3.0", "--connect", router_ep, "--name", "remote")
+            _out, err = play.communicate(timeout=30)
+            assert play.returncode == 0, err
+            states = watch.since(t0)
+            assert modes_of(states)[:3] == ["D", "TL", "SL"], modes_of(states)
+            assert max(s["feet"]["right"][2] for s in states) > 0.05
+            assert "remote" in states[-1]["devices"]
+            assert not states[-1]["fallen"]
+    finally:
+        router.stdin.close()
+        router.wait(10)

@@ -102,7 +102,7 @@ class StateWatcher:
 
         from app.live.zenoh_bridge import open_session, zenoh_config
 
-        self.session = open_session(zenoh_config(connect=[endpoint], default_listen=[]))
+        self.session = open_session(zenoh_config(connect=[endpoint], default_listen=[], mode="client"))
         self.states: list[tuple[float, dict]] = []  # (receive time, message)
         self._lock = threading.Lock()
         self.sub = self.session.declare_subscriber(f"{prefix}/state", self._on)

@@ -1,6 +1,6 @@
 """A device's Zenoh link: its liveliness token, its pointer publishers, the robot's state.
 
-A device is a Zenoh peer that listens nowhere and connects to the server (or to a router
+A device is a Zenoh client that listens nowhere and connects to the server (or to a router
 between them); it declares ``PREFIX/device/NAME``, publishes pointer messages on
 ``PREFIX/pointer/left|right`` with its name as the attachment, and may read
 ``PREFIX/state`` (only the newest message is kept).
@@ -18,6 +18,7 @@ from app.live.zenoh_bridge import (
     DEFAULT_PREFIX,
     DEVICE_NAME,
     ZenohError,
+    ZenohUnreachable,
     check_prefix,
     open_session,
     zenoh_config,
@@ -27,8 +28,22 @@ from app.session.pointers import SIDE_NAME
 DEFAULT_CONNECT = DEFAULT_LISTEN
 
 
+def _open_retrying(cfg, wait_s: float):
+    """A client session, trying for ``wait_s`` while nothing answers (the server may be starting)."""
+    deadline = time.monotonic() + wait_s
+    while True:
+        try:
+            return open_session(cfg)
+        except ZenohUnreachable as exc:
+            if time.monotonic() > deadline:
+                raise ZenohUnreachable(f"{exc} (tried for {wait_s:g} s)") from None
+            time.sleep(0.2)
+
+
 class DeviceLink:
-    """One device's Zenoh session. ``connect``: endpoints of the server or of a router."""
+    """One device's Zenoh session: a client (routers and peers route for clients; a peer
+    behind a router is not reached by other peers without gossip) that listens nowhere.
+    ``connect``: endpoints of the server or of a router; ``wait_s``: how long to try."""
 
     def __init__(
         self,
@@ -37,14 +52,15 @@ class DeviceLink:
         prefix: str = DEFAULT_PREFIX,
         config_file: str | None = None,
         watch_state: bool = True,
+        wait_s: float = 10.0,
     ) -> None:
         if not DEVICE_NAME.fullmatch(name or ""):
             raise ZenohError(f"bad device name {name!r}: 1-64 letters, digits, '_', '-' or '.'")
         self.name = name
         self.prefix = check_prefix(prefix)
         self.connect = connect or ([] if config_file else [DEFAULT_CONNECT])
-        cfg = zenoh_config(listen=None, connect=self.connect, config_file=config_file, default_listen=[])
-        self.session = open_session(cfg)
+        cfg = zenoh_config(connect=self.connect, config_file=config_file, default_listen=[], mode="client")
+        self.session = _open_retrying(cfg, wait_s)
         self._attachment = name.encode()
         self.token = self.session.liveliness().declare_token(f"{self.prefix}/device/{name}")
         self.publishers = {

@@ -120,6 +120,10 @@ class ZenohError(AppError):
     """Zenoh cannot start as asked: a bad endpoint, a port in use, an unreadable config."""
 
 
+class ZenohUnreachable(ZenohError):
+    """A client's endpoints do not answer (yet)."""
+
+
 # ---------------------------------------------------------------------------------------- configuration
 def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
     """The server's Zenoh options."""
@@ -182,10 +186,11 @@ def zenoh_config(
     connect: list[str] | None = None,
     config_file: str | None = None,
     default_listen: list[str] | None = None,
+    mode: str = "peer",
 ) -> zenoh.Config:
     """A Zenoh config: ``config_file`` (JSON5) if given, then the endpoints given here.
 
-    What neither sets gets the safe defaults: peer mode, listening on ``default_listen``
+    What neither sets gets the safe defaults: ``mode`` (peer), listening on ``default_listen``
     (``[DEFAULT_LISTEN]``; ``[]`` for a device that only connects), multicast scouting
     and gossip off. Raises :class:`ZenohError` for an unreadable file or a bad endpoint.
     """
@@ -206,7 +211,7 @@ def zenoh_config(
 
     try:
         if unset("mode"):
-            cfg.insert_json5("mode", '"peer"')
+            cfg.insert_json5("mode", json.dumps(mode))
         for key in ("scouting/multicast/enabled", "scouting/gossip/enabled"):
             if unset(key):
                 cfg.insert_json5(key, "false")
@@ -235,6 +240,10 @@ def open_session(cfg: zenoh.Config) -> zenoh.Session:
             ) from None
         if m:
             raise ZenohError(f"Zenoh cannot listen on {m[1]}: no such address on this machine") from None
+        m = re.search(r"Unable to connect to any of \[(.*)\]", reason)
+        if m:
+            where = ", ".join(re.findall(r"Single\(([^)]*)\)", m[1])) or m[1]
+            raise ZenohUnreachable(f"nothing answers at {where}: is the server (or router) running there?") from None
         raise ZenohError(f"Zenoh cannot start: {reason}") from None
 
 
@@ -557,7 +566,7 @@ import json, random, sys, time, zenoh
 endpoint, prefix, n, hz = sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
 x0, y0 = float(sys.argv[5]), float(sys.argv[6])
 c = zenoh.Config()
-c.insert_json5("mode", '"peer"'); c.insert_json5("listen/endpoints", "[]")
+c.insert_json5("mode", '"client"'); c.insert_json5("listen/endpoints", "[]")
 c.insert_json5("connect/endpoints", json.dumps([endpoint]))
 c.insert_json5("scouting/multicast/enabled", "false"); c.insert_json5("scouting/gossip/enabled", "false")
 s = zenoh.open(c)
