@@ -86,11 +86,12 @@ def _device_link(args: argparse.Namespace):
 
 
 def cmd_device_play(args: argparse.Namespace) -> int:
-    from app.devices.play import play_track
+    from app.devices.play import load_track, play_track
 
+    samples = load_track(args.track, args.until)  # a bad track fails before any network
     with _device_link(args) as link:
         summary = play_track(
-            args.track, link, until=args.until, speed=args.speed, relative=args.relative, wait_s=args.wait,
+            samples, link, speed=args.speed, relative=args.relative, wait_s=args.wait,
             progress=None if args.json else print,
         )  # fmt: skip
     print(json.dumps(summary) if args.json else f"played: {summary}")

@@ -11,28 +11,33 @@ from app.devices.link import DeviceLink
 from app.errors import AppError
 from app.recording.tracks import read_track
 from app.session.pointers import RejectCounter
+from app.session.sources import PointerSample
 
 
-def play_track(
-    path: str,
-    link: DeviceLink,
-    until: float | None = None,
-    speed: float = 1.0,
-    relative: bool = False,
-    wait_s: float = 10.0,
-    progress: Callable[[str], None] | None = None,
-) -> dict:
-    """Publish the samples of the track at ``path`` at their times (scaled by ``1/speed``)
-    through ``link``; ``until`` [s of track time] stops early. ``relative`` shifts the track
-    horizontally so that it starts under the robot's feet as ``PREFIX/state`` shows them.
-    Waits up to ``wait_s`` for the server first. Returns what was sent and how late."""
-    if speed <= 0:
-        raise AppError(f"--speed {speed} must be positive")
+def load_track(path: str, until: float | None = None) -> list[PointerSample]:
+    """The samples of the track at ``path`` up to ``until`` [s]; :class:`AppError` if none."""
     samples = read_track(path, RejectCounter())
     if until is not None:
         samples = [s for s in samples if s.t <= until]
     if not samples:
         raise AppError(f"track {path} has no pointer samples to play")
+    return samples
+
+
+def play_track(
+    samples: list[PointerSample],
+    link: DeviceLink,
+    speed: float = 1.0,
+    relative: bool = False,
+    wait_s: float = 10.0,
+    progress: Callable[[str], None] | None = None,
+) -> dict:
+    """Publish ``samples`` (:func:`load_track`) at their times (scaled by ``1/speed``) through
+    ``link``. ``relative`` shifts the track horizontally so that it starts under the robot's
+    feet as ``PREFIX/state`` shows them. Waits up to ``wait_s`` for the server first.
+    Returns what was sent and how late."""
+    if speed <= 0:
+        raise AppError(f"--speed {speed} must be positive")
     if not link.wait_for_server(wait_s):
         raise AppError(
             f"no server subscribes to {link.prefix}/pointer/* through {', '.join(link.connect) or 'the config'} "
@@ -48,7 +53,7 @@ def play_track(
         start = np.array(list(first.values())).mean(axis=0)
         offset[:2] = feet.mean(axis=0)[:2] - start[:2]
     if progress:
-        progress(f"playing {path}: {len(samples)} samples, {samples[-1].t / speed:.1f} s, as device {link.name}")
+        progress(f"playing {len(samples)} samples, {samples[-1].t / speed:.1f} s, as device {link.name}")
     t0 = time.monotonic() - samples[0].t / speed
     late_max = 0.0
     for s in samples:

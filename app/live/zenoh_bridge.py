@@ -54,7 +54,7 @@ INTAKE_BUDGET_S = (
     0.0003  # at most this long per drain [s]  # a device whose token went away stays listed (alive: false) this long
 )
 _PREFIX = re.compile(r"[A-Za-z0-9_.-]+(/[A-Za-z0-9_.-]+)*")
-_ENDPOINT = re.compile(r"(?P<proto>[a-z0-9]+)/(?P<addr>[^?#]+)(?P<rest>[?#].*)?")
+_ENDPOINT = re.compile(r"(?P<proto>[a-z0-9-]+)/(?P<addr>[^?#]+)(?P<rest>[?#].*)?")
 _PORTED = ("tcp", "udp", "tls", "quic", "ws")
 
 STATE_SCHEMA: dict = {
