@@ -3,6 +3,10 @@
 
 from __future__ import annotations
 
+import os
+import shlex
+import shutil
+import subprocess
 import time
 
 import pytest
@@ -167,8 +171,6 @@ def test_stream_stops_in_single_support_the_swing_foot_holds_then_another_device
 
 
 def test_through_a_router_device_and_server_on_two_machines():
-    import subprocess
-
     from zenoh_harness import ENV, PYTHON, free_port
 
     lift = str(ROOT / "recordings" / "lift_hold_right.mcap")
@@ -195,3 +197,46 @@ def test_through_a_router_device_and_server_on_two_machines():
     finally:
         router.stdin.close()
         router.wait(10)
+
+
+def _tmux(sock: str, *args: str) -> str:
+    return subprocess.run(["tmux", "-L", sock, *args], capture_output=True, text=True, timeout=10, check=True).stdout
+
+
+@pytest.mark.skipif(shutil.which("tmux") is None, reason="needs tmux")
+def test_keyboard_client_in_a_real_terminal_lifts_a_foot():
+    from zenoh_harness import PYTHON
+
+    sock = f"biped-test-{os.getpid()}"
+    with Server() as srv, StateWatcher(srv.endpoint) as watch:
+        feet0 = wait_until(watch.latest, 10, "the first state")["feet"]
+        cmd = (
+            f"cd {shlex.quote(str(ROOT))} && PYTHONPATH={shlex.quote(str(ROOT))} {shlex.quote(PYTHON)} -m app.cli "
+            f"device keyboard --connect {srv.endpoint} --name kb; sleep 30"
+        )
+        _tmux(sock, "new-session", "-d", "-s", "kb", "-x", "120", "-y", "20", cmd)
+        try:
+
+            def screen() -> str:
+                return _tmux(sock, "capture-pane", "-p", "-t", "kb")
+
+            try:
+                wait_until(lambda: "by device:kb" in screen(), 20, "the keyboard client")
+            except AssertionError:
+                raise AssertionError(f"the keyboard client's screen: {screen()}") from None
+            t0 = time.monotonic()
+            _tmux(sock, "send-keys", "-t", "kb", "r", "Space")  # the right foot, lifted
+            wait_until(lambda: watch.latest()["mode"] == "SL", 10, "single support on the left foot")
+            wait_until(lambda: watch.latest()["feet"]["right"][2] > feet0["right"][2] + 0.04, 5, "the right foot up")
+            wait_until(lambda: "mode SL" in screen(), 5, "the client to show SL")
+            _tmux(sock, "send-keys", "-t", "kb", "Up", "Up", "Up", "Up", "Up")  # 10 cm forward
+            wait_until(lambda: watch.latest()["feet"]["right"][0] > feet0["right"][0] + 0.07, 5, "the foot forward")
+            _tmux(sock, "send-keys", "-t", "kb", "Space")  # put it down
+            wait_until(lambda: watch.latest()["mode"] == "D", 10, "double support again")
+            states = watch.since(t0)
+            assert modes_of(states)[-3:] == ["TL", "SL", "D"], modes_of(states)  # from D (the first state)
+            assert not any(s["fallen"] for s in states)
+            _tmux(sock, "send-keys", "-t", "kb", "x")
+            wait_until(lambda: not watch.latest()["devices"]["kb"]["alive"], 5, "the client to quit")
+        finally:
+            subprocess.run(["tmux", "-L", sock, "kill-server"], capture_output=True, timeout=10)

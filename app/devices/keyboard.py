@@ -22,8 +22,8 @@ from app.session.pointers import SIDE_NAME
 RATE_HZ = 20.0
 NO_STATE = 3  # _main gave up waiting for the state
 HELP = (
-    "Tab/l/r: foot   arrows or w a s d: move   PgUp/PgDn or +/-: up/down   space: lift/put down",
-    "q/e: turn   0: back onto the foot   Esc/x: quit",
+    "Tab/l/r: foot   arrows, w a s d: move   PgUp/PgDn, +/-: up/down",
+    "space: lift/put down   q/e: turn   0: back onto the foot   Esc/x: quit",
 )
 
 
@@ -88,8 +88,8 @@ def _draw(scr, link: DeviceLink, pad: PointerPad | None, state: dict | None) -> 
             mine = pad is not None and pad.selected == side
             pos, yaw = (pad.position[side], pad.yaw[side]) if pad is not None else (None, 0.0)
             lines.append(
-                f"{'>' if mine else ' '} {name:5s} pointer {_fmt(pos)} yaw {math.degrees(yaw):+5.0f} deg"
-                f"  foot {_fmt(state['feet'][name])}  driven by {own}"
+                f"{'>' if mine else ' '} {name:5s} by {own:18s} pointer {_fmt(pos)} {math.degrees(yaw):+4.0f} deg"
+                f"  foot {_fmt(state['feet'][name])}"
             )
         rej = state.get("rejected") or {}
         if rej:
