@@ -1,8 +1,8 @@
 """Helpers of the Zenoh tests: a headless live server in a subprocess, a state watcher, free ports.
 
-Run as a script it is the server: ``python tests/zenoh_harness.py [Zenoh options]`` builds the
-live loop, the mailbox and the bridge the way ``biped-teleop serve`` does (without the
-browser), prints ``READY`` and runs until its stdin closes.
+Run as a script it is the server: ``python tests/zenoh_harness.py [Zenoh options]`` starts the
+live server of ``biped-teleop serve`` (viser on a free port, the live loop, the mailbox and
+the Zenoh bridge), prints ``READY`` and runs until its stdin closes.
 """
 
 from __future__ import annotations
@@ -150,41 +150,31 @@ def device(*args: str, **kw) -> subprocess.Popen:
 
 # ---------------------------------------------------------------------------------------- the server
 def main(argv: list[str]) -> int:
+    """The lead's live server (``app.live.server.LiveServer``: viser on a free port, the live
+    app, the Zenoh bridge) with the Zenoh options in ``argv``, as ``serve`` will run it."""
     import argparse
 
     sys.path.insert(0, str(ROOT))
     from app.errors import AppError
-    from app.live.runner import LiveLoop
-    from app.live.zenoh_bridge import ZenohBridge, add_zenoh_arguments
-    from app.session.loop import Session, SessionConfig
-    from app.session.pointers import RejectCounter
-    from app.session.sources import PointerMailbox
+    from app.live.server import LiveServer, LiveSettings
+    from app.live.zenoh_bridge import add_zenoh_arguments
 
     parser = argparse.ArgumentParser()
     add_zenoh_arguments(parser)
     args = parser.parse_args(argv)
-    rejects = RejectCounter(log=lambda m: print(m, file=sys.stderr), clock=time.monotonic)
-    mailbox = PointerMailbox(time.monotonic, rejects)
-    session = Session(mailbox, SessionConfig())
-
-    def on_tick(s) -> None:
-        mailbox.centre = 0.5 * (s.sim.sole_position("l")[:2] + s.sim.sole_position("r")[:2])
-
-    loop = LiveLoop(session, on_tick=on_tick)
+    live = LiveServer(LiveSettings(), host="127.0.0.1", port=0, zenoh_args=args)
     try:
-        bridge = ZenohBridge.from_args(args, loop, mailbox, rejects)
+        live.start()
     except AppError as exc:
         print(f"biped-teleop: {exc}", file=sys.stderr)
         return 2
-    loop.start()
-    bridge.start()
-    print("READY", flush=True)
+    print("READY", live.url, flush=True)
     try:
         sys.stdin.read()  # until the test closes our stdin
     finally:
-        bridge.close()
-        loop.stop()
-    print(json.dumps({"ticks": loop.stats.ticks, "behind": loop.stats.behind_events}), flush=True)
+        live.stop()
+    stats = live.app.loop.stats
+    print(json.dumps({"ticks": stats.ticks, "behind": stats.behind_events}), flush=True)
     return 0
 
 
