@@ -600,9 +600,11 @@ def zenoh_latency_bench(samples: int = 1000, rate_hz: float = 100.0, prefix: str
     """Latency from a pointer sample's publication (in another process, over loopback TCP)
     to the control tick that applies it, with the realtime loop running.
 
+    ``received_ms``: publication to the mailbox (transport, intake, validation);
     ``applied_ms``: publication to the start of the tick whose controller reads the new
     pointer (the session polls pointers first thing in a tick); ``tick_done_ms``: to the end
-    of that tick. Both clocks are CLOCK_MONOTONIC (one per machine). Goal: applied p99 under
+    of that tick. A sample that a newer one replaces before a tick reads it is not applied
+    (``samples_applied`` counts the others). Both clocks are CLOCK_MONOTONIC (one per machine). Goal: applied p99 under
     6 ms (one 5 ms control period plus transport). Takes about ``samples / rate_hz`` + 3 s.
     """
     import numpy as np
@@ -615,10 +617,12 @@ def zenoh_latency_bench(samples: int = 1000, rate_hz: float = 100.0, prefix: str
         return time.clock_gettime(time.CLOCK_MONOTONIC)
 
     stamps: dict[tuple, float] = {}
+    received: list[float] = []
 
     class StampedMailbox(PointerMailbox):
         def offer(self, side, msg, source, auto_claim=False):
             if msg.stamp is not None:
+                received.append((mono() - msg.stamp) * 1e3)
                 stamps[tuple(msg.position.tolist())] = msg.stamp
             return super().offer(side, msg, source, auto_claim)
 
@@ -687,6 +691,7 @@ def zenoh_latency_bench(samples: int = 1000, rate_hz: float = 100.0, prefix: str
             "samples_sent": samples,
             "samples_applied": len(applied),
             "rate_hz": rate_hz,
+            "received_ms": stats(received),
             "applied_ms": stats(applied),
             "tick_done_ms": stats(done),
             "control_period_ms": round(session.controller.cfg.dt * 1e3, 3),
@@ -700,8 +705,9 @@ def zenoh_latency_bench(samples: int = 1000, rate_hz: float = 100.0, prefix: str
 
 def format_latency(r: dict) -> str:
     z = r["zenoh_latency"]
-    a, d = z["applied_ms"], z["tick_done_ms"]
+    a, d, r = z["applied_ms"], z["tick_done_ms"], z["received_ms"]
     return (
+        f"zenoh intake   publication -> mailbox: median {r['median']} ms, p99 {r['p99']} ms\n"
         f"zenoh latency  publication -> applying tick: median {a['median']} ms, p99 {a['p99']} ms, max {a['max']} ms"
         f" ({z['samples_applied']}/{z['samples_sent']} samples at {z['rate_hz']:g} Hz; goal p99 < 6 ms:"
         f" {'met' if z['met'] else 'NOT met'})\n"
