@@ -697,6 +697,7 @@ def zenoh_latency_bench(samples: int = 1000, rate_hz: float = 100.0, prefix: str
             "control_period_ms": round(session.controller.cfg.dt * 1e3, 3),
             "loop_lateness_ms_p99": round(float(np.percentile(list(loop.stats.lateness_ms) or [0.0], 99)), 3),
             "realtime_factor": round(loop.realtime_factor, 3),
+            "load_average_1min": round(os.getloadavg()[0], 2),  # other processes on the machine
             "goal": "applied p99 < 6 ms",
             "met": bool(applied) and float(np.percentile(applied, 99)) < 6.0,
         }
@@ -712,4 +713,5 @@ def format_latency(r: dict) -> str:
         f" ({z['samples_applied']}/{z['samples_sent']} samples at {z['rate_hz']:g} Hz; goal p99 < 6 ms:"
         f" {'met' if z['met'] else 'NOT met'})\n"
         f"               -> end of that tick: median {d['median']} ms, p99 {d['p99']} ms"
+        f" (loop lateness p99 {z['loop_lateness_ms_p99']} ms, load average {z['load_average_1min']})"
     )
