@@ -229,3 +229,49 @@ def test_server_port_in_use_exits_non_zero_in_one_line():
         )  # fmt: skip
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and "the port is in use" in lines[0], r.stderr
+
+
+class _Payload:
+    def __init__(self, data: bytes) -> None:
+        self.data = data
+
+    def __len__(self) -> int:
+        return len(self.data)
+
+    def to_bytes(self) -> bytes:
+        return self.data
+
+
+def _sample(position, name: bytes = b"kb"):
+    import zenoh
+
+    payload = _Payload(json.dumps({"position": position}).encode())
+    return SimpleNamespace(kind=zenoh.SampleKind.PUT, payload=payload, attachment=_Payload(name))
+
+
+def test_the_operator_takes_a_foot_back_from_a_streaming_device():
+    t = [0.0]
+    rejects = RejectCounter()
+    mailbox = PointerMailbox(lambda: t[0], rejects)
+    bridge = ZenohBridge(None, SimpleNamespace(snapshot=None), mailbox, rejects, clock=lambda: t[0])
+    p = [0.0, -0.16, 0.05]
+    for _ in range(3):
+        t[0] += 0.02
+        bridge._on_pointer("r", _sample(p))
+    assert mailbox.owner("r") == "device:kb"
+    mailbox.claim("r", "browser")  # the page's "take back"
+    for _ in range(20):  # the device streams on, unmoved: refused, the browser keeps the foot
+        t[0] += 0.02
+        bridge._on_pointer("r", _sample(p))
+    assert mailbox.owner("r") == "browser"
+    assert bridge.rejects.by_reason() == {"not the owner": 20}
+    t[0] += 0.02
+    bridge._on_pointer("r", _sample([0.05, -0.16, 0.05]))  # its operator moves it: it takes the foot again
+    assert mailbox.owner("r") == "device:kb"
+    mailbox.claim("r", "browser")
+    t[0] += 0.5  # it pauses (a new stream after): it takes the idle foot
+    bridge._on_pointer("r", _sample([0.05, -0.16, 0.05]))
+    assert mailbox.owner("r") == "device:kb"
+    bridge._on_pointer("r", _sample(p, b"other"))  # another device while this one streams: refused
+    assert mailbox.owner("r") == "device:kb"
+    assert bridge.devices()["other"]["refused"] == 1 and bridge.devices()["kb"]["drives"] == ["right"]

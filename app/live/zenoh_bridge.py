@@ -34,6 +34,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import numpy as np
 import zenoh
 
 from app.errors import AppError
@@ -50,9 +51,8 @@ MAX_DEVICES = 64  # names tracked at most (a flood of names must not grow memory
 GONE_KEEP_S = 30.0  # a device whose token went away stays listed (alive: false) this long
 RING_SIZE = 128  # pointer samples kept per side between two drains (beyond: the oldest are dropped)
 INTAKE_POLL_S = 0.0005  # the intake thread's sleep between drains [s]
-INTAKE_BUDGET_S = (
-    0.0003  # at most this long per drain [s]  # a device whose token went away stays listed (alive: false) this long
-)
+INTAKE_BUDGET_S = 0.0003  # at most this long per drain [s]
+RETAKE_MOVE = 0.02  # [m] a device the operator took a foot back from retakes it when it moves this far
 _PREFIX = re.compile(r"[A-Za-z0-9_.-]+(/[A-Za-z0-9_.-]+)*")
 _ENDPOINT = re.compile(r"(?P<proto>[a-z0-9-]+)/(?P<addr>[^?#]+)(?P<rest>[?#].*)?")
 _PORTED = ("tcp", "udp", "tls", "quic", "ws")
@@ -315,6 +315,9 @@ class ZenohBridge:
         self.samples_seen = 0
         self._lock = threading.Lock()
         self._devices: dict[str, DeviceInfo] = {}
+        self._driver: dict[str, str] = {}  # per side: the device whose sample it last accepted
+        self._last_offer: dict[tuple[str, str], float] = {}  # (side, source): time of its last offer
+        self._displaced: dict[str, tuple[str, np.ndarray]] = {}  # per side: (source, position) taken back
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
         self._rings: list = []
@@ -421,8 +424,10 @@ class ZenohBridge:
         except InvalidPointer as exc:
             self._refuse(name, source, str(exc), reason_kind(str(exc)))
             return
-        accepted = self.mailbox.offer(side, msg, source, auto_claim=True)
         now = self.clock()
+        accepted = self.mailbox.offer(side, msg, source, auto_claim=self._may_take(side, source, msg, now))
+        if accepted:
+            self._driver[side] = source
         with self._lock:
             info = self._device(name)
             if info is not None:
@@ -432,6 +437,36 @@ class ZenohBridge:
                     info.sides.add(SIDE_NAME[side])
                 else:
                     info.refused += 1
+
+    def _may_take(self, side: str, source: str, msg, now: float) -> bool:
+        """Whether ``source`` may take ``side`` from an idle owner (``auto_claim``).
+
+        A device takes a foot whose owner has gone quiet, except right after the operator
+        took that foot back from it (``mailbox.claim``) while it was streaming: then it
+        takes it again only once it moves its pointer by ``RETAKE_MOVE`` or pauses for the
+        stale time (a new stream). Without this, the device's next sample (the owner's last
+        feed being the device's own) would undo the take-back at once.
+        """
+        last = self._last_offer.get((side, source))
+        self._last_offer[(side, source)] = now
+        if len(self._last_offer) > 4 * MAX_DEVICES:  # many names (a flood of attachments): forget the quiet ones
+            quiet = now - self.mailbox.stale_s
+            self._last_offer = {k: t for k, t in self._last_offer.items() if t >= quiet}
+        owner = self.mailbox.owner(side)
+        displaced = self._displaced.get(side)
+        if owner == source:
+            if displaced is not None and displaced[0] == source:
+                del self._displaced[side]
+            return True
+        streaming = last is not None and now - last <= self.mailbox.stale_s
+        if self._driver.get(side) == source and streaming and (displaced is None or displaced[0] != source):
+            self._displaced[side] = displaced = (source, msg.position.copy())
+        if displaced is None or displaced[0] != source:
+            return True
+        if not streaming or float(np.abs(msg.position - displaced[1]).max()) > RETAKE_MOVE:
+            del self._displaced[side]
+            return True
+        return False
 
     def _refuse(self, name: str, source: str, reason: str, kind: str) -> None:
         self.rejects.add(source, reason, kind=kind)
@@ -607,8 +642,6 @@ def zenoh_latency_bench(samples: int = 1000, rate_hz: float = 100.0, prefix: str
     (``samples_applied`` counts the others). Both clocks are CLOCK_MONOTONIC (one per machine). Goal: applied p99 under
     6 ms (one 5 ms control period plus transport). Takes about ``samples / rate_hz`` + 3 s.
     """
-    import numpy as np
-
     from app.live.runner import LiveLoop
     from app.session.loop import Session, SessionConfig
     from app.session.sources import PointerMailbox
