@@ -130,15 +130,20 @@ def test_malformed_samples_are_rejected_and_counted_and_a_flood_keeps_realtime()
                 "cpu": cpu / (t_end - t_start),  # the server's cores
             }
 
-        base = window(flood=False)
-        flood = window(flood=True)
+        # a loop that the flood starves fails every time; a shared machine's other jobs only now
+        # and then: up to three tries, each a baseline and a flood window
+        tries = []
+        for _ in range(3):
+            base, flood = window(flood=False), window(flood=True)
+            tries.append((base, flood))
+            assert flood["cpu"] - base["cpu"] < 0.35, tries  # 10 000 samples a second: under 35 % of a core
+            if flood["rtf"] > 0.95 and flood["state_hz"] > 45:
+                break
+        else:
+            raise AssertionError(f"the loop lost realtime under every flood: {tries}")
         wait_until(lambda: watch.latest()["rejected"]["position not finite"] >= 2 + 1000, 5, "the flood counted")
-        counted = watch.latest()["rejected"]["position not finite"] - 2
         after = watch.latest()
-        print(f"flood: {base=} {flood=} counted {counted}/{flood['sent']}")
-        assert flood["state_hz"] > 45, (base, flood)
-        assert flood["rtf"] > min(base["rtf"], 0.97) - 0.05, (base, flood)
-        assert flood["cpu"] - base["cpu"] < 0.35, (base, flood)  # 10 000 samples a second cost under 35 % of a core
+        print(f"flood: {tries} counted {after['rejected']['position not finite'] - 2}")
         assert not after["fallen"] and after["mode"] == "D"
         assert after["pointers"]["left"]["position"] == good
         peer.close()

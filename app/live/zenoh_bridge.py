@@ -49,8 +49,10 @@ DEVICE_NAME = re.compile(r"[A-Za-z0-9_.-]{1,64}")
 ANONYMOUS = "anonymous"  # the device name of samples without a (valid) attachment
 MAX_DEVICES = 64  # names tracked at most (a flood of names must not grow memory)
 GONE_KEEP_S = 30.0  # a device whose token went away stays listed (alive: false) this long
-RING_SIZE = 512  # pointer samples kept per side between two drains (50 ms of a 10 kHz flood; then the oldest go)
-INTAKE_POLL_S = 0.0005  # the intake thread's sleep between drains [s]
+RING_SIZE = 1024  # pointer samples kept between two drains (100 ms of a 10 kHz flood; then the oldest go)
+INTAKE_POLL_S = 0.0005  # the intake thread's sleep between drains under a flood [s]
+INTAKE_MIN_GAP_S = 0.0005  # samples closer than this count as a flood [s]
+FLOOD_HOLD_S = 0.05  # the intake polls until the ring has been empty this long [s]
 INTAKE_BUDGET_S = 0.0003  # at most this long per drain [s]
 RETAKE_MOVE = 0.02  # [m] a device the operator took a foot back from retakes it when it moves this far
 _PREFIX = re.compile(r"[A-Za-z0-9_.-]+(/[A-Za-z0-9_.-]+)*")
@@ -320,7 +322,8 @@ class ZenohBridge:
         self._displaced: dict[str, tuple[str, np.ndarray]] = {}  # per side: (source, position) taken back
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
-        self._rings: list = []
+        self._ring = None
+        self._sides: dict[str, str] = {}
         self._entities: list = []
         self._publisher = None
         self._started = False
@@ -346,11 +349,8 @@ class ZenohBridge:
             return self
         self._started = True
         s, p = self.session, self.prefix
-        self._rings = [
-            (side, s.declare_subscriber(f"{p}/pointer/{name}", zenoh.handlers.RingChannel(RING_SIZE)))
-            for side, name in SIDE_NAME.items()
-        ]
-        self._entities += [sub for _, sub in self._rings]
+        self._sides = {f"{p}/pointer/{name}": side for side, name in SIDE_NAME.items()}
+        self._ring = s.declare_subscriber(f"{p}/pointer/*", zenoh.handlers.RingChannel(RING_SIZE))
         self._entities.append(s.liveliness().declare_subscriber(f"{p}/device/**", self._on_liveliness, history=True))
         self._publisher = s.declare_publisher(f"{p}/state", encoding=zenoh.Encoding.APPLICATION_JSON, express=True)
         self._entities.append(self._publisher)
@@ -365,37 +365,77 @@ class ZenohBridge:
 
     def close(self) -> None:
         self._stop.set()
-        for t in self._threads:  # before undeclaring: a handler must not be read while it is undeclared
+        if self.session is not None and self._ring is not None:
+            with contextlib.suppress(zenoh.ZError):  # wake the intake thread's recv() (local delivery)
+                self.session.put(f"{self.prefix}/pointer/left", b"")
+        for t in self._threads:
             t.join(2.0)
+        stuck = any(t.is_alive() for t in self._threads)
         self._threads = []
         if self.session is not None:
-            for e in self._entities:
-                with contextlib.suppress(zenoh.ZError):
-                    e.undeclare()
+            # never undeclare the ring while a thread may still read it (pyo3: "Already borrowed",
+            # then an abort); closing the session wakes such a recv() with an error instead
+            if not stuck:
+                for e in [*self._entities, self._ring]:
+                    if e is not None:
+                        with contextlib.suppress(zenoh.ZError):
+                            e.undeclare()
             self._entities.clear()
+            self._ring = None
             self.session.close()
             self.session = None
 
     # ------------------------------------------------------------------ pointer intake (own thread)
     def _intake_loop(self) -> None:
-        """Drain the pointer rings: everything waiting, for at most ``INTAKE_BUDGET_S``, then
-        sleep ``INTAKE_POLL_S``. One thread taking the GIL about 2000 times a second, whatever
-        arrives: a callback per sample would take it 10 000 times a second under a flood and
-        starve the control loop (its ticks then run up to 40 ms late on this machine)."""
-        while not self._stop.is_set():
-            t_end = time.perf_counter() + INTAKE_BUDGET_S
-            got = True
-            while got and time.perf_counter() < t_end:
-                got = False
-                for side, ring in self._rings:
-                    sample = ring.try_recv()
-                    if sample is not None:
-                        got = True
-                        try:
-                            self._on_pointer(side, sample)
-                        except Exception:  # one bad sample must not stop the intake
-                            log.exception("pointer sample handling failed")
-            time.sleep(INTAKE_POLL_S)
+        """Take pointer samples off the ring. At a device's pace (gaps over
+        ``INTAKE_MIN_GAP_S``) block in ``recv()`` (which releases the GIL) and handle each
+        sample as it comes. Under a flood, poll instead: sleep ``INTAKE_POLL_S``, drain what
+        waits (at most ``INTAKE_BUDGET_S``), until the ring has stayed empty for
+        ``FLOOD_HOLD_S``. This thread then takes the GIL about 2000 times a second whatever
+        arrives: a callback per sample takes it 10 000 times a second under a flood and
+        starves the control loop (its ticks then ran up to 40 ms late on this machine)."""
+        last_wake = -math.inf
+        polling_until = -math.inf
+        try:
+            while not self._stop.is_set():
+                if time.perf_counter() < polling_until:
+                    time.sleep(INTAKE_POLL_S)
+                    if self._drain(None):
+                        polling_until = time.perf_counter() + FLOOD_HOLD_S
+                    continue
+                sample = self._ring.recv()
+                if self._stop.is_set():
+                    return
+                now = time.perf_counter()
+                self._drain(sample)
+                if now - last_wake < INTAKE_MIN_GAP_S:
+                    polling_until = now + FLOOD_HOLD_S
+                last_wake = now
+        except zenoh.ZError:  # the session closed under recv()
+            return
+
+    def _drain(self, first: zenoh.Sample | None) -> int:
+        """Handle ``first`` and what waits in the ring, for at most ``INTAKE_BUDGET_S``."""
+        n = 0
+        if first is not None:
+            self._handle(first)
+            n = 1
+        t_end = time.perf_counter() + INTAKE_BUDGET_S
+        while time.perf_counter() < t_end and (sample := self._ring.try_recv()) is not None:
+            self._handle(sample)
+            n += 1
+        return n
+
+    def _handle(self, sample: zenoh.Sample) -> None:
+        try:
+            side = self._sides.get(str(sample.key_expr))
+            if side is None:
+                name = self._device_of(sample)
+                self._refuse(name, f"device:{name}", f"unknown key {str(sample.key_expr)[:80]}", "unknown key")
+                return
+            self._on_pointer(side, sample)
+        except Exception:  # one bad sample must not stop the intake
+            log.exception("pointer sample handling failed")
 
     def _device_of(self, sample: zenoh.Sample) -> str:
         att = sample.attachment
