@@ -367,7 +367,7 @@ class ZenohBridge:
         self._stop.set()
         if self.session is not None and self._ring is not None:
             with contextlib.suppress(zenoh.ZError):  # wake the intake thread's recv() (local delivery)
-                self.session.put(f"{self.prefix}/pointer/left", b"")
+                self.session.put(f"{self.prefix}/pointer/left", b"", allowed_destination=zenoh.Locality.SESSION_LOCAL)
         for t in self._threads:
             t.join(2.0)
         stuck = any(t.is_alive() for t in self._threads)
