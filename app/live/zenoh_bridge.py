@@ -333,10 +333,14 @@ class ZenohBridge:
         """A bridge as the options of :func:`add_zenoh_arguments` ask, its session open."""
         if rejects.log is None:  # log each reason at most once a second
             rejects.log, rejects.clock = log.warning, time.monotonic
+        prefix = check_prefix(getattr(args, "zenoh_prefix", DEFAULT_PREFIX))
         if getattr(args, "no_zenoh", False):
-            return cls(None, loop, mailbox, rejects, args.zenoh_prefix)
-        prefix = check_prefix(args.zenoh_prefix)
-        cfg = zenoh_config(args.zenoh_listen, args.zenoh_connect, args.zenoh_config)
+            return cls(None, loop, mailbox, rejects, prefix)
+        cfg = zenoh_config(
+            getattr(args, "zenoh_listen", None),
+            getattr(args, "zenoh_connect", None),
+            getattr(args, "zenoh_config", None),
+        )
         return cls(open_session(cfg), loop, mailbox, rejects, prefix)
 
     @property
