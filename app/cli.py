@@ -11,19 +11,6 @@ from app.errors import AppError
 from controller.errors import ControllerError
 
 
-def _session_config(args: argparse.Namespace):
-    from app.session.loop import SessionConfig
-    from controller import ControllerConfig
-
-    ctl = ControllerConfig.paper() if args.config == "paper" else ControllerConfig.default()
-    cfg = SessionConfig.seeded(ctl, args.seed, args.terrain)
-    if args.no_model_errors:
-        from controller.model import ModelErrors
-
-        cfg = SessionConfig(cfg.controller, cfg.sim, ModelErrors.off())
-    return cfg
-
-
 def cmd_info(args: argparse.Namespace) -> int:
     from app.info import format_info, robot_info
 
@@ -33,11 +20,15 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from app.recording.replay import format_summary, print_progress, replay
+    from app.recording.cli import replay_command
 
-    summary = replay(args.track, _session_config(args), progress=None if args.json else print_progress)
-    print(json.dumps(summary) if args.json else format_summary(summary))
-    return 0
+    return replay_command(args)
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from app.recording.cli import plot_command
+
+    return plot_command(args)
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -80,14 +71,6 @@ def _add_serve_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--share", action="store_true", help="allow a page to open a public viser share URL")
     p.add_argument("--verbose", action="store_true", help="log more")
     p.set_defaults(func=cmd_serve, no_zenoh=True)
-
-
-def _add_session_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", choices=("default", "paper"), default="default", help="controller configuration")
-    p.add_argument("--terrain", default=None, help="terrain: flat or scenario1 (default: the track's own, else flat)")
-    p.add_argument("--seed", type=int, default=0, help="seed of sensor noise and model errors")
-    p.add_argument("--no-model-errors", action="store_true", help="give the controller the exact model")
-    p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
 
 # ---------------------------------------------------------------------------------------- devices (Zenoh)
@@ -165,11 +148,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_info)
-    p = sub.add_parser("replay", help="replay a pointer track (MCAP) headless and summarise")
-    p.add_argument("track", help="an .mcap file with /pointer/left and /pointer/right")
-    p.add_argument("--headless", action="store_true", help="no UI (the only mode for now)")
-    _add_session_args(p)
+    p = sub.add_parser("replay", help="re-simulate a recording or pointer track (MCAP) headless and summarise")
+    from app.recording.cli import add_plot_args, add_replay_args
+
+    add_replay_args(p)
     p.set_defaults(func=cmd_replay)
+    p = sub.add_parser("plot", help="paper-style figures of one recording, or two overlaid (A/B)")
+    add_plot_args(p)
+    p.set_defaults(func=cmd_plot)
     for name in ("serve", "run"):
         p = sub.add_parser(
             name,
