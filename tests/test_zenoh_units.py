@@ -275,3 +275,15 @@ def test_the_operator_takes_a_foot_back_from_a_streaming_device():
     bridge._on_pointer("r", _sample(p, b"other"))  # another device while this one streams: refused
     assert mailbox.owner("r") == "device:kb"
     assert bridge.devices()["other"]["refused"] == 1 and bridge.devices()["kb"]["drives"] == ["right"]
+
+
+def test_devices_can_be_locked_out():
+    rejects = RejectCounter()
+    mailbox = PointerMailbox(lambda: 0.0, rejects)
+    bridge = ZenohBridge(None, SimpleNamespace(snapshot=None), mailbox, rejects, clock=lambda: 0.0)
+    bridge.devices_allowed = False
+    bridge._on_pointer("r", _sample([0.0, -0.16, 0.05]))
+    assert mailbox.owner("r") == "browser" and rejects.by_reason() == {"devices locked out": 1}
+    bridge.devices_allowed = True
+    bridge._on_pointer("r", _sample([0.0, -0.16, 0.05]))
+    assert mailbox.owner("r") == "device:kb"

@@ -314,6 +314,7 @@ class ZenohBridge:
         self.state_hz = state_hz
         self.clock = clock
         self.states_published = 0
+        self.devices_allowed = True  # False: every device sample is refused (the page's control lock)
         self.samples_seen = 0
         self._lock = threading.Lock()
         self._devices: dict[str, DeviceInfo] = {}
@@ -458,6 +459,9 @@ class ZenohBridge:
         source = f"device:{name}"
         if sample.kind != zenoh.SampleKind.PUT:
             self._refuse(name, source, "a delete, not a pointer message", "delete")
+            return
+        if not self.devices_allowed:
+            self._refuse(name, source, "devices are locked out by the page's operator", "devices locked out")
             return
         n = len(sample.payload)
         if n > MAX_PAYLOAD_BYTES:  # before copying it out of Zenoh
