@@ -432,6 +432,8 @@ class ZenohBridge:
         return n
 
     def _handle(self, sample: zenoh.Sample) -> None:
+        if self._stop.is_set():  # closing (the wake-up sample of close() among them)
+            return
         try:
             side = self._sides.get(str(sample.key_expr))
             if side is None:
