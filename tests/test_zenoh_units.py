@@ -11,7 +11,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from zenoh_harness import ENV, PYTHON, ROOT, free_port
+from zenoh_harness import ENV, PYTHON, ROOT, free_port, server_command
 
 from app.devices.pad import LIFT, PRESS, PointerPad
 from app.live.zenoh_bridge import (
@@ -224,7 +224,7 @@ def test_server_port_in_use_exits_non_zero_in_one_line():
         s.listen()
         port = s.getsockname()[1]
         r = subprocess.run(
-            [PYTHON, str(ROOT / "tests" / "zenoh_harness.py"), "--zenoh-listen", f"tcp/127.0.0.1:{port}"],
+            server_command("--zenoh-listen", f"tcp/127.0.0.1:{port}"),
             env=ENV, cwd=ROOT, capture_output=True, text=True, timeout=60,
         )  # fmt: skip
     lines = r.stderr.strip().splitlines()

@@ -7,9 +7,13 @@ the Zenoh bridge), prints ``READY`` and runs until its stdin closes.
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import io
 import json
 import os
 import pathlib
+import signal
 import socket
 import subprocess
 import sys
@@ -40,8 +44,29 @@ def wait_until(cond: Callable[[], object], timeout: float, what: str, poll: floa
         time.sleep(poll)
 
 
+@functools.cache
+def serve_takes_zenoh() -> bool:
+    """Whether ``biped-teleop serve`` has the Zenoh options (the lead wires them)."""
+    sys.path.insert(0, str(ROOT))
+    from app.cli import build_parser
+
+    try:
+        with contextlib.redirect_stderr(io.StringIO()):
+            args = build_parser().parse_args(["serve", "--zenoh-listen", "tcp/127.0.0.1:1"])
+    except SystemExit:
+        return False
+    return not getattr(args, "no_zenoh", True)
+
+
+def server_command(*zenoh_args: str) -> list[str]:
+    """``biped-teleop serve --port 0 ZENOH_ARGS`` once serve takes them, else this harness."""
+    if serve_takes_zenoh():
+        return [PYTHON, "-m", "app.cli", "serve", "--port", "0", *zenoh_args]
+    return [PYTHON, str(pathlib.Path(__file__)), *zenoh_args]
+
+
 class Server:
-    """The harness server in a subprocess, listening on a free loopback port."""
+    """``biped-teleop serve`` (or the harness) in a subprocess, Zenoh on a free loopback port."""
 
     def __init__(self, *extra: str, port: int | None = None, prefix: str = "biped") -> None:
         self.port = port or free_port()
@@ -49,7 +74,7 @@ class Server:
         self.prefix = prefix
         args = ["--zenoh-listen", self.endpoint, "--zenoh-prefix", prefix, *extra]
         self.proc = subprocess.Popen(
-            [PYTHON, str(pathlib.Path(__file__)), *args],
+            server_command(*args),
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
@@ -64,7 +89,7 @@ class Server:
     def _read(self) -> None:
         for line in self.proc.stdout:
             self.lines.append(line.rstrip("\n"))
-            if line.startswith("READY"):
+            if line.startswith("READY") or line.startswith("biped-teleop: open http"):
                 self._ready.set()
 
     def wait_ready(self, timeout: float = 30.0) -> Server:
@@ -80,7 +105,8 @@ class Server:
         """Stop the server; its stderr."""
         if self.proc.poll() is None:
             try:
-                self.proc.stdin.close()
+                self.proc.stdin.close()  # the harness stops when its stdin closes, serve on SIGTERM
+                self.proc.terminate()
                 self.proc.wait(10)
             except subprocess.TimeoutExpired:
                 self.proc.kill()
@@ -169,8 +195,11 @@ def main(argv: list[str]) -> int:
         print(f"biped-teleop: {exc}", file=sys.stderr)
         return 2
     print("READY", live.url, flush=True)
+    signal.signal(signal.SIGTERM, lambda *_: os.close(0))  # like serve: SIGTERM stops it too
     try:
         sys.stdin.read()  # until the test closes our stdin
+    except (OSError, ValueError):
+        pass
     finally:
         live.stop()
     stats = live.app.loop.stats
