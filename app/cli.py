@@ -84,11 +84,14 @@ def cmd_device_play(args: argparse.Namespace) -> int:
     from app.devices.play import load_track, play_track
 
     samples = load_track(args.track, args.until)  # a bad track fails before any network
-    with _device_link(args) as link:
-        summary = play_track(
-            samples, link, speed=args.speed, relative=args.relative, wait_s=args.wait,
-            progress=None if args.json else print,
-        )  # fmt: skip
+    try:
+        with _device_link(args) as link:
+            summary = play_track(
+                samples, link, speed=args.speed, relative=args.relative, wait_s=args.wait,
+                progress=None if args.json else print,
+            )  # fmt: skip
+    except KeyboardInterrupt:
+        return 130
     print(json.dumps(summary) if args.json else f"played: {summary}")
     return 0
 
@@ -96,16 +99,22 @@ def cmd_device_play(args: argparse.Namespace) -> int:
 def cmd_device_keyboard(args: argparse.Namespace) -> int:
     from app.devices.keyboard import run_keyboard
 
-    with _device_link(args) as link:
-        return run_keyboard(link, wait_s=args.wait)
+    try:
+        with _device_link(args) as link:
+            return run_keyboard(link, wait_s=args.wait)
+    except KeyboardInterrupt:
+        return 130
 
 
 def cmd_device_spacemouse(args: argparse.Namespace) -> int:
     from app.devices.spacemouse import open_spacemouse, run_spacemouse
 
-    open_spacemouse()  # says what is missing before any network
-    with _device_link(args) as link:
-        return run_spacemouse(link, wait_s=args.wait)
+    psm = open_spacemouse()  # says what is missing before any network
+    try:
+        with _device_link(args) as link:
+            return run_spacemouse(link, psm, wait_s=args.wait)
+    except KeyboardInterrupt:
+        return 130
 
 
 def add_device_parser(sub) -> None:

@@ -268,3 +268,35 @@ def test_keyboard_client_in_a_real_terminal_lifts_a_foot():
             wait_until(lambda: not watch.latest()["devices"]["kb"]["alive"], 5, "the client to quit")
         finally:
             subprocess.run(["tmux", "-L", sock, "kill-server"], capture_output=True, timeout=10)
+
+
+def test_spacemouse_client_with_a_fake_hid_lifts_and_moves_a_foot():
+    """``run_spacemouse`` against a server, a stand-in for ``pyspacemouse`` (no hardware here):
+    the second button lifts the selected (right) pointer, pushing forward moves it."""
+    from types import SimpleNamespace
+
+    from app.devices.link import DeviceLink
+    from app.devices.spacemouse import run_spacemouse
+
+    with Server() as srv, StateWatcher(srv.endpoint) as watch:
+        x0 = wait_until(watch.latest, 10, "the first state")["feet"]["right"][0]
+
+        class FakeMouse:
+            def __init__(self) -> None:
+                self.t0 = None
+
+            def read(self):
+                s = watch.latest()
+                self.t0 = self.t0 or time.monotonic()
+                if s["mode"] == "SL" and s["feet"]["right"][0] > x0 + 0.06:
+                    raise KeyboardInterrupt  # the operator lets go: done
+                assert time.monotonic() - self.t0 < 15, s["mode"]
+                lifting = time.monotonic() - self.t0 < 0.1
+                forward = 1.0 if s["mode"] == "SL" and s["feet"]["right"][2] > 0.04 else 0.0
+                time.sleep(0.002)  # a HID report every 2 ms
+                return SimpleNamespace(x=0.0, y=forward, z=0.0, yaw=0.0, buttons=[0, 1 if lifting else 0])
+
+        with DeviceLink("mouse", [srv.endpoint]) as link:
+            assert run_spacemouse(link, FakeMouse(), print_fn=lambda _m: None) == 0
+        state = watch.latest()
+        assert state["pointers"]["right"]["source"] == "device:mouse" and not state["fallen"]

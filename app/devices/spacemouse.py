@@ -75,8 +75,8 @@ class SpaceMouseMapper:
             self.pad.toggle_raise()
 
 
-def run_spacemouse(link: DeviceLink, wait_s: float = 30.0, print_fn=print) -> int:
-    psm = open_spacemouse()
+def run_spacemouse(link: DeviceLink, psm, wait_s: float = 30.0, print_fn=print) -> int:
+    """Drive the pointers with ``psm`` (from :func:`open_spacemouse`) until Ctrl-C."""
     state = link.wait_for_state(wait_s)
     if state is None:
         raise AppError(f"no {link.prefix}/state after {wait_s:g} s: start biped-teleop serve, or check --connect")
