@@ -150,7 +150,7 @@ def test_malformed_samples_are_rejected_and_counted_and_a_flood_keeps_realtime()
         err = srv.close()
     logged = [line for line in err.splitlines() if "rejected pointer" in line]
     flood_logs = [line for line in logged if "device:anonymous" in line]
-    assert 1 <= len(flood_logs) <= 4, flood_logs  # once per reason per second over ~2 s
+    assert 1 <= len(flood_logs) <= 2 * len(tries) + 2, flood_logs  # once per reason per second of flood
 
 
 def test_stream_stops_in_single_support_the_swing_foot_holds_then_another_device_takes_over():
