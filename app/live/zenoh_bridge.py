@@ -438,7 +438,8 @@ class ZenohBridge:
             side = self._sides.get(str(sample.key_expr))
             if side is None:
                 name = self._device_of(sample)
-                self._refuse(name, f"device:{name}", f"unknown key {str(sample.key_expr)[:80]}", "unknown key")
+                key = str(sample.key_expr)[:80]
+                self._refuse(name, f"device:{name}", f"unknown key {key}", "unknown key", key.rsplit("/", 1)[-1])
                 return
             self._on_pointer(side, sample)
         except Exception:  # one bad sample must not stop the intake
@@ -460,19 +461,22 @@ class ZenohBridge:
         name = self._device_of(sample)
         source = f"device:{name}"
         if sample.kind != zenoh.SampleKind.PUT:
-            self._refuse(name, source, "a delete, not a pointer message", "delete")
-            return
-        if not self.devices_allowed:
-            self._refuse(name, source, "devices are locked out by the page's operator", "devices locked out")
+            self._refuse(name, source, "a delete, not a pointer message", "delete", side, "<delete>")
             return
         n = len(sample.payload)
         if n > MAX_PAYLOAD_BYTES:  # before copying it out of Zenoh
-            self._refuse(name, source, f"message of {n} bytes, over {MAX_PAYLOAD_BYTES}", "too large")
+            self._refuse(
+                name, source, f"message of {n} bytes, over {MAX_PAYLOAD_BYTES}", "too large", side, f"<{n} bytes>"
+            )
+            return
+        raw = sample.payload.to_bytes()
+        if not self.devices_allowed:
+            self._refuse(name, source, "devices are locked out by the page's operator", "devices locked out", side, raw)
             return
         try:
-            msg = parse_pointer(sample.payload.to_bytes())
+            msg = parse_pointer(raw)
         except InvalidPointer as exc:
-            self._refuse(name, source, str(exc), reason_kind(str(exc)))
+            self._refuse(name, source, str(exc), reason_kind(str(exc)), side, raw)
             return
         now = self.clock()
         accepted = self.mailbox.offer(side, msg, source, auto_claim=self._may_take(side, source, msg, now))
@@ -518,8 +522,13 @@ class ZenohBridge:
             return True
         return False
 
-    def _refuse(self, name: str, source: str, reason: str, kind: str) -> None:
-        self.rejects.add(source, reason, kind=kind)
+    def _refuse(self, name: str, source: str, reason: str, kind: str, side: str, raw: bytes | str) -> None:
+        """Count a refused sample (through the mailbox, which passes it on to a recorder)."""
+        refuse = getattr(self.mailbox, "refuse", None)
+        if refuse is not None:
+            refuse(side, source, raw, reason, kind)
+        else:
+            self.rejects.add(source, reason, kind=kind)
         now = self.clock()
         with self._lock:
             info = self._device(name)
