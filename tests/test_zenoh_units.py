@@ -287,3 +287,18 @@ def test_devices_can_be_locked_out():
     bridge.devices_allowed = True
     bridge._on_pointer("r", _sample([0.0, -0.16, 0.05]))
     assert mailbox.owner("r") == "device:kb"
+
+
+def test_no_device_input_while_fallen_or_replaying():
+    rejects = RejectCounter()
+    mailbox = PointerMailbox(lambda: 0.0, rejects)
+    loop = SimpleNamespace(snapshot=SimpleNamespace(fell=True), session=SimpleNamespace(source=mailbox))
+    bridge = ZenohBridge(None, loop, mailbox, rejects, clock=lambda: 0.0)
+    bridge._on_pointer("r", _sample([0.0, -0.16, 0.05]))
+    loop.snapshot.fell = False
+    loop.session.source = object()  # a replay's own source
+    bridge._on_pointer("r", _sample([0.0, -0.16, 0.05]))
+    assert mailbox.owner("r") == "browser" and rejects.by_reason() == {"fallen": 1, "replaying": 1}
+    loop.session.source = mailbox
+    bridge._on_pointer("r", _sample([0.0, -0.16, 0.05]))
+    assert mailbox.owner("r") == "device:kb"

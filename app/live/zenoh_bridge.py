@@ -473,6 +473,10 @@ class ZenohBridge:
         if not self.devices_allowed:
             self._refuse(name, source, "devices are locked out by the page's operator", "devices locked out", side, raw)
             return
+        refusal = self._live_refusal()
+        if refusal is not None:
+            self._refuse(name, source, refusal[0], refusal[1], side, raw)
+            return
         try:
             msg = parse_pointer(raw)
         except InvalidPointer as exc:
@@ -521,6 +525,19 @@ class ZenohBridge:
             del self._displaced[side]
             return True
         return False
+
+    def _live_refusal(self) -> tuple[str, str] | None:
+        """(reason, kind) when the robot takes no pointer input now, as for the browser: it
+        has fallen (until Reset), or a replay drives the feet (the session's source is not
+        the mailbox)."""
+        snap = getattr(self.loop, "snapshot", None)
+        if snap is not None and snap.fell:
+            return "the robot has fallen: press Reset", "fallen"
+        session = getattr(self.loop, "session", None)
+        source = getattr(session, "source", self.mailbox)
+        if source is not self.mailbox and getattr(source, "mailbox", None) is not self.mailbox:
+            return "a replay drives the feet: take over on the page", "replaying"
+        return None
 
     def _refuse(self, name: str, source: str, reason: str, kind: str, side: str, raw: bytes | str) -> None:
         """Count a refused sample (through the mailbox, which passes it on to a recorder)."""
@@ -719,7 +736,7 @@ def zenoh_latency_bench(samples: int = 1000, rate_hz: float = 100.0, prefix: str
             return super().offer(side, msg, source, auto_claim)
 
     rejects = RejectCounter()
-    mailbox = StampedMailbox(time.monotonic, rejects)
+    mailbox = mailbox_ = StampedMailbox(time.monotonic, rejects)
     session = Session(mailbox, SessionConfig())
     x0, y0 = (float(v) for v in session.sim.sole_position("l")[:2])
     applied: list[float] = []
@@ -727,6 +744,8 @@ def zenoh_latency_bench(samples: int = 1000, rate_hz: float = 100.0, prefix: str
     pending: list[tuple] = []
 
     class TimingSource:
+        mailbox = mailbox_  # the live source, wrapped (the bridge refuses input while a replay drives)
+
         def poll(self, t):
             out = mailbox.poll(t)
             p = out.get("l")
