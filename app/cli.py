@@ -33,9 +33,11 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from app.bench import format_bench, run_bench
+    from app.live.zenoh_bridge import format_latency, zenoh_latency_bench
 
     result = run_bench(seconds=args.seconds)
-    print(json.dumps(result) if args.json else format_bench(result))
+    result.update(zenoh_latency_bench())
+    print(json.dumps(result) if args.json else format_bench(result) + "\n" + format_latency(result))
     return 0
 
 
@@ -79,7 +81,10 @@ def _add_serve_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--replay", default=None, metavar="FILE", help="start by replaying a recording or pointer track")
     p.add_argument("--verbose", action="store_true", help="log more")
-    p.set_defaults(func=cmd_serve, no_zenoh=True)
+    from app.live.zenoh_bridge import add_zenoh_arguments
+
+    add_zenoh_arguments(p)
+    p.set_defaults(func=cmd_serve)
 
 
 # ---------------------------------------------------------------------------------------- devices (Zenoh)

@@ -21,7 +21,7 @@ from viser import _messages
 from app.live.server import LiveServer, LiveSettings, free_port
 from app.live.viewer import _camera_message
 
-SERVE = [sys.executable, "-m", "app.cli", "serve"]
+SERVE = [sys.executable, "-m", "app.cli", "serve", "--no-zenoh"]  # (Zenoh: tests/test_zenoh*.py)
 
 
 def _rss_mb() -> float:
@@ -122,3 +122,15 @@ def test_100_viewers_come_and_go_without_costing_realtime_or_memory(live):
     assert live.ui.operator is None
     assert (t1 - t0) / (w1 - w0) > 0.95, f"realtime factor {(t1 - t0) / (w1 - w0):.3f} while viewers came and went"
     assert _rss_mb() - rss0 < 30, f"memory grew {_rss_mb() - rss0:.0f} MB over 100 viewers"
+
+
+def test_the_dockerfile_runs_a_command_this_cli_accepts():
+    """The container's CMD parses (a renamed flag would break the image, and no engine runs here)."""
+    import json as _json
+
+    from app.cli import build_parser
+    from app.paths import ROOT
+
+    line = next(x for x in (ROOT / "Dockerfile").read_text().splitlines() if x.startswith("CMD "))
+    args = build_parser().parse_args(_json.loads(line[4:]))
+    assert args.host == "0.0.0.0" and args.zenoh_listen == ["tcp/0.0.0.0:7447"]

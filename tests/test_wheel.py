@@ -54,8 +54,8 @@ def test_the_wheel_has_the_robot_and_the_tracks(installed, tmp_path):
 
 def test_the_installed_app_serves_the_page(installed, tmp_path):
     port = free_port()
-    proc = subprocess.Popen([installed / "bin" / "biped-teleop", "serve", "--port", str(port)], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    command = [installed / "bin" / "biped-teleop", "serve", "--port", str(port), "--no-zenoh"]
+    proc = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         wait_for(lambda: "open http" in proc.stdout.readline(), 120, "serve to start")
         assert urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10).status == 200
