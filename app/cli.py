@@ -37,7 +37,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     result = run_bench(seconds=args.seconds)
     result.update(zenoh_latency_bench())
-    print(json.dumps(result) if args.json else format_bench(result) + "\n" + format_latency(result))
+    text = format_bench(result) + "\n" + format_latency(result)
+    if args.live is not None:
+        from app.live.bench import format_live, live_bench
+
+        result.update(live_bench(seconds=args.live))
+        text += "\n" + format_live(result)
+    print(json.dumps(result) if args.json else text)
     return 0
 
 
@@ -192,6 +198,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_scenario)
     p = sub.add_parser("bench", help="time a control step, a physics step and a headless replay")
     p.add_argument("--seconds", type=float, default=6.0, help="simulated seconds to time")
+    p.add_argument(
+        "--live",
+        type=float,
+        nargs="?",
+        const=60.0,
+        default=None,
+        metavar="S",
+        help="also time a real serve with 5 non-rendering viewers for S seconds (default 60)",
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench)
     add_device_parser(sub)

@@ -98,6 +98,7 @@ class TeleopUI:
         self.panels: dict[int, ClientPanel] = {}
         self.dragging = {"l": False, "r": False}
         self._placed: dict[str, np.ndarray | None] = {"l": None, "r": None}  # where we last put each gizmo
+        self.frames = 0  # scene updates drawn (for the benchmark)
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -354,6 +355,7 @@ class TeleopUI:
                 continue
             try:
                 self.draw(snap)
+                self.frames += 1
                 now = time.monotonic()
                 if now >= next_text:
                     next_text = now + 1.0 / TEXT_HZ

@@ -58,21 +58,3 @@ def print_progress(t: float, total: float) -> None:
     sys.stderr.flush()
     if t >= total - 1.0:
         sys.stderr.write("\n")
-
-
-def format_summary(s: dict) -> str:
-    fell = f"yes, at {s['fall_time_s']:.2f} s ({s['fall_reason']})" if s["fell"] else "no"
-    lines = [
-        f"track            {s['track']}",
-        f"simulated        {s['duration_s']:.2f} s at {s['realtime_factor']}x realtime",
-        f"fell             {fell}",
-        f"steps            {s['steps']}",
-        f"modes            {' '.join(m for _, m in s['modes'])}",
-        f"time to lift     {', '.join(f'{x:.3f}' for x in s['time_to_lift_s']) or '-'} s",
-        f"landing error    {', '.join(f'{x * 100:.1f}' for x in s['landing_error_m']) or '-'} cm",
-        f"min ZMP margin   {s['min_zmp_margin_m']} m",
-        f"max ZMP error SS {s['max_zmp_error_single_support_m']} m",
-        f"rejected msgs    {s['rejected_messages']}",
-        f"final state      {s['final_state_sha256'][:16]}...",
-    ]
-    return "\n".join(lines)
