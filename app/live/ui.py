@@ -348,8 +348,9 @@ class TeleopUI:
             self._thread.join(2.0)
 
     def _run(self) -> None:
-        next_text = 0.0
-        while not self._stop.wait(1.0 / FRAME_HZ):
+        next_text, next_frame = 0.0, time.monotonic()
+        while not self._stop.wait(max(0.0, next_frame - time.monotonic())):
+            next_frame = max(next_frame + 1.0 / FRAME_HZ, time.monotonic() - 1.0 / FRAME_HZ)  # by deadline
             snap = self.app.loop.snapshot
             if snap is None:
                 continue
