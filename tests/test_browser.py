@@ -10,10 +10,9 @@ import sys
 import numpy as np
 import pytest
 from browser import CHROMIUM_ARGS, VIEWPORT, canvas_rgb, chromium_path, drag, robot_fraction, set_camera, wait_for
+from playwright import sync_api as playwright
 
 from app.live.server import LiveServer, LiveSettings, free_port
-
-playwright = pytest.importorskip("playwright.sync_api")
 
 
 @pytest.fixture(scope="module")

@@ -72,6 +72,7 @@ class GuiHandles:
     stats: viser.GuiMarkdownHandle
     sources: viser.GuiMarkdownHandle
     take_back: dict[str, viser.GuiButtonHandle]
+    devices: viser.GuiCheckboxHandle
     pause: viser.GuiButtonHandle
     reset: viser.GuiButtonHandle
     terrain: viser.GuiDropdownHandle
@@ -188,17 +189,19 @@ class TeleopUI:
         with gui.add_folder("Pointer sources"):
             sources = gui.add_markdown("")
             take_back = {s: gui.add_button(f"Take the {SIDE_NAME[s]} foot back", visible=False) for s in ("l", "r")}
+            devices = gui.add_checkbox("Devices may drive", True, hint="the operator's lock covers Zenoh devices too")
         with gui.add_folder("ZMP and COM, last 10 s"):
             plot_x = self._add_plot("x (forward) [m]")
             plot_y = self._add_plot("y (left) [m]")
         with gui.add_folder("Help"):
             gui.add_markdown(HELP)
-        h = GuiHandles(banner, mode, stats, sources, take_back, pause, reset, terrain, rotator, com_gen,
+        h = GuiHandles(banner, mode, stats, sources, take_back, devices, pause, reset, terrain, rotator, com_gen,
                        model_errors, follow, plot_x, plot_y)  # fmt: skip
         pause.on_click(self._operator_only(lambda _e: self._toggle_pause()))
         reset.on_click(self._operator_only(lambda _e: self.app.reset()))
         for handle in (terrain, rotator, com_gen, model_errors):
             handle.on_update(self._operator_only(lambda _e: self._apply_settings(), revert=True))
+        devices.on_update(self._operator_only(lambda _e: self._allow_devices(devices.value), revert=True))
         for s, button in take_back.items():
             button.on_click(self._operator_only(lambda _e, s=s: self.app.mailbox.claim(s, "browser")))
         return h
@@ -267,6 +270,15 @@ class TeleopUI:
             return
         mailbox.offer(side, msg, "browser")
 
+    def _allow_devices(self, allowed: bool) -> None:
+        """The operator's lock over Zenoh devices: off, every device sample is refused (counted)."""
+        if self.bridge is not None:
+            self.bridge.devices_allowed = allowed
+        if not allowed:
+            for s in ("l", "r"):
+                if self.app.mailbox.owner(s) != "browser":
+                    self.app.mailbox.claim(s, "browser")
+
     def _toggle_pause(self) -> None:
         self.app.set_paused(not self.app.loop.paused)
 
@@ -286,6 +298,7 @@ class TeleopUI:
 
     def _show_settings(self, st: LiveSettings) -> None:
         g = self.gui
+        g.devices.value = self.bridge is None or self.bridge.devices_allowed
         g.terrain.value, g.rotator.value, g.model_errors.value = st.terrain, st.body_rotator, st.model_errors
         g.com_generator.value = COM_GENERATORS[st.com_generator]
 

@@ -1,0 +1,44 @@
+"""A Zenoh device and the page together: the device takes the foot, the gizmo follows it,
+the page lists the device, and the browser operator takes the foot back."""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+
+import numpy as np
+from browser import wait_for
+
+from app.live.server import LiveServer, LiveSettings, free_port
+from app.live.zenoh_bridge import add_zenoh_arguments
+from app.paths import RECORDINGS
+
+
+def test_a_device_drives_a_foot_and_the_gizmo_follows_it(tmp_path):
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    parser = argparse.ArgumentParser()
+    add_zenoh_arguments(parser)
+    live = LiveServer(LiveSettings(), port=free_port(), zenoh_args=parser.parse_args(["--zenoh-listen", endpoint]))
+    live.start()
+    track = RECORDINGS / "lift_hold_right.mcap"  # raises the right pointer 7 cm and holds it
+    play = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "device", "play", str(track), "--connect", endpoint, "--name", "mouse3d"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        wait_for(lambda: live.app.mailbox.owner("r") == "device:mouse3d", 60, "the device to take the right foot")
+        assert "mouse3d" in live.bridge.devices()
+        wait_for(lambda: live.app.loop.snapshot.mode == "SL", 60, "the device to lift the right foot")
+        gizmo, target = live.ui.scene.gizmo["r"], live.app.mailbox.status()["right"]["position"]
+        wait_for(lambda: np.abs(np.asarray(gizmo.position) - target).max() < 0.01, 10, "the gizmo to follow the device")
+        wait_for(lambda: "mouse3d" in live.ui.gui.sources.content, 10, "the page to list the device")
+        # The operator's lock ("Devices may drive" off): the foot is the browser's, the device refused.
+        live.ui._allow_devices(False)
+        assert live.app.mailbox.owner("r") == "browser"
+        before = live.app.rejects.total
+        wait_for(lambda: live.app.rejects.total > before + 10, 10, "the device's samples to be refused")
+        assert live.app.mailbox.owner("r") == "browser"
+    finally:
+        play.kill()
+        live.stop()
