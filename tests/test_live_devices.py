@@ -1,9 +1,10 @@
 """A Zenoh device and the page together: the device takes the foot, the gizmo follows it,
-the page lists the device, and the browser operator takes the foot back."""
+the page lists the device, the operator's lock refuses it, and the session replays exactly."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import subprocess
 import sys
 
@@ -19,7 +20,9 @@ def test_a_device_drives_a_foot_and_the_gizmo_follows_it(tmp_path):
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     parser = argparse.ArgumentParser()
     add_zenoh_arguments(parser)
-    live = LiveServer(LiveSettings(), port=free_port(), zenoh_args=parser.parse_args(["--zenoh-listen", endpoint]))
+    zenoh_args = parser.parse_args(["--zenoh-listen", endpoint])
+    live = LiveServer(LiveSettings(), port=free_port(), zenoh_args=zenoh_args, record_dir=tmp_path)
+    live.app.recording.arm()  # as `serve --record DIR`: the session is recorded from its start
     live.start()
     track = RECORDINGS / "lift_hold_right.mcap"  # raises the right pointer 7 cm and holds it
     play = subprocess.Popen(
@@ -42,3 +45,10 @@ def test_a_device_drives_a_foot_and_the_gizmo_follows_it(tmp_path):
     finally:
         play.kill()
         live.stop()
+    # The session the device drove replays exactly, headless.
+    (recording,) = tmp_path.glob("session-*.mcap")
+    r = subprocess.run([sys.executable, "-m", "app.cli", "replay", str(recording), "--verify", "--json"],
+                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    summary = json.loads(r.stdout.splitlines()[-1])
+    assert summary["verified"] and summary["rejected_messages"] == 0, summary
+    assert [m for _, m in summary["modes"]][:3] == ["D", "TL", "SL"]
