@@ -33,7 +33,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from app.bench import format_bench, run_bench
-    from app.live.zenoh_bridge import format_latency, zenoh_latency_bench
+    from app.live.zenoh_bench import format_latency, zenoh_latency_bench
 
     result = run_bench(seconds=args.seconds)
     result.update(zenoh_latency_bench())

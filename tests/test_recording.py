@@ -14,9 +14,10 @@ from mcap.writer import Writer
 
 from app.cli import main
 from app.paths import RECORDINGS, ROOT
-from app.recording.recorder import STATE_TOPIC, Recorder, RecordingError, state_schema
+from app.recording.recorder import Recorder, RecordingError
 from app.recording.recording import load_recording, read_mcap, replay_file
 from app.recording.settings import SettingError, apply_settings, config_from_json, config_to_json, valid_keys
+from app.recording.state import STATE_TOPIC, state_schema
 from app.recording.trackgen import TrackBuilder
 from app.session.loop import Session, SessionConfig
 from app.session.pointers import InvalidPointer, parse_pointer
@@ -212,7 +213,7 @@ def test_an_unwritable_folder_or_a_running_session_is_a_clear_error(tmp_path) ->
     session.tick()
     with pytest.raises(RecordingError, match="starts at a session start"):
         Recorder(session, tmp_path / "late.mcap")
-    from app.recording.recorder import Recording
+    from app.recording.switch import Recording
 
     errors = []
     switch = Recording(blocker / "recordings", on_error=errors.append)
@@ -305,7 +306,7 @@ def test_the_live_loop_records_one_file_per_session_across_a_reset(tmp_path) -> 
     import threading
 
     from app.live.runner import LiveLoop
-    from app.recording.recorder import Recording
+    from app.recording.switch import Recording
 
     def new_session() -> Session:
         mailbox = PointerMailbox(clock=time.monotonic)

@@ -25,8 +25,8 @@ import viser
 from app.errors import AppError
 from app.live.runner import LiveLoop
 from app.paths import resolve_track, user_recordings
-from app.recording.recorder import Recording
 from app.recording.recording import load_recording
+from app.recording.switch import Recording
 from app.session.loop import Session, SessionConfig
 from app.session.pointers import PointerMessage, RejectCounter
 from app.session.sources import PointerMailbox

@@ -19,7 +19,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from app.errors import TrackError
-from app.recording.recorder import STATE_TOPIC, RecordingError
+from app.recording.recorder import RecordingError
+from app.recording.state import STATE_TOPIC
 from app.session.pointers import CHANNEL, SIDE_OF_CHANNEL
 
 MODE_COLOURS = {"D": "#bbbbbb", "TL": "#9ecae1", "TR": "#fdae6b", "SL": "#3182bd", "SR": "#e6550d"}
@@ -54,8 +55,8 @@ def _xy(msgs: list[dict], key: str, comps: str) -> np.ndarray:
 
 def _states_by_replay(path: pathlib.Path) -> list[bytes]:
     """A plain track has no /state: re-simulate it and encode the states as a recording would."""
-    from app.recording.recorder import StateEncoder
     from app.recording.recording import SETTLE_S, load_recording
+    from app.recording.state import StateEncoder
     from app.session.loop import Session
 
     cfg, source, _ = load_recording(path)

@@ -22,8 +22,10 @@ from mcap.records import Channel, DataEnd, Footer, Header, Message, Metadata, Sc
 from mcap.stream_reader import StreamReader
 
 from app.errors import TrackError
-from app.recording.recorder import FORMAT, STATE_TOPIC, Recorder, StateEncoder, robot_sha256
+from app.recording.metadata import robot_sha256
+from app.recording.recorder import Recorder
 from app.recording.settings import apply_settings, config_from_json
+from app.recording.state import FORMAT, STATE_TOPIC, StateEncoder
 from app.session.loop import Session, SessionConfig
 from app.session.pointers import CHANNEL, SIDE_OF_CHANNEL, InvalidPointer, RejectCounter, parse_position
 from app.session.sources import PointerSample, SampleSource
