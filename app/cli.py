@@ -33,9 +33,17 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from app.bench import format_bench, run_bench
+    from app.live.zenoh_bench import format_latency, zenoh_latency_bench
 
     result = run_bench(seconds=args.seconds)
-    print(json.dumps(result) if args.json else format_bench(result))
+    result.update(zenoh_latency_bench())
+    text = format_bench(result) + "\n" + format_latency(result)
+    if args.live is not None:
+        from app.live.bench import format_live, live_bench
+
+        result.update(live_bench(seconds=args.live))
+        text += "\n" + format_live(result)
+    print(json.dumps(result) if args.json else text)
     return 0
 
 
@@ -79,7 +87,85 @@ def _add_serve_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--replay", default=None, metavar="FILE", help="start by replaying a recording or pointer track")
     p.add_argument("--verbose", action="store_true", help="log more")
-    p.set_defaults(func=cmd_serve, no_zenoh=True)
+    from app.live.zenoh_bridge import add_zenoh_arguments
+
+    add_zenoh_arguments(p)
+    p.set_defaults(func=cmd_serve)
+
+
+# ---------------------------------------------------------------------------------------- devices (Zenoh)
+def _device_link(args: argparse.Namespace):
+    from app.devices.link import DeviceLink
+
+    return DeviceLink(args.name, args.connect, args.prefix, args.zenoh_config, wait_s=args.wait)
+
+
+def cmd_device_play(args: argparse.Namespace) -> int:
+    from app.devices.play import load_track, play_track
+
+    samples = load_track(args.track, args.until)  # a bad track fails before any network
+    try:
+        with _device_link(args) as link:
+            summary = play_track(
+                samples, link, speed=args.speed, relative=args.relative, wait_s=args.wait,
+                progress=None if args.json else print,
+            )  # fmt: skip
+    except KeyboardInterrupt:
+        return 130
+    print(json.dumps(summary) if args.json else f"played: {summary}")
+    return 0
+
+
+def cmd_device_keyboard(args: argparse.Namespace) -> int:
+    from app.devices.keyboard import run_keyboard
+
+    try:
+        with _device_link(args) as link:
+            return run_keyboard(link, wait_s=args.wait)
+    except KeyboardInterrupt:
+        return 130
+
+
+def cmd_device_spacemouse(args: argparse.Namespace) -> int:
+    from app.devices.spacemouse import open_spacemouse, run_spacemouse
+
+    psm = open_spacemouse()  # says what is missing before any network
+    try:
+        with _device_link(args) as link:
+            return run_spacemouse(link, psm, wait_s=args.wait)
+    except KeyboardInterrupt:
+        return 130
+
+
+def add_device_parser(sub) -> None:
+    """``biped-teleop device play|keyboard|spacemouse``: pointer devices over Zenoh."""
+    dev = sub.add_parser("device", help="a pointer device over Zenoh: play a track, keyboard, SpaceMouse")
+    dsub = dev.add_subparsers(dest="device", required=True)
+
+    def common(p: argparse.ArgumentParser, name: str) -> None:
+        p.add_argument(
+            "--connect", metavar="ENDPOINT", action="append", default=None,
+            help="the server's (or a router's) Zenoh endpoint, repeatable (default tcp/127.0.0.1:7447)",
+        )  # fmt: skip
+        p.add_argument("--name", default=name, help=f"device name, its liveliness token PREFIX/device/NAME ({name})")
+        p.add_argument("--prefix", default="biped", help="key prefix (default biped)")
+        p.add_argument("--zenoh-config", metavar="FILE.json5", default=None, help="a Zenoh config (TLS, user...)")
+        p.add_argument("--wait", type=float, default=10.0, help="seconds to wait for the server (default 10)")
+
+    p = dsub.add_parser("play", help="play a pointer track (MCAP) over Zenoh in realtime")
+    p.add_argument("track", help="an .mcap file with /pointer/left and /pointer/right (see recordings/)")
+    p.add_argument("--until", type=float, default=None, help="stop at this track time [s]")
+    p.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = realtime)")
+    p.add_argument("--relative", action="store_true", help="start the track under the robot's feet, where it is")
+    p.add_argument("--json", action="store_true", help="print one JSON summary line")
+    common(p, "play")
+    p.set_defaults(func=cmd_device_play)
+    p = dsub.add_parser("keyboard", help="drive the pointers from this terminal")
+    common(p, "keyboard")
+    p.set_defaults(func=cmd_device_keyboard)
+    p = dsub.add_parser("spacemouse", help="drive the pointers with a 3Dconnexion SpaceMouse (needs pyspacemouse)")
+    common(p, "spacemouse")
+    p.set_defaults(func=cmd_device_spacemouse)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -112,8 +198,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_scenario)
     p = sub.add_parser("bench", help="time a control step, a physics step and a headless replay")
     p.add_argument("--seconds", type=float, default=6.0, help="simulated seconds to time")
+    p.add_argument(
+        "--live",
+        type=float,
+        nargs="?",
+        const=60.0,
+        default=None,
+        metavar="S",
+        help="also time a real serve with 5 non-rendering viewers for S seconds (default 60)",
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench)
+    add_device_parser(sub)
     return parser
 
 

@@ -72,6 +72,7 @@ class GuiHandles:
     stats: viser.GuiMarkdownHandle
     sources: viser.GuiMarkdownHandle
     take_back: dict[str, viser.GuiButtonHandle]
+    devices: viser.GuiCheckboxHandle
     pause: viser.GuiButtonHandle
     reset: viser.GuiButtonHandle
     terrain: viser.GuiDropdownHandle
@@ -97,6 +98,8 @@ class TeleopUI:
         self.operator: int | None = None  # client id of the browser that drives
         self.panels: dict[int, ClientPanel] = {}
         self.dragging = {"l": False, "r": False}
+        self._placed: dict[str, np.ndarray | None] = {"l": None, "r": None}  # where we last put each gizmo
+        self.frames = 0  # scene updates drawn (for the benchmark)
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -133,7 +136,7 @@ class TeleopUI:
             )
             sc.add_label(f"/pointer/{name}/label", f"{name} foot", position=(0.0, 0.0, 0.32))
             sc.add_icosphere(f"/pointer/{name}/handle", radius=0.03, color=SIDE_RGB[s])
-            g.on_update(lambda event, s=s: self._on_gizmo(s, event))
+            g.on_update(self._gizmo_callback(s))
             gizmo[s] = g
             target[s] = sc.add_icosphere(f"/target/{name}", radius=0.022, color=TARGET_RGB, position=snap.feet[s])
             footprint[s] = sc.add_box(
@@ -186,17 +189,19 @@ class TeleopUI:
         with gui.add_folder("Pointer sources"):
             sources = gui.add_markdown("")
             take_back = {s: gui.add_button(f"Take the {SIDE_NAME[s]} foot back", visible=False) for s in ("l", "r")}
+            devices = gui.add_checkbox("Devices may drive", True, hint="the operator's lock covers Zenoh devices too")
         with gui.add_folder("ZMP and COM, last 10 s"):
             plot_x = self._add_plot("x (forward) [m]")
             plot_y = self._add_plot("y (left) [m]")
         with gui.add_folder("Help"):
             gui.add_markdown(HELP)
-        h = GuiHandles(banner, mode, stats, sources, take_back, pause, reset, terrain, rotator, com_gen,
+        h = GuiHandles(banner, mode, stats, sources, take_back, devices, pause, reset, terrain, rotator, com_gen,
                        model_errors, follow, plot_x, plot_y)  # fmt: skip
         pause.on_click(self._operator_only(lambda _e: self._toggle_pause()))
         reset.on_click(self._operator_only(lambda _e: self.app.reset()))
         for handle in (terrain, rotator, com_gen, model_errors):
             handle.on_update(self._operator_only(lambda _e: self._apply_settings(), revert=True))
+        devices.on_update(self._operator_only(lambda _e: self._allow_devices(devices.value), revert=True))
         for s, button in take_back.items():
             button.on_click(self._operator_only(lambda _e, s=s: self.app.mailbox.claim(s, "browser")))
         return h
@@ -232,8 +237,19 @@ class TeleopUI:
 
         return wrapped
 
+    def _gizmo_callback(self, side: str):
+        """An ``async`` callback: viser runs those in order on its event loop (synchronous ones
+        run on a thread pool, concurrently and out of order, so a late "update" could follow
+        the "end" of a drag). It only validates and hands the target to the mailbox."""
+
+        async def on_update(event: viser.TransformControlsEvent) -> None:
+            self._on_gizmo(side, event)
+
+        return on_update
+
     def _on_gizmo(self, side: str, event: viser.TransformControlsEvent) -> None:
         mailbox, raw = self.app.mailbox, {"position": [float(v) for v in event.target.position]}
+        self._placed[side] = None  # a refused drag is undone: the gizmo goes back where it rests
         if not self._is_operator(event.client_id):
             mailbox.refuse(
                 side, f"browser {event.client_id}", raw, "a watching browser moved a gizmo", "not the operator"
@@ -254,11 +270,17 @@ class TeleopUI:
             return
         mailbox.offer(side, msg, "browser")
 
+    def _allow_devices(self, allowed: bool) -> None:
+        """The operator's lock over Zenoh devices: off, every device sample is refused (counted)."""
+        if self.bridge is not None:
+            self.bridge.devices_allowed = allowed
+        if not allowed:
+            for s in ("l", "r"):
+                if self.app.mailbox.owner(s) != "browser":
+                    self.app.mailbox.claim(s, "browser")
+
     def _toggle_pause(self) -> None:
-        paused = not self.app.loop.paused
-        self.app.set_paused(paused)
-        self.gui.pause.label = "Resume" if paused else "Pause"
-        self.gui.pause.icon = viser.Icon.PLAYER_PLAY if paused else viser.Icon.PLAYER_PAUSE
+        self.app.set_paused(not self.app.loop.paused)
 
     def _apply_settings(self) -> None:
         g = self.gui
@@ -276,6 +298,7 @@ class TeleopUI:
 
     def _show_settings(self, st: LiveSettings) -> None:
         g = self.gui
+        g.devices.value = self.bridge is None or self.bridge.devices_allowed
         g.terrain.value, g.rotator.value, g.model_errors.value = st.terrain, st.body_rotator, st.model_errors
         g.com_generator.value = COM_GENERATORS[st.com_generator]
 
@@ -338,13 +361,15 @@ class TeleopUI:
             self._thread.join(2.0)
 
     def _run(self) -> None:
-        next_text = 0.0
-        while not self._stop.wait(1.0 / FRAME_HZ):
+        next_text, next_frame = 0.0, time.monotonic()
+        while not self._stop.wait(max(0.0, next_frame - time.monotonic())):
+            next_frame = max(next_frame + 1.0 / FRAME_HZ, time.monotonic() - 1.0 / FRAME_HZ)  # by deadline
             snap = self.app.loop.snapshot
             if snap is None:
                 continue
             try:
                 self.draw(snap)
+                self.frames += 1
                 now = time.monotonic()
                 if now >= next_text:
                     next_text = now + 1.0 / TEXT_HZ
@@ -386,8 +411,13 @@ class TeleopUI:
                 self.app.mailbox.offer(s, parse_pointer({"position": resting.tolist()}), "browser")
         else:
             rest = target if target is not None else sole
-        if not self.dragging[s] and np.abs(np.asarray(sc.gizmo[s].position) - rest).max() > 1e-3:
+        # Re-place the gizmo only when where it rests changes (or after a refused drag): comparing
+        # with its current position, which the browser moves during a drag, would undo drags
+        # whose "start" has not reached us yet.
+        placed = self._placed[s]
+        if not self.dragging[s] and (placed is None or np.abs(placed - rest).max() > 1e-3):
             sc.gizmo[s].position = rest
+            self._placed[s] = np.array(rest, dtype=float)
         sc.target[s].position = target if target is not None else sole
         sc.target[s].visible = not (grounded and not raised)
         swinging = snap.mode in ("SL", "SR") and s != ("l" if snap.mode == "SL" else "r")
@@ -418,6 +448,9 @@ class TeleopUI:
             g.banner.content = f"## The robot fell\n{snap.fall_reason}. Pointer input is ignored: press **Reset**."
         g.banner.visible = snap.fell
         g.mode.content = "**Paused.** Press Resume." if snap.paused else MODE_TEXT[snap.mode]
+        if g.pause.label != ("Resume" if snap.paused else "Pause"):
+            g.pause.label = "Resume" if snap.paused else "Pause"
+            g.pause.icon = viser.Icon.PLAYER_PLAY if snap.paused else viser.Icon.PLAYER_PAUSE
         rej = self.app.rejects.total
         g.stats.content = f"t = {snap.t:6.1f} s · realtime x{snap.realtime_factor:.2f} · steps {snap.steps}" + (
             f" · {rej} pointer samples refused" if rej else ""

@@ -1,0 +1,669 @@
+"""The Zenoh side of the live server: pointer streams in, the robot's state out.
+
+One Zenoh session per server. By default a peer that listens on ``tcp/127.0.0.1:7447``
+only (loopback), with multicast scouting and gossip off: Zenoh's own defaults listen on
+every interface and advertise themselves. Key expressions under ``PREFIX`` (``biped``):
+
+- ``PREFIX/pointer/left``, ``PREFIX/pointer/right``: pointer messages in (JSON, see
+  :data:`app.session.pointers.POINTER_SCHEMA`); the sender's device name may come as the
+  sample's attachment (UTF-8, ``[A-Za-z0-9_.-]``, at most 64 bytes).
+- ``PREFIX/state``: the robot's state out, JSON at ``state_hz`` (50 Hz), see :data:`STATE_SCHEMA`.
+- ``PREFIX/device/NAME``: a liveliness token per device; :meth:`ZenohBridge.devices` lists them.
+
+Nothing that arrives is trusted. A subscriber callback only measures, validates
+(:func:`~app.session.pointers.parse_pointer`) and hands the message to the
+:class:`~app.session.sources.PointerMailbox` (which clamps it into the workspace and
+checks who owns the foot); a refused sample is counted by a fixed reason kind (never by
+text taken from the sample) and logged at most once per kind per second. Callbacks never
+call Zenoh and never block; the state is published from the bridge's own thread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import logging
+import math
+import os
+import re
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import zenoh
+
+from app.errors import AppError
+from app.session.pointers import MAX_PAYLOAD_BYTES, SIDE_NAME, InvalidPointer, RejectCounter, parse_pointer
+
+log = logging.getLogger("biped.zenoh")
+
+DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
+DEFAULT_PREFIX = "biped"
+STATE_HZ = 50.0
+DEVICE_NAME = re.compile(r"[A-Za-z0-9_.-]{1,64}")
+ANONYMOUS = "anonymous"  # the device name of samples without a (valid) attachment
+MAX_DEVICES = 64  # names tracked at most (a flood of names must not grow memory)
+GONE_KEEP_S = 30.0  # a device whose token went away stays listed (alive: false) this long
+RING_SIZE = 1024  # pointer samples kept between two drains (100 ms of a 10 kHz flood; then the oldest go)
+INTAKE_POLL_S = 0.0005  # the intake thread's sleep between drains under a flood [s]
+INTAKE_MIN_GAP_S = 0.0005  # samples closer than this count as a flood [s]
+FLOOD_HOLD_S = 0.05  # the intake polls until the ring has been empty this long [s]
+INTAKE_BUDGET_S = 0.0003  # at most this long per drain [s]
+RETAKE_MOVE = 0.02  # [m] a device the operator took a foot back from retakes it when it moves this far
+_PREFIX = re.compile(r"[A-Za-z0-9_.-]+(/[A-Za-z0-9_.-]+)*")
+_ENDPOINT = re.compile(r"(?P<proto>[a-z0-9-]+)/(?P<addr>[^?#]+)(?P<rest>[?#].*)?")
+_PORTED = ("tcp", "udp", "tls", "quic", "ws")
+
+STATE_SCHEMA: dict = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "State",
+    "description": "The simulated robot, published on PREFIX/state at 50 Hz; world frame, metres, radians.",
+    "type": "object",
+    "$defs": {
+        "xy": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+        "xyz": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+        "pointer": {
+            "type": "object",
+            "properties": {
+                "source": {"type": "string", "description": '"browser" or "device:NAME": who drives this foot'},
+                "position": {"oneOf": [{"$ref": "#/$defs/xyz"}, {"type": "null"}]},
+                "yaw": {"type": ["number", "null"]},
+                "age_s": {"type": ["number", "null"], "description": "since the last accepted sample [s]"},
+                "stale": {"type": "boolean", "description": "no sample for 0.2 s: the last target holds"},
+            },
+        },
+    },
+    "properties": {
+        "t": {"type": "number", "description": "simulation time [s]"},
+        "seq": {"type": "integer", "description": "counts the state messages of this server"},
+        "stamp": {"type": "number", "description": "server's wall clock (Unix time) [s]"},
+        "mode": {"enum": ["D", "TL", "TR", "SL", "SR"], "description": "the mode of Fig. 4"},
+        "status": {"type": "string"},
+        "fallen": {"type": "boolean"},
+        "fall_reason": {"type": "string"},
+        "paused": {"type": "boolean"},
+        "zmp": {"$ref": "#/$defs/xy"},
+        "zmp_ref": {"$ref": "#/$defs/xy"},
+        "com": {"$ref": "#/$defs/xyz"},
+        "feet": {
+            "type": "object",
+            "properties": {"left": {"$ref": "#/$defs/xyz"}, "right": {"$ref": "#/$defs/xyz"}},
+            "description": "true sole centres",
+        },
+        "targets": {
+            "type": "object",
+            "description": "pointers as the controller applied them (null before the first)",
+            "properties": {"left": {"type": ["array", "null"]}, "right": {"type": ["array", "null"]}},
+        },
+        "pointers": {
+            "type": "object",
+            "properties": {"left": {"$ref": "#/$defs/pointer"}, "right": {"$ref": "#/$defs/pointer"}},
+        },
+        "joints": {"type": "object", "additionalProperties": {"type": "number"}, "description": "angles [rad]"},
+        "realtime_factor": {"type": "number"},
+        "steps": {"type": "integer"},
+        "rejected": {
+            "type": "object",
+            "additionalProperties": {"type": "integer"},
+            "description": "running count of refused (or clamped) pointer samples by reason",
+        },
+        "devices": {"type": "object", "description": "as ZenohBridge.devices()"},
+    },
+    "required": ["t", "mode", "fallen", "zmp", "zmp_ref", "com", "feet", "pointers", "joints", "realtime_factor"],
+}
+
+
+class ZenohError(AppError):
+    """Zenoh cannot start as asked: a bad endpoint, a port in use, an unreadable config."""
+
+
+class ZenohUnreachable(ZenohError):
+    """A client's endpoints do not answer (yet)."""
+
+
+# ---------------------------------------------------------------------------------------- configuration
+def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
+    """The server's Zenoh options."""
+    g = parser.add_argument_group("Zenoh (pointer devices and state)")
+    g.add_argument(
+        "--zenoh-listen",
+        metavar="ENDPOINT",
+        action="append",
+        default=None,
+        help=f"where devices connect (repeatable; default {DEFAULT_LISTEN}, loopback only; "
+        "tcp/0.0.0.0:7447 for other machines)",
+    )
+    g.add_argument(
+        "--zenoh-connect",
+        metavar="ENDPOINT",
+        action="append",
+        default=[],
+        help="a Zenoh router or peer to connect to (repeatable), e.g. tcp/192.168.1.10:7447",
+    )
+    g.add_argument("--zenoh-prefix", metavar="PREFIX", default=DEFAULT_PREFIX, help="key prefix (default biped)")
+    g.add_argument(
+        "--zenoh-config",
+        metavar="FILE.json5",
+        default=None,
+        help="a Zenoh config file (router mode, TLS, user/password...); the options above override it",
+    )
+    g.add_argument("--no-zenoh", action="store_true", help="no Zenoh session: browser only")
+
+
+def _zenoh_reason(exc: BaseException) -> str:
+    """Zenoh's message without its source locations and wrapping."""
+    text = str(exc)
+    text = re.sub(r"\s*at /\S+\.rs:\d+\.?", "", text)
+    text = re.sub(r'^Json5Err\(Message \{ msg: "(.*?)".*$', r"\1", text, flags=re.S)
+    return " ".join(text.split())[:300]
+
+
+def check_endpoint(endpoint: str, what: str = "endpoint") -> str:
+    """``endpoint`` if it looks like ``proto/host:port``, else :class:`ZenohError`."""
+    m = _ENDPOINT.fullmatch(endpoint or "")
+    if m is None:
+        raise ZenohError(f"bad Zenoh {what} {endpoint!r}: write it as PROTOCOL/HOST:PORT, e.g. {DEFAULT_LISTEN}")
+    if m["proto"] in _PORTED:
+        host, _, port = m["addr"].rpartition(":")
+        if not host or not port.isdigit() or not 0 <= int(port) <= 65535:
+            raise ZenohError(
+                f"bad Zenoh {what} {endpoint!r}: {m['proto']} needs HOST:PORT, a port 0-65535 (e.g. {DEFAULT_LISTEN})"
+            )
+    return endpoint
+
+
+def check_prefix(prefix: str) -> str:
+    if not _PREFIX.fullmatch(prefix or ""):
+        raise ZenohError(f"bad Zenoh prefix {prefix!r}: use letters, digits, '_', '-', '.' and '/' (e.g. biped)")
+    return prefix
+
+
+def zenoh_config(
+    listen: list[str] | None = None,
+    connect: list[str] | None = None,
+    config_file: str | None = None,
+    default_listen: list[str] | None = None,
+    mode: str = "peer",
+) -> zenoh.Config:
+    """A Zenoh config: ``config_file`` (JSON5) if given, then the endpoints given here.
+
+    What neither sets gets the safe defaults: ``mode`` (peer), listening on ``default_listen``
+    (``[DEFAULT_LISTEN]``; ``[]`` for a device that only connects), multicast scouting
+    and gossip off. Raises :class:`ZenohError` for an unreadable file or a bad endpoint.
+    """
+    default_listen = [DEFAULT_LISTEN] if default_listen is None else default_listen
+    stock = zenoh.Config()
+    if config_file is not None:
+        if not os.path.isfile(config_file) or not os.access(config_file, os.R_OK):
+            raise ZenohError(f"cannot read the Zenoh config {config_file}: no such readable file")
+        try:
+            cfg = zenoh.Config.from_file(config_file)
+        except zenoh.ZError as exc:
+            raise ZenohError(f"the Zenoh config {config_file} is not valid: {_zenoh_reason(exc)}") from None
+    else:
+        cfg = zenoh.Config()
+
+    def unset(key: str) -> bool:
+        return cfg.get_json(key) == stock.get_json(key)
+
+    try:
+        if unset("mode"):
+            cfg.insert_json5("mode", json.dumps(mode))
+        for key in ("scouting/multicast/enabled", "scouting/gossip/enabled"):
+            if unset(key):
+                cfg.insert_json5(key, "false")
+        if listen:
+            cfg.insert_json5("listen/endpoints", json.dumps([check_endpoint(e, "listen endpoint") for e in listen]))
+        elif unset("listen/endpoints"):
+            cfg.insert_json5("listen/endpoints", json.dumps(default_listen))
+        if connect:
+            cfg.insert_json5("connect/endpoints", json.dumps([check_endpoint(e, "connect endpoint") for e in connect]))
+    except zenoh.ZError as exc:
+        raise ZenohError(f"bad Zenoh endpoint: {_zenoh_reason(exc)}") from None
+    return cfg
+
+
+def open_session(cfg: zenoh.Config) -> zenoh.Session:
+    """``zenoh.open`` with one clear line for what goes wrong (a port in use, an address not here)."""
+    try:
+        return zenoh.open(cfg)
+    except zenoh.ZError as exc:
+        reason = _zenoh_reason(exc)
+        m = re.search(r"bound to (\S+?):? \[.*?(Address already in use|Cannot assign requested address)", reason)
+        if m and m[2] == "Address already in use":
+            raise ZenohError(
+                f"Zenoh cannot listen on {m[1]}: the port is in use (another server?); "
+                "choose another with --zenoh-listen, or --no-zenoh"
+            ) from None
+        if m:
+            raise ZenohError(f"Zenoh cannot listen on {m[1]}: no such address on this machine") from None
+        m = re.search(r"Unable to connect to any of \[(.*)\]", reason)
+        if m:
+            where = ", ".join(re.findall(r"Single\(([^)]*)\)", m[1])) or m[1]
+            raise ZenohUnreachable(f"nothing answers at {where}: is the server (or router) running there?") from None
+        raise ZenohError(f"Zenoh cannot start: {reason}") from None
+
+
+# ---------------------------------------------------------------------------------------- reasons
+_KINDS = (  # (start of parse_pointer's reason, the kind it is counted under)
+    ("message of", "too large"),
+    ("not JSON", "not JSON"),
+    ('no "position"', "no position"),
+    ('"position" must be a list', "position not a list of 3"),
+    ('"position" must hold numbers', "position not numbers"),
+    ('"position" must be finite', "position not finite"),
+    ('"yaw"', "bad yaw"),
+    ('"seq"', "bad seq"),
+    ('"stamp"', "bad stamp"),
+)
+
+
+def reason_kind(reason: str) -> str:
+    """A fixed, short kind for one of :func:`parse_pointer`'s reasons (its text holds the
+    sample's content, which must not become a counter key)."""
+    for start, kind in _KINDS:
+        if reason.startswith(start):
+            return kind
+    if reason.startswith('"position"') and "from the origin" in reason:
+        return "position too far"
+    return "invalid"
+
+
+# ---------------------------------------------------------------------------------------- devices
+@dataclass
+class DeviceInfo:
+    """What the bridge knows of one device name."""
+
+    token: bool = False  # its liveliness token is declared
+    token_since: float | None = None
+    gone_at: float | None = None
+    last_sample: float | None = None
+    sides: set[str] = field(default_factory=set)  # sides it has sent accepted samples for
+    accepted: int = 0
+    refused: int = 0
+
+
+class ZenohBridge:
+    """Pointer samples from Zenoh into ``mailbox``; ``loop``'s state out to ``PREFIX/state``.
+
+    Build it with :meth:`from_args` (it opens the session, so a bad endpoint or a port in
+    use fails there), then :meth:`start`, :meth:`devices`, :meth:`close`. A bridge built
+    with ``session=None`` (``--no-zenoh``) does nothing.
+    """
+
+    def __init__(
+        self,
+        session: zenoh.Session | None,
+        loop,
+        mailbox,
+        rejects: RejectCounter,
+        prefix: str = DEFAULT_PREFIX,
+        state_hz: float = STATE_HZ,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.session = session
+        self.loop = loop
+        self.mailbox = mailbox
+        self.rejects = rejects
+        self.prefix = check_prefix(prefix)
+        self.state_hz = state_hz
+        self.clock = clock
+        self.states_published = 0
+        self.devices_allowed = True  # False: every device sample is refused (the page's control lock)
+        self.samples_seen = 0
+        self._lock = threading.Lock()
+        self._devices: dict[str, DeviceInfo] = {}
+        self._driver: dict[str, str] = {}  # per side: the device whose sample it last accepted
+        self._last_offer: dict[tuple[str, str], float] = {}  # (side, source): time of its last offer
+        self._displaced: dict[str, tuple[str, np.ndarray]] = {}  # per side: (source, position) taken back
+        self._stop = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self._ring = None
+        self._sides: dict[str, str] = {}
+        self._entities: list = []
+        self._publisher = None
+        self._started = False
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace, loop, mailbox, rejects: RejectCounter) -> ZenohBridge:
+        """A bridge as the options of :func:`add_zenoh_arguments` ask, its session open."""
+        if rejects.log is None:  # log each reason at most once a second
+            rejects.log, rejects.clock = log.warning, time.monotonic
+        prefix = check_prefix(getattr(args, "zenoh_prefix", DEFAULT_PREFIX))
+        if getattr(args, "no_zenoh", False):
+            return cls(None, loop, mailbox, rejects, prefix)
+        cfg = zenoh_config(
+            getattr(args, "zenoh_listen", None),
+            getattr(args, "zenoh_connect", None),
+            getattr(args, "zenoh_config", None),
+        )
+        return cls(open_session(cfg), loop, mailbox, rejects, prefix)
+
+    @property
+    def enabled(self) -> bool:
+        return self.session is not None
+
+    # ------------------------------------------------------------------ lifecycle
+    def start(self) -> ZenohBridge:
+        if self.session is None or self._started:
+            return self
+        self._started = True
+        s, p = self.session, self.prefix
+        self._sides = {f"{p}/pointer/{name}": side for side, name in SIDE_NAME.items()}
+        self._ring = s.declare_subscriber(f"{p}/pointer/*", zenoh.handlers.RingChannel(RING_SIZE))
+        self._entities.append(s.liveliness().declare_subscriber(f"{p}/device/**", self._on_liveliness, history=True))
+        self._publisher = s.declare_publisher(f"{p}/state", encoding=zenoh.Encoding.APPLICATION_JSON, express=True)
+        self._entities.append(self._publisher)
+        self._threads = [
+            threading.Thread(target=self._intake_loop, name="biped-zenoh-pointers", daemon=True),
+            threading.Thread(target=self._publish_loop, name="biped-zenoh-state", daemon=True),
+        ]
+        for t in self._threads:
+            t.start()
+        log.info("Zenoh: pointers on %s/pointer/{left,right}, state on %s/state", p, p)
+        return self
+
+    def close(self) -> None:
+        self._stop.set()
+        if self.session is not None and self._ring is not None:
+            with contextlib.suppress(zenoh.ZError):  # wake the intake thread's recv() (local delivery)
+                self.session.put(f"{self.prefix}/pointer/left", b"", allowed_destination=zenoh.Locality.SESSION_LOCAL)
+        for t in self._threads:
+            t.join(2.0)
+        stuck = any(t.is_alive() for t in self._threads)
+        self._threads = []
+        if self.session is not None:
+            # never undeclare the ring while a thread may still read it (pyo3: "Already borrowed",
+            # then an abort); closing the session wakes such a recv() with an error instead
+            if not stuck:
+                for e in [*self._entities, self._ring]:
+                    if e is not None:
+                        with contextlib.suppress(zenoh.ZError):
+                            e.undeclare()
+            self._entities.clear()
+            self._ring = None
+            self.session.close()
+            self.session = None
+
+    # ------------------------------------------------------------------ pointer intake (own thread)
+    def _intake_loop(self) -> None:
+        """Take pointer samples off the ring. At a device's pace (gaps over
+        ``INTAKE_MIN_GAP_S``) block in ``recv()`` (which releases the GIL) and handle each
+        sample as it comes. Under a flood, poll instead: sleep ``INTAKE_POLL_S``, drain what
+        waits (at most ``INTAKE_BUDGET_S``), until the ring has stayed empty for
+        ``FLOOD_HOLD_S``. This thread then takes the GIL about 2000 times a second whatever
+        arrives: a callback per sample takes it 10 000 times a second under a flood and
+        starves the control loop (its ticks then ran up to 40 ms late on this machine)."""
+        last_wake = -math.inf
+        polling_until = -math.inf
+        try:
+            while not self._stop.is_set():
+                if time.perf_counter() < polling_until:
+                    time.sleep(INTAKE_POLL_S)
+                    if self._drain(None):
+                        polling_until = time.perf_counter() + FLOOD_HOLD_S
+                    continue
+                sample = self._ring.recv()
+                if self._stop.is_set():
+                    return
+                now = time.perf_counter()
+                self._drain(sample)
+                if now - last_wake < INTAKE_MIN_GAP_S:
+                    polling_until = now + FLOOD_HOLD_S
+                last_wake = now
+        except zenoh.ZError:  # the session closed under recv()
+            return
+
+    def _drain(self, first: zenoh.Sample | None) -> int:
+        """Handle ``first`` and what waits in the ring, for at most ``INTAKE_BUDGET_S``."""
+        n = 0
+        if first is not None:
+            self._handle(first)
+            n = 1
+        t_end = time.perf_counter() + INTAKE_BUDGET_S
+        while time.perf_counter() < t_end and (sample := self._ring.try_recv()) is not None:
+            self._handle(sample)
+            n += 1
+        return n
+
+    def _handle(self, sample: zenoh.Sample) -> None:
+        if self._stop.is_set():  # closing (the wake-up sample of close() among them)
+            return
+        try:
+            side = self._sides.get(str(sample.key_expr))
+            if side is None:
+                name = self._device_of(sample)
+                key = str(sample.key_expr)[:80]
+                self._refuse(name, f"device:{name}", f"unknown key {key}", "unknown key", key.rsplit("/", 1)[-1])
+                return
+            self._on_pointer(side, sample)
+        except Exception:  # one bad sample must not stop the intake
+            log.exception("pointer sample handling failed")
+
+    def _device_of(self, sample: zenoh.Sample) -> str:
+        att = sample.attachment
+        if att is None or len(att) > 64:
+            return ANONYMOUS
+        try:
+            name = att.to_bytes().decode("ascii")
+        except UnicodeDecodeError:
+            return ANONYMOUS
+        return name if DEVICE_NAME.fullmatch(name) else ANONYMOUS
+
+    def _on_pointer(self, side: str, sample: zenoh.Sample) -> None:
+        """Validate one sample and offer it to the mailbox."""
+        self.samples_seen += 1
+        name = self._device_of(sample)
+        source = f"device:{name}"
+        if sample.kind != zenoh.SampleKind.PUT:
+            self._refuse(name, source, "a delete, not a pointer message", "delete", side, "<delete>")
+            return
+        n = len(sample.payload)
+        if n > MAX_PAYLOAD_BYTES:  # before copying it out of Zenoh
+            self._refuse(
+                name, source, f"message of {n} bytes, over {MAX_PAYLOAD_BYTES}", "too large", side, f"<{n} bytes>"
+            )
+            return
+        raw = sample.payload.to_bytes()
+        if not self.devices_allowed:
+            self._refuse(name, source, "devices are locked out by the page's operator", "devices locked out", side, raw)
+            return
+        refusal = self._live_refusal()
+        if refusal is not None:
+            self._refuse(name, source, refusal[0], refusal[1], side, raw)
+            return
+        try:
+            msg = parse_pointer(raw)
+        except InvalidPointer as exc:
+            self._refuse(name, source, str(exc), reason_kind(str(exc)), side, raw)
+            return
+        now = self.clock()
+        accepted = self.mailbox.offer(side, msg, source, auto_claim=self._may_take(side, source, msg, now))
+        if accepted:
+            self._driver[side] = source
+        with self._lock:
+            info = self._device(name)
+            if info is not None:
+                info.last_sample = now
+                if accepted:
+                    info.accepted += 1
+                    info.sides.add(SIDE_NAME[side])
+                else:
+                    info.refused += 1
+
+    def _may_take(self, side: str, source: str, msg, now: float) -> bool:
+        """Whether ``source`` may take ``side`` from an idle owner (``auto_claim``).
+
+        A device takes a foot whose owner has gone quiet, except right after the operator
+        took that foot back from it (``mailbox.claim``) while it was streaming: then it
+        takes it again only once it moves its pointer by ``RETAKE_MOVE`` or pauses for the
+        stale time (a new stream). Without this, the device's next sample (the owner's last
+        feed being the device's own) would undo the take-back at once.
+        """
+        last = self._last_offer.get((side, source))
+        self._last_offer[(side, source)] = now
+        if len(self._last_offer) > 4 * MAX_DEVICES:  # many names (a flood of attachments): forget the quiet ones
+            quiet = now - self.mailbox.stale_s
+            self._last_offer = {k: t for k, t in self._last_offer.items() if t >= quiet}
+        owner = self.mailbox.owner(side)
+        displaced = self._displaced.get(side)
+        if owner == source:
+            if displaced is not None and displaced[0] == source:
+                del self._displaced[side]
+            return True
+        streaming = last is not None and now - last <= self.mailbox.stale_s
+        if self._driver.get(side) == source and streaming and (displaced is None or displaced[0] != source):
+            self._displaced[side] = displaced = (source, msg.position.copy())
+        if displaced is None or displaced[0] != source:
+            return True
+        if not streaming or float(np.abs(msg.position - displaced[1]).max()) > RETAKE_MOVE:
+            del self._displaced[side]
+            return True
+        return False
+
+    def _live_refusal(self) -> tuple[str, str] | None:
+        """(reason, kind) when the robot takes no pointer input now, as for the browser: it
+        has fallen (until Reset), or a replay drives the feet (the session's source is not
+        the mailbox)."""
+        snap = getattr(self.loop, "snapshot", None)
+        if snap is not None and snap.fell:
+            return "the robot has fallen: press Reset", "fallen"
+        session = getattr(self.loop, "session", None)
+        source = getattr(session, "source", self.mailbox)
+        if source is not self.mailbox and getattr(source, "mailbox", None) is not self.mailbox:
+            return "a replay drives the feet: take over on the page", "replaying"
+        return None
+
+    def _refuse(self, name: str, source: str, reason: str, kind: str, side: str, raw: bytes | str) -> None:
+        """Count a refused sample (through the mailbox, which passes it on to a recorder)."""
+        refuse = getattr(self.mailbox, "refuse", None)
+        if refuse is not None:
+            refuse(side, source, raw, reason, kind)
+        else:
+            self.rejects.add(source, reason, kind=kind)
+        now = self.clock()
+        with self._lock:
+            info = self._device(name)
+            if info is not None:
+                info.refused += 1
+                info.last_sample = now
+
+    def _device(self, name: str) -> DeviceInfo | None:
+        """The record of ``name`` (created if there is room); call with the lock held."""
+        info = self._devices.get(name)
+        if info is None:
+            if len(self._devices) >= MAX_DEVICES:
+                self._forget_gone()
+                if len(self._devices) >= MAX_DEVICES:
+                    return None
+            info = self._devices[name] = DeviceInfo()
+        return info
+
+    def _forget_gone(self) -> None:
+        now = self.clock()
+        for name, info in list(self._devices.items()):
+            old = now - GONE_KEEP_S
+            if not info.token and (info.gone_at or -math.inf) < old and (info.last_sample or -math.inf) < old:
+                del self._devices[name]
+
+    def _on_liveliness(self, sample: zenoh.Sample) -> None:
+        try:
+            key = str(sample.key_expr)
+            name = key[len(self.prefix) + len("/device/") :]
+            if not DEVICE_NAME.fullmatch(name):
+                return
+            now = self.clock()
+            with self._lock:
+                info = self._device(name)
+                if info is None:
+                    return
+                if sample.kind == zenoh.SampleKind.PUT:
+                    info.token, info.token_since, info.gone_at = True, now, None
+                else:
+                    info.token, info.gone_at = False, now
+            log.info("Zenoh device %s %s", name, "connected" if sample.kind == zenoh.SampleKind.PUT else "gone")
+        except Exception:
+            log.exception("liveliness handling failed")
+
+    # ------------------------------------------------------------------ what the page shows
+    def devices(self) -> dict[str, dict]:
+        """Devices by name: ``alive`` (its liveliness token is there), ``sides`` it has sent
+        for, ``drives`` (the sides it owns now), ``last_sample_age_s``, ``stale`` (no sample
+        for the mailbox's stale time), ``accepted``/``refused`` sample counts. A device
+        that went away stays listed (alive false) for 30 s."""
+        now = self.clock()
+        owners = {SIDE_NAME[s]: self.mailbox.owner(s) for s in SIDE_NAME}
+        out = {}
+        with self._lock:
+            self._forget_gone()
+            for name, info in self._devices.items():
+                age = None if info.last_sample is None else round(now - info.last_sample, 3)
+                out[name] = {
+                    "alive": info.token,
+                    "sides": sorted(info.sides),
+                    "drives": sorted(side for side, owner in owners.items() if owner == f"device:{name}"),
+                    "last_sample_age_s": age,
+                    "stale": age is None or age > self.mailbox.stale_s,
+                    "accepted": info.accepted,
+                    "refused": info.refused,
+                }
+        return out
+
+    # ------------------------------------------------------------------ state out (own thread)
+    def state_message(self, seq: int = 0) -> dict | None:
+        """The state message of ``loop``'s latest snapshot (None before the first)."""
+        snap = self.loop.snapshot
+        if snap is None:
+            return None
+        return state_message(snap, self.mailbox.status(), self.rejects.by_reason(), self.devices(), seq)
+
+    def _publish_loop(self) -> None:
+        period = 1.0 / self.state_hz
+        next_t = time.monotonic()
+        while not self._stop.is_set():
+            try:
+                msg = self.state_message(self.states_published)
+                if msg is not None:
+                    self._publisher.put(json.dumps(msg, separators=(",", ":")).encode())
+                    self.states_published += 1
+            except Exception:
+                if self._stop.is_set():
+                    return
+                log.exception("state publication failed")
+            next_t += period
+            now = time.monotonic()
+            if next_t < now - period:  # fell behind (a stalled machine): no burst to catch up
+                next_t = now
+            self._stop.wait(max(0.0, next_t - now))
+
+
+def _r(a, nd: int = 5) -> list[float]:
+    return [round(float(v), nd) for v in a]
+
+
+def state_message(snap, pointers: dict, rejected: dict, devices: dict, seq: int = 0) -> dict:
+    """The ``PREFIX/state`` JSON object of one :class:`~app.live.runner.Snapshot`."""
+    return {
+        "t": round(snap.t, 4),
+        "seq": seq,
+        "stamp": round(time.time(), 4),
+        "mode": snap.mode,
+        "status": snap.status,
+        "fallen": bool(snap.fell),
+        "fall_reason": snap.fall_reason,
+        "paused": bool(snap.paused),
+        "zmp": _r(snap.zmp),
+        "zmp_ref": _r(snap.zmp_ref),
+        "com": _r(snap.com),
+        "feet": {SIDE_NAME[s]: _r(p) for s, p in snap.feet.items()},
+        "targets": {SIDE_NAME[s]: None if p is None else _r(p) for s, p in snap.targets.items()},
+        "pointers": pointers,
+        "joints": {k: round(float(v), 5) for k, v in snap.joints.items()},
+        "realtime_factor": round(float(snap.realtime_factor), 3),
+        "steps": int(snap.steps),
+        "rejected": rejected,
+        "devices": devices,
+    }
