@@ -4,6 +4,7 @@ port, driven by Debian's Chromium through Playwright, with the mouse as a person
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 
@@ -12,7 +13,10 @@ import pytest
 from browser import CHROMIUM_ARGS, VIEWPORT, canvas_rgb, chromium_path, drag, robot_fraction, set_camera, wait_for
 from playwright import sync_api as playwright
 
+from app.live.gizmos import TURN_SCALE, yaw_of_wxyz
 from app.live.server import LiveServer, LiveSettings, free_port
+
+RING_RADIUS = 0.65 * TURN_SCALE  # drei draws a rotation ring at 0.65 of the control's scale [m]
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +63,7 @@ class Mouse:
 
     def __init__(self, page, client, live: LiveServer, side: str) -> None:
         self.page, self.client, self.live, self.side = page, client, live, side
-        self.gizmo = live.ui.scene.gizmo[side]
+        self.gizmo = live.ui.gizmos.feet[side].move
         self.eye = (0.0, 1.3 if side == "l" else -1.3, 0.35)  # from the foot's own side: the other gizmo is behind
         live.ui.gui.follow.value = False  # the camera stays where the test aims it
 
@@ -69,11 +73,11 @@ class Mouse:
         set_camera(self.client, shift(p, *self.eye), shift(p, 0, 0, 0.2), page=self.page)
         drag(self.page, self.client, shift(p, *grab), shift(p, *np.add(grab, move)))
         wait_for(
-            lambda: until(np.asarray(self.gizmo.position)) and not self.live.ui.dragging[self.side],
+            lambda: until(np.asarray(self.gizmo.position)) and not self.live.ui.gizmos.dragging[self.side],
             30,
             lambda: (
                 f"{what} (gizmo at {np.round(self.gizmo.position, 3)} from {np.round(p, 3)}, "
-                f"dragging {self.live.ui.dragging[self.side]}, mode {self.live.app.loop.snapshot.mode})"
+                f"dragging {self.live.ui.gizmos.dragging[self.side]}, mode {self.live.app.loop.snapshot.mode})"
             ),
         )
 
@@ -86,6 +90,24 @@ class Mouse:
     def carry(self, forward: float) -> None:
         x = np.asarray(self.gizmo.position)[0]
         self.drag((0.15, 0, 0), (forward, 0, 0), lambda q: q[0] > x + 0.7 * forward, "the carry")
+
+    def turn(self, degrees: float) -> None:
+        """Turn the foot by its ring (seen from above, a quarter arc from the foot's heading
+        to 90 degrees left of it) by ``degrees`` to the left."""
+        p, ring = np.asarray(self.gizmo.position), self.live.ui.gizmos.feet[self.side].turn
+        heading = yaw_of_wxyz(ring.wxyz)
+        set_camera(self.client, shift(p, 0.35, -0.45 if self.side == "r" else 0.45, 1.1), p, page=self.page)
+        a0, a1 = heading + math.radians(45.0), heading + math.radians(45.0 + degrees)
+        on_ring = lambda a: shift(p, RING_RADIUS * math.cos(a), RING_RADIUS * math.sin(a), 0)  # noqa: E731
+        drag(self.page, self.client, on_ring(a0), on_ring(a1))
+        goal = heading + math.radians(degrees)
+        wait_for(
+            lambda: (
+                abs(yaw_of_wxyz(ring.wxyz) - goal) < math.radians(3) and not self.live.ui.gizmos.dragging[self.side]
+            ),
+            30,
+            lambda: f"the ring to turn to {math.degrees(goal):.0f} deg (at {math.degrees(yaw_of_wxyz(ring.wxyz)):.1f})",
+        )
 
     def lower(self) -> None:
         landed = lambda q: q[2] < -0.02 or self.live.app.loop.snapshot.mode == "D"  # noqa: E731 (it snaps back on landing)
@@ -112,7 +134,7 @@ def test_the_page_shows_the_robot_and_the_controls(chromium, live):
     page.close()
 
 
-def test_a_whole_step_with_the_mouse_recorded_then_reset(chromium, tmp_path):
+def test_a_whole_turning_step_with_the_mouse_recorded_then_reset(chromium, tmp_path):
     live = LiveServer(LiveSettings(), port=free_port(), record_dir=tmp_path)
     live.app.recording.arm()  # as `serve --record DIR`
     live.start()
@@ -126,20 +148,27 @@ def test_a_whole_step_with_the_mouse_recorded_then_reset(chromium, tmp_path):
                        capture_output=True, text=True, timeout=300)  # fmt: skip
     summary = json.loads(r.stdout.splitlines()[-1])
     assert summary["verified"] and summary["steps"] == 1, summary
+    assert abs(summary["landing_yaw_error_rad"][0]) < math.radians(5), summary  # the heading was recorded
 
 
 def _whole_step(chromium, live):
     modes = modes_of(live)
     page, client = open_page(chromium, live)
     start = {s: live.app.loop.snapshot.feet[s].copy() for s in ("l", "r")}
-    mouse_step(page, client, live, "r", forward=0.2)
+    mouse = Mouse(page, client, live, "r")
+    mouse.lift()
+    mouse.carry(0.2)
+    mouse.turn(20.0)  # the toe 20 degrees to the left
+    mouse.lower()
     snap = live.app.loop.snapshot
     assert modes[:4] == ["D", "TL", "SL", "D"], modes
     assert snap.steps == 1 and not snap.fell
     assert 0.1 < snap.feet["r"][0] - start["r"][0] < 0.3, snap.feet["r"]
+    assert abs(math.degrees(snap.feet_yaw["r"]) - 20.0) < 5.0, snap.feet_yaw
     assert np.linalg.norm(snap.feet["l"][:2] - start["l"][:2]) < 0.02  # the support foot stayed
     # The gizmo snaps back onto the landed sole.
-    wait_for(lambda: np.abs(np.asarray(live.ui.scene.gizmo["r"].position) - snap.feet["r"]).max() < 0.01, 10, "snap")
+    gizmo = live.ui.gizmos.feet["r"].move
+    wait_for(lambda: np.abs(np.asarray(gizmo.position) - snap.feet["r"]).max() < 0.01, 10, "the gizmo on the sole")
 
     live.app.stop_recording()
     page.get_by_role("button", name="Reset").click(timeout=30_000)
@@ -155,13 +184,13 @@ def test_a_fall_shows_the_banner_and_reset_brings_the_robot_back(chromium):
     try:
         page, client = open_page(chromium, live)
         set_camera(client, (0.0, -1.46, 0.35), (0.0, -0.16, 0.2), page=page)
-        p = np.asarray(live.ui.scene.gizmo["r"].position)
+        p = np.asarray(live.ui.gizmos.feet["r"].move.position)
         drag(page, client, shift(p, 0, 0, 0.15), shift(p, 0, 0, 0.35))
         wait_for(lambda: live.app.loop.snapshot.mode == "SL", 60, "the right foot to lift")
         wait_for(lambda: live.app.loop.snapshot.fell, 60, "the paper's configuration to fall")
         page.get_by_text("The robot fell").wait_for(timeout=30_000)
         target = live.app.loop.snapshot.targets["r"].copy()
-        p = np.asarray(live.ui.scene.gizmo["r"].position)
+        p = np.asarray(live.ui.gizmos.feet["r"].move.position)
         drag(page, client, shift(p, 0, 0, 0.1), shift(p, 0, 0, -0.1))  # ignored while fallen, and counted
         wait_for(lambda: live.app.rejects.by_reason().get("fallen", 0) > 0, 30, "the ignored drag to be counted")
         np.testing.assert_array_equal(live.app.loop.snapshot.targets["r"], target)
@@ -180,7 +209,7 @@ def test_one_operator_at_a_time(chromium, live):
     first.get_by_text("You are driving.").wait_for(timeout=30_000)
     # The watcher drags the right gizmo up: nothing happens, and it is counted.
     set_camera(c2, (0.0, -1.46, 0.35), (0.0, -0.16, 0.2), page=second)
-    p = np.asarray(live.ui.scene.gizmo["r"].position)
+    p = np.asarray(live.ui.gizmos.feet["r"].move.position)
     drag(second, c2, shift(p, 0, 0, 0.15), shift(p, 0, 0, 0.35))
     wait_for(lambda: live.app.rejects.by_reason().get("not the operator", 0) > 0, 30, "the refusal to be counted")
     assert live.app.loop.snapshot.mode == "D"
@@ -189,7 +218,7 @@ def test_one_operator_at_a_time(chromium, live):
     # The operator leaves: the watcher drives.
     first.close()
     second.get_by_text("You are driving.").wait_for(timeout=30_000)
-    assert live.ui.operator == c2.client_id
+    assert live.ui.lock.operator == c2.client_id
     second.close()
 
 

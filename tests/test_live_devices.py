@@ -33,7 +33,7 @@ def test_a_device_drives_a_foot_and_the_gizmo_follows_it(tmp_path):
         wait_for(lambda: live.app.mailbox.owner("r") == "device:mouse3d", 60, "the device to take the right foot")
         assert "mouse3d" in live.bridge.devices()
         wait_for(lambda: live.app.loop.snapshot.mode == "SL", 60, "the device to lift the right foot")
-        gizmo, target = live.ui.scene.gizmo["r"], live.app.mailbox.status()["right"]["position"]
+        gizmo, target = live.ui.gizmos.feet["r"].move, live.app.mailbox.status()["right"]["position"]
         wait_for(lambda: np.abs(np.asarray(gizmo.position) - target).max() < 0.01, 10, "the gizmo to follow the device")
         wait_for(lambda: "mouse3d" in live.ui.gui.sources.content, 10, "the page to list the device")
         # The operator's lock ("Devices may drive" off): the foot is the browser's, the device refused.

@@ -118,8 +118,8 @@ def test_100_viewers_come_and_go_without_costing_realtime_or_memory(live):
     assert out.returncode == 0, out.stderr
     assert int(out.stdout) > 100_000  # each viewer received the scene (the robot's meshes)
     t1, w1 = live.app.loop.snapshot.t, time.monotonic()
-    wait_for(lambda: not live.server.get_clients() and not live.ui.panels, 10, "every viewer to be released")
-    assert live.ui.operator is None
+    wait_for(lambda: not live.server.get_clients() and not live.ui.lock.panels, 10, "every viewer to be released")
+    assert live.ui.lock.operator is None
     assert (t1 - t0) / (w1 - w0) > 0.95, f"realtime factor {(t1 - t0) / (w1 - w0):.3f} while viewers came and went"
     assert _rss_mb() - rss0 < 30, f"memory grew {_rss_mb() - rss0:.0f} MB over 100 viewers"
 

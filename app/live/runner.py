@@ -50,12 +50,21 @@ class Snapshot:
     feet: dict[str, np.ndarray]  # true sole centres, "l"/"r" [m]
     targets: dict[str, np.ndarray | None]  # pointers as the controller applied them
     swing_ref: np.ndarray  # clamped swing target (sole centre) [m]
+    feet_yaw: dict[str, float]  # true sole headings about z [rad]
+    target_yaw: dict[str, float | None]  # headings asked with the pointers (None: none) [rad]
+    swing_yaw_ref: float  # heading of the swing sole's reference R_S_ref [rad]
+    swing_ground: float  # level of the ground under the swing target, as the controller knows it [m]
     support: np.ndarray  # support polygon (true, loaded soles), CCW (k, 2)
     body_pos: np.ndarray  # (nbody, 3), world
     body_quat: np.ndarray  # (nbody, 4), wxyz
     joints: dict[str, float]
     realtime_factor: float
     steps: int
+
+
+def _heading(xmat: np.ndarray) -> float:
+    """Heading [rad] of a row-major 3 x 3 rotation (MuJoCo's ``xmat``): atan2(R_10, R_00)."""
+    return math.atan2(float(xmat[3]), float(xmat[0]))
 
 
 @dataclass
@@ -210,6 +219,10 @@ class LiveLoop:
             feet=feet,
             targets={k: None if v is None else v.copy() for k, v in ctl.pointer.items()},
             swing_ref=out.swing_ref.copy() if out is not None else feet["r"],
+            feet_yaw={side: _heading(d.site_xmat[sim.sole_site[side]]) for side in ("l", "r")},
+            target_yaw=dict(ctl.pointer_yaw),
+            swing_yaw_ref=out.yaw_s_ref if out is not None else 0.0,
+            swing_ground=min(feet["l"][2], feet["r"][2]) if ctl.ground_target is None else ctl.ground_target,
             support=support,
             body_pos=d.xpos.copy(),
             body_quat=d.xquat.copy(),

@@ -146,9 +146,10 @@ class LiveApp:
                 return
             session = loop.session
             self.mailbox.clear()
-            for side, p in session.controller.pointer.items():
+            ctl = session.controller
+            for side, p in ctl.pointer.items():
                 if p is not None:
-                    self.mailbox.offer(side, PointerMessage(p.copy()), "browser")
+                    self.mailbox.offer(side, PointerMessage(p.copy(), ctl.pointer_yaw[side]), "browser")
             session.source = self.mailbox
             self.replay = None
             loop.speed = 1.0

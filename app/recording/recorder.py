@@ -124,7 +124,8 @@ class Recorder:
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._last_obj: dict[str, object] = {"l": None, "r": None}
-        self._last_pointer: dict[str, list[float] | None] = {"l": None, "r": None}
+        self._last_yaw: dict[str, float | None] = {"l": None, "r": None}
+        self._last_pointer: dict[str, tuple | None] = {"l": None, "r": None}  # (position, yaw) last written
         self._last_ns = 0
         self._written: tuple[int, int, str] = (0, 0, "")  # ticks, last log time, last state hash (writer)
         self._scene_pointers: dict[str, list[float] | None] = {"l": None, "r": None}
@@ -215,16 +216,17 @@ class Recorder:
             q = self._queue
             ns = round(out.t * 1e9)
             self._last_ns = ns
-            pointer = session.controller.pointer
+            ctl = session.controller
             for side in ("l", "r"):
-                p = pointer[side]
-                if p is None or p is self._last_obj[side]:
+                p, yaw = ctl.pointer[side], ctl.pointer_yaw[side]
+                if p is None or (p is self._last_obj[side] and yaw == self._last_yaw[side]):
                     continue
-                self._last_obj[side] = p
+                self._last_obj[side], self._last_yaw[side] = p, yaw
                 v = p.tolist()
-                if v != self._last_pointer[side]:
-                    self._last_pointer[side] = v
-                    q.append(("pointer", ns, (side, f'{{"position":[{v[0]!r},{v[1]!r},{v[2]!r}]}}', v)))
+                if (v, yaw) != self._last_pointer[side]:
+                    self._last_pointer[side] = (v, yaw)
+                    text = f'{{"position":[{v[0]!r},{v[1]!r},{v[2]!r}]' + ("}" if yaw is None else f',"yaw":{yaw!r}}}')
+                    q.append(("pointer", ns, (side, text, v)))
             q.append(("state", ns, self._encoder.snapshot(session, out)))
             if out.event is not None:
                 q.append(("log", ns, (2, f"{out.event}: {out.status}")))

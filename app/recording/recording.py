@@ -27,7 +27,7 @@ from app.recording.recorder import Recorder
 from app.recording.settings import apply_settings, config_from_json
 from app.recording.state import FORMAT, STATE_TOPIC, StateEncoder
 from app.session.loop import Session, SessionConfig
-from app.session.pointers import CHANNEL, SIDE_OF_CHANNEL, InvalidPointer, RejectCounter, parse_position
+from app.session.pointers import CHANNEL, SIDE_OF_CHANNEL, InvalidPointer, RejectCounter, parse_pointer
 from app.session.sources import PointerSample, SampleSource
 from controller import ControllerConfig
 
@@ -133,14 +133,15 @@ def pointer_samples(contents: McapContents, rejects: RejectCounter | None = None
     for topic, side in SIDE_OF_CHANNEL.items():
         for ns, data in contents.messages.get(topic, []):
             try:
-                p = parse_position(data)
+                msg = parse_pointer(data)
             except InvalidPointer as exc:
                 bad += 1
                 first_bad = first_bad or f"{topic} at {ns * 1e-9:.3f} s: {exc}"
                 if rejects is not None:
                     rejects.add(topic, str(exc))
                 continue
-            out.append(PointerSample(ns * 1e-9, side, (float(p[0]), float(p[1]), float(p[2]))))
+            p = msg.position
+            out.append(PointerSample(ns * 1e-9, side, (float(p[0]), float(p[1]), float(p[2])), msg.yaw))
     if not out:
         if bad:
             raise TrackError(f"{path}: none of its {bad} pointer messages is valid (first: {first_bad})")

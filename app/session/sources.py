@@ -68,6 +68,12 @@ class SampleSource:
                 out[side] = self.pos[side][i]
         return out
 
+    def target(self, side: str) -> np.ndarray | None:
+        """The latest accepted position for ``side`` (None before the first) [m]."""
+        with self._lock:
+            f = self._feed[side]
+            return None if f is None else f.position.copy()
+
     def poll_yaw(self, t: float) -> dict[str, float | None]:
         out = {}
         for side in SIDES:
@@ -167,6 +173,17 @@ class PointerMailbox:
     def poll(self, t: float) -> dict[str, np.ndarray]:
         with self._lock:
             return {s: f.position for s, f in self._feed.items() if f is not None}
+
+    def target(self, side: str) -> np.ndarray | None:
+        """The latest accepted position for ``side`` (None before the first) [m]."""
+        with self._lock:
+            f = self._feed[side]
+            return None if f is None else f.position.copy()
+
+    def poll_yaw(self, t: float) -> dict[str, float | None]:
+        """Per side the heading sent with the latest target (None: none asked) [rad]."""
+        with self._lock:
+            return {s: f.yaw for s, f in self._feed.items() if f is not None}
 
     def status(self) -> dict[str, dict]:
         """Per side: owner, position, yaw, age [s] of the last accepted sample, stale."""

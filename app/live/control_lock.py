@@ -1,0 +1,96 @@
+"""One operator at a time: the first browser drives, the others watch.
+
+Each browser gets a line saying who drives and a button to take or release control; the
+operator's disconnect hands control to the oldest remaining browser. GUI callbacks that
+change the robot go through :meth:`ControlLock.operator_only`.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+
+import viser
+
+
+@dataclass
+class ClientPanel:
+    """Each browser's own control-lock line and button."""
+
+    text: viser.GuiMarkdownHandle
+    button: viser.GuiButtonHandle
+
+
+class ControlLock:
+    def __init__(self, server: viser.ViserServer) -> None:
+        self.server = server
+        self.operator: int | None = None  # client id of the browser that drives
+        self.panels: dict[int, ClientPanel] = {}
+        self._lock = threading.Lock()
+        self.on_change: list = []  # called with no argument when the operator changes or leaves
+        server.on_client_connect(self._on_connect)
+        server.on_client_disconnect(self._on_disconnect)
+
+    def is_operator(self, client_id: int | None) -> bool:
+        with self._lock:
+            return client_id is not None and client_id == self.operator
+
+    def operator_only(self, fn, on_refused=None):
+        """Wrap a GUI callback so that only the operator's browser acts; a watcher is told
+        (and ``on_refused()`` puts back what its click changed)."""
+
+        def wrapped(event) -> None:
+            if event.client is None or self.is_operator(event.client_id):
+                fn(event)
+                return
+            event.client.add_notification(
+                "Watching", "Another browser drives: take control first.", auto_close_seconds=3
+            )
+            if on_refused is not None:
+                on_refused()
+
+        return wrapped
+
+    def _on_connect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            if self.operator is None:
+                self.operator = client.client_id
+        panel = ClientPanel(client.gui.add_markdown("", order=-2), client.gui.add_button("Take control", order=-1))
+        panel.button.on_click(lambda _e, c=client: self._take_or_release(c))
+        with self._lock:
+            self.panels[client.client_id] = panel
+        self._refresh()
+
+    def _on_disconnect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            self.panels.pop(client.client_id, None)
+            left = self.operator == client.client_id
+            if left:
+                self.operator = min(self.panels) if self.panels else None
+        if left:
+            for fn in self.on_change:
+                fn()
+        self._refresh()
+
+    def _take_or_release(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            if self.operator == client.client_id:
+                others = [c for c in self.panels if c != client.client_id]
+                self.operator = min(others) if others else client.client_id
+            elif self.operator is None or self.operator not in self.panels:
+                self.operator = client.client_id
+            else:
+                client.add_notification("Control is taken", "Another browser drives; you get control when it "
+                                        "releases it or leaves.", auto_close_seconds=4)  # fmt: skip
+        self._refresh()
+
+    def _refresh(self) -> None:
+        with self._lock:
+            items, operator = list(self.panels.items()), self.operator
+        for cid, panel in items:
+            if cid == operator:
+                panel.text.content = "**You are driving.** The other browsers watch."
+                panel.button.label, panel.button.disabled = "Release control", len(items) == 1
+            else:
+                panel.text.content = "**Watching:** another browser drives. You get control when it leaves."
+                panel.button.label, panel.button.disabled = "Take control", operator is not None
