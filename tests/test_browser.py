@@ -93,7 +93,7 @@ class Mouse:
 
     def turn(self, degrees: float) -> None:
         """Turn the foot by its ring (seen from above, a quarter arc from the foot's heading
-        to 90 degrees left of it) by ``degrees`` to the left."""
+        to 90 degrees left of it) by ``degrees`` to the left (negative: to the right)."""
         p, ring = np.asarray(self.gizmo.position), self.live.ui.gizmos.feet[self.side].turn
         heading = yaw_of_wxyz(ring.wxyz)
         set_camera(self.client, shift(p, 0.35, -0.45 if self.side == "r" else 0.45, 1.1), p, page=self.page)
@@ -158,13 +158,13 @@ def _whole_step(chromium, live):
     mouse = Mouse(page, client, live, "r")
     mouse.lift()
     mouse.carry(0.2)
-    mouse.turn(20.0)  # the toe 20 degrees to the left
+    mouse.turn(-20.0)  # the toe 20 degrees out, to the right
     mouse.lower()
     snap = live.app.loop.snapshot
     assert modes[:4] == ["D", "TL", "SL", "D"], modes
     assert snap.steps == 1 and not snap.fell
     assert 0.1 < snap.feet["r"][0] - start["r"][0] < 0.3, snap.feet["r"]
-    assert abs(math.degrees(snap.feet_yaw["r"]) - 20.0) < 5.0, snap.feet_yaw
+    assert abs(math.degrees(snap.feet_yaw["r"]) + 20.0) < 5.0, snap.feet_yaw
     assert np.linalg.norm(snap.feet["l"][:2] - start["l"][:2]) < 0.02  # the support foot stayed
     # The gizmo snaps back onto the landed sole.
     gizmo = live.ui.gizmos.feet["r"].move
