@@ -87,7 +87,7 @@ def _add_serve_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--replay", default=None, metavar="FILE", help="start by replaying a recording or pointer track")
     p.add_argument("--verbose", action="store_true", help="log more")
-    from app.live.zenoh_bridge import add_zenoh_arguments
+    from app.live.zenoh_config import add_zenoh_arguments
 
     add_zenoh_arguments(p)
     p.set_defaults(func=cmd_serve)

@@ -11,9 +11,13 @@ import sys
 import numpy as np
 from browser import wait_for
 
+from app.live.gizmos import yaw_of_wxyz
 from app.live.server import LiveServer, LiveSettings, free_port
-from app.live.zenoh_bridge import add_zenoh_arguments
-from app.paths import RECORDINGS
+from app.live.zenoh_config import add_zenoh_arguments
+from app.recording.trackgen import TrackBuilder
+from app.recording.tracks import write_track
+
+TURN = -0.3  # [rad] the device turns the lifted right foot's toe out
 
 
 def test_a_device_drives_a_foot_and_the_gizmo_follows_it(tmp_path):
@@ -24,7 +28,10 @@ def test_a_device_drives_a_foot_and_the_gizmo_follows_it(tmp_path):
     live = LiveServer(LiveSettings(), port=free_port(), zenoh_args=zenoh_args, record_dir=tmp_path)
     live.app.recording.arm()  # as `serve --record DIR`: the session is recorded from its start
     live.start()
-    track = RECORDINGS / "lift_hold_right.mcap"  # raises the right pointer 7 cm and holds it
+    track = tmp_path / "lift_turn_hold.mcap"  # raises the right pointer 7 cm, turns it, holds it
+    b = TrackBuilder().hold(0.5)
+    b.move("r", (0.0, -0.16, 0.07), 0.25).hold(0.65).move("r", (0.0, -0.16, 0.07), 0.5, yaw=TURN)
+    write_track(track, b.hold(20.0).samples)
     play = subprocess.Popen(
         [sys.executable, "-m", "app.cli", "device", "play", str(track), "--connect", endpoint, "--name", "mouse3d"],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
@@ -35,6 +42,11 @@ def test_a_device_drives_a_foot_and_the_gizmo_follows_it(tmp_path):
         wait_for(lambda: live.app.loop.snapshot.mode == "SL", 60, "the device to lift the right foot")
         gizmo, target = live.ui.gizmos.feet["r"].move, live.app.mailbox.status()["right"]["position"]
         wait_for(lambda: np.abs(np.asarray(gizmo.position) - target).max() < 0.01, 10, "the gizmo to follow the device")
+        # The device's heading reaches the controller, the lifted sole and the page's ring.
+        ring, ctl = live.ui.gizmos.feet["r"].turn, live.app.loop.session.controller
+        wait_for(lambda: ctl.pointer_yaw["r"] == TURN, 10, "the device's heading to reach the controller")
+        wait_for(lambda: abs(yaw_of_wxyz(ring.wxyz) - TURN) < 0.01, 10, "the ring to show the device's heading")
+        wait_for(lambda: abs(live.app.loop.snapshot.feet_yaw["r"] - TURN) < 0.05, 20, "the lifted sole to turn")
         wait_for(lambda: "mouse3d" in live.ui.gui.sources.content, 10, "the page to list the device")
         # The operator's lock ("Devices may drive" off): the foot is the browser's, the device refused.
         live.ui._allow_devices(False)

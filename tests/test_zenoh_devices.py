@@ -50,7 +50,7 @@ def test_device_play_walks_two_steps_through_zenoh_alone():
 
 
 def _peer(endpoint: str):
-    from app.live.zenoh_bridge import open_session, zenoh_config
+    from app.live.zenoh_config import open_session, zenoh_config
 
     return open_session(zenoh_config(connect=[endpoint], default_listen=[], mode="client"))
 

@@ -12,7 +12,7 @@ import pytest
 import zenoh
 from zenoh_harness import PYTHON, ROOT, Server, StateWatcher, modes_of, wait_until
 
-from app.live.zenoh_bridge import STATE_SCHEMA
+from app.live.zenoh_state import STATE_SCHEMA
 from app.session.pointers import POINTER_SCHEMA
 
 

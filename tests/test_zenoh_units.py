@@ -14,15 +14,9 @@ import pytest
 from zenoh_harness import ENV, PYTHON, ROOT, free_port, server_command
 
 from app.devices.pad import LIFT, PRESS, PointerPad
-from app.live.zenoh_bridge import (
-    STATE_SCHEMA,
-    ZenohBridge,
-    ZenohError,
-    add_zenoh_arguments,
-    check_endpoint,
-    reason_kind,
-    zenoh_config,
-)
+from app.live.zenoh_bridge import ZenohBridge, reason_kind
+from app.live.zenoh_config import ZenohError, add_zenoh_arguments, check_endpoint, zenoh_config
+from app.live.zenoh_state import STATE_SCHEMA
 from app.session.pointers import InvalidPointer, RejectCounter, parse_pointer
 from app.session.sources import PointerMailbox
 

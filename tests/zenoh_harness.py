@@ -126,7 +126,7 @@ class StateWatcher:
     def __init__(self, endpoint: str, prefix: str = "biped") -> None:
         import zenoh
 
-        from app.live.zenoh_bridge import open_session, zenoh_config
+        from app.live.zenoh_config import open_session, zenoh_config
 
         self.session = open_session(zenoh_config(connect=[endpoint], default_listen=[], mode="client"))
         self.states: list[tuple[float, dict]] = []  # (receive time, message)
@@ -183,7 +183,7 @@ def main(argv: list[str]) -> int:
     sys.path.insert(0, str(ROOT))
     from app.errors import AppError
     from app.live.server import LiveServer, LiveSettings
-    from app.live.zenoh_bridge import add_zenoh_arguments
+    from app.live.zenoh_config import add_zenoh_arguments
 
     parser = argparse.ArgumentParser()
     add_zenoh_arguments(parser)

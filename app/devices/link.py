@@ -13,7 +13,7 @@ import time
 
 import zenoh
 
-from app.live.zenoh_bridge import (
+from app.live.zenoh_config import (
     DEFAULT_LISTEN,
     DEFAULT_PREFIX,
     DEVICE_NAME,

@@ -37,7 +37,12 @@ class PointerPad:
     def from_state(cls, state: dict, selected: str = "r") -> PointerPad:
         """Pointers on the feet of a ``PREFIX/state`` message."""
         feet = {s: np.array(state["feet"][name], dtype=float) for s, name in SIDE_NAME.items()}
-        pad = cls(position={s: p.copy() for s, p in feet.items()}, ground={s: float(p[2]) for s, p in feet.items()})
+        headings = state.get("headings") or {}
+        pad = cls(
+            position={s: p.copy() for s, p in feet.items()},
+            ground={s: float(p[2]) for s, p in feet.items()},
+            yaw={s: float(headings.get(name, 0.0)) for s, name in SIDE_NAME.items()},
+        )
         pad.selected = selected
         pad.centre = 0.5 * (feet["l"][:2] + feet["r"][:2])
         return pad

@@ -61,7 +61,7 @@ def play_track(
         while (now := time.monotonic()) < due:
             time.sleep(min(due - now, 0.005))
         late_max = max(late_max, now - due)
-        link.send(s.side, np.array(s.position) + offset)
+        link.send(s.side, np.array(s.position) + offset, s.yaw)
     return {
         "samples": len(samples),
         "duration_s": round(samples[-1].t / speed, 3),

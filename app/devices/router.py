@@ -14,7 +14,7 @@ import sys
 import threading
 
 from app.errors import AppError
-from app.live.zenoh_bridge import open_session, zenoh_config
+from app.live.zenoh_config import open_session, zenoh_config
 
 
 def open_router(listen: list[str], config_file: str | None = None):

@@ -12,7 +12,8 @@ import time
 import numpy as np
 
 from app.errors import AppError
-from app.live.zenoh_bridge import DEFAULT_PREFIX, ZenohBridge, open_session, zenoh_config
+from app.live.zenoh_bridge import ZenohBridge
+from app.live.zenoh_config import DEFAULT_PREFIX, open_session, zenoh_config
 from app.session.pointers import RejectCounter
 
 # ---------------------------------------------------------------------------------------- latency benchmark

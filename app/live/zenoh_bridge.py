@@ -1,13 +1,12 @@
 """The Zenoh side of the live server: pointer streams in, the robot's state out.
 
-One Zenoh session per server. By default a peer that listens on ``tcp/127.0.0.1:7447``
-only (loopback), with multicast scouting and gossip off: Zenoh's own defaults listen on
-every interface and advertise themselves. Key expressions under ``PREFIX`` (``biped``):
+One Zenoh session per server (:mod:`app.live.zenoh_config`: a loopback peer by default).
+Key expressions under ``PREFIX`` (``biped``):
 
 - ``PREFIX/pointer/left``, ``PREFIX/pointer/right``: pointer messages in (JSON, see
   :data:`app.session.pointers.POINTER_SCHEMA`); the sender's device name may come as the
   sample's attachment (UTF-8, ``[A-Za-z0-9_.-]``, at most 64 bytes).
-- ``PREFIX/state``: the robot's state out, JSON at ``state_hz`` (50 Hz), see :data:`STATE_SCHEMA`.
+- ``PREFIX/state``: the robot's state out, JSON at ``state_hz`` (50 Hz), see :data:`app.live.zenoh_state.STATE_SCHEMA`.
 - ``PREFIX/device/NAME``: a liveliness token per device; :meth:`ZenohBridge.devices` lists them.
 
 Nothing that arrives is trusted. A subscriber callback only measures, validates
@@ -25,8 +24,6 @@ import contextlib
 import json
 import logging
 import math
-import os
-import re
 import threading
 import time
 from collections.abc import Callable
@@ -35,15 +32,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import zenoh
 
-from app.errors import AppError
+from app.live.zenoh_config import DEFAULT_PREFIX, DEVICE_NAME, check_prefix, open_session, zenoh_config
+from app.live.zenoh_state import state_message
 from app.session.pointers import MAX_PAYLOAD_BYTES, SIDE_NAME, InvalidPointer, RejectCounter, parse_pointer
 
 log = logging.getLogger("biped.zenoh")
-
-DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
-DEFAULT_PREFIX = "biped"
 STATE_HZ = 50.0
-DEVICE_NAME = re.compile(r"[A-Za-z0-9_.-]{1,64}")
 ANONYMOUS = "anonymous"  # the device name of samples without a (valid) attachment
 MAX_DEVICES = 64  # names tracked at most (a flood of names must not grow memory)
 GONE_KEEP_S = 30.0  # a device whose token went away stays listed (alive: false) this long
@@ -53,198 +47,6 @@ INTAKE_MIN_GAP_S = 0.0005  # samples closer than this count as a flood [s]
 FLOOD_HOLD_S = 0.05  # the intake polls until the ring has been empty this long [s]
 INTAKE_BUDGET_S = 0.0003  # at most this long per drain [s]
 RETAKE_MOVE = 0.02  # [m] a device the operator took a foot back from retakes it when it moves this far
-_PREFIX = re.compile(r"[A-Za-z0-9_.-]+(/[A-Za-z0-9_.-]+)*")
-_ENDPOINT = re.compile(r"(?P<proto>[a-z0-9-]+)/(?P<addr>[^?#]+)(?P<rest>[?#].*)?")
-_PORTED = ("tcp", "udp", "tls", "quic", "ws")
-
-STATE_SCHEMA: dict = {
-    "$schema": "https://json-schema.org/draft/2020-12/schema",
-    "title": "State",
-    "description": "The simulated robot, published on PREFIX/state at 50 Hz; world frame, metres, radians.",
-    "type": "object",
-    "$defs": {
-        "xy": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
-        "xyz": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
-        "pointer": {
-            "type": "object",
-            "properties": {
-                "source": {"type": "string", "description": '"browser" or "device:NAME": who drives this foot'},
-                "position": {"oneOf": [{"$ref": "#/$defs/xyz"}, {"type": "null"}]},
-                "yaw": {"type": ["number", "null"]},
-                "age_s": {"type": ["number", "null"], "description": "since the last accepted sample [s]"},
-                "stale": {"type": "boolean", "description": "no sample for 0.2 s: the last target holds"},
-            },
-        },
-    },
-    "properties": {
-        "t": {"type": "number", "description": "simulation time [s]"},
-        "seq": {"type": "integer", "description": "counts the state messages of this server"},
-        "stamp": {"type": "number", "description": "server's wall clock (Unix time) [s]"},
-        "mode": {"enum": ["D", "TL", "TR", "SL", "SR"], "description": "the mode of Fig. 4"},
-        "status": {"type": "string"},
-        "fallen": {"type": "boolean"},
-        "fall_reason": {"type": "string"},
-        "paused": {"type": "boolean"},
-        "zmp": {"$ref": "#/$defs/xy"},
-        "zmp_ref": {"$ref": "#/$defs/xy"},
-        "com": {"$ref": "#/$defs/xyz"},
-        "feet": {
-            "type": "object",
-            "properties": {"left": {"$ref": "#/$defs/xyz"}, "right": {"$ref": "#/$defs/xyz"}},
-            "description": "true sole centres",
-        },
-        "targets": {
-            "type": "object",
-            "description": "pointers as the controller applied them (null before the first)",
-            "properties": {"left": {"type": ["array", "null"]}, "right": {"type": ["array", "null"]}},
-        },
-        "pointers": {
-            "type": "object",
-            "properties": {"left": {"$ref": "#/$defs/pointer"}, "right": {"$ref": "#/$defs/pointer"}},
-        },
-        "joints": {"type": "object", "additionalProperties": {"type": "number"}, "description": "angles [rad]"},
-        "realtime_factor": {"type": "number"},
-        "steps": {"type": "integer"},
-        "rejected": {
-            "type": "object",
-            "additionalProperties": {"type": "integer"},
-            "description": "running count of refused (or clamped) pointer samples by reason",
-        },
-        "devices": {"type": "object", "description": "as ZenohBridge.devices()"},
-    },
-    "required": ["t", "mode", "fallen", "zmp", "zmp_ref", "com", "feet", "pointers", "joints", "realtime_factor"],
-}
-
-
-class ZenohError(AppError):
-    """Zenoh cannot start as asked: a bad endpoint, a port in use, an unreadable config."""
-
-
-class ZenohUnreachable(ZenohError):
-    """A client's endpoints do not answer (yet)."""
-
-
-# ---------------------------------------------------------------------------------------- configuration
-def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
-    """The server's Zenoh options."""
-    g = parser.add_argument_group("Zenoh (pointer devices and state)")
-    g.add_argument(
-        "--zenoh-listen",
-        metavar="ENDPOINT",
-        action="append",
-        default=None,
-        help=f"where devices connect (repeatable; default {DEFAULT_LISTEN}, loopback only; "
-        "tcp/0.0.0.0:7447 for other machines)",
-    )
-    g.add_argument(
-        "--zenoh-connect",
-        metavar="ENDPOINT",
-        action="append",
-        default=[],
-        help="a Zenoh router or peer to connect to (repeatable), e.g. tcp/192.168.1.10:7447",
-    )
-    g.add_argument("--zenoh-prefix", metavar="PREFIX", default=DEFAULT_PREFIX, help="key prefix (default biped)")
-    g.add_argument(
-        "--zenoh-config",
-        metavar="FILE.json5",
-        default=None,
-        help="a Zenoh config file (router mode, TLS, user/password...); the options above override it",
-    )
-    g.add_argument("--no-zenoh", action="store_true", help="no Zenoh session: browser only")
-
-
-def _zenoh_reason(exc: BaseException) -> str:
-    """Zenoh's message without its source locations and wrapping."""
-    text = str(exc)
-    text = re.sub(r"\s*at /\S+\.rs:\d+\.?", "", text)
-    text = re.sub(r'^Json5Err\(Message \{ msg: "(.*?)".*$', r"\1", text, flags=re.S)
-    return " ".join(text.split())[:300]
-
-
-def check_endpoint(endpoint: str, what: str = "endpoint") -> str:
-    """``endpoint`` if it looks like ``proto/host:port``, else :class:`ZenohError`."""
-    m = _ENDPOINT.fullmatch(endpoint or "")
-    if m is None:
-        raise ZenohError(f"bad Zenoh {what} {endpoint!r}: write it as PROTOCOL/HOST:PORT, e.g. {DEFAULT_LISTEN}")
-    if m["proto"] in _PORTED:
-        host, _, port = m["addr"].rpartition(":")
-        if not host or not port.isdigit() or not 0 <= int(port) <= 65535:
-            raise ZenohError(
-                f"bad Zenoh {what} {endpoint!r}: {m['proto']} needs HOST:PORT, a port 0-65535 (e.g. {DEFAULT_LISTEN})"
-            )
-    return endpoint
-
-
-def check_prefix(prefix: str) -> str:
-    if not _PREFIX.fullmatch(prefix or ""):
-        raise ZenohError(f"bad Zenoh prefix {prefix!r}: use letters, digits, '_', '-', '.' and '/' (e.g. biped)")
-    return prefix
-
-
-def zenoh_config(
-    listen: list[str] | None = None,
-    connect: list[str] | None = None,
-    config_file: str | None = None,
-    default_listen: list[str] | None = None,
-    mode: str = "peer",
-) -> zenoh.Config:
-    """A Zenoh config: ``config_file`` (JSON5) if given, then the endpoints given here.
-
-    What neither sets gets the safe defaults: ``mode`` (peer), listening on ``default_listen``
-    (``[DEFAULT_LISTEN]``; ``[]`` for a device that only connects), multicast scouting
-    and gossip off. Raises :class:`ZenohError` for an unreadable file or a bad endpoint.
-    """
-    default_listen = [DEFAULT_LISTEN] if default_listen is None else default_listen
-    stock = zenoh.Config()
-    if config_file is not None:
-        if not os.path.isfile(config_file) or not os.access(config_file, os.R_OK):
-            raise ZenohError(f"cannot read the Zenoh config {config_file}: no such readable file")
-        try:
-            cfg = zenoh.Config.from_file(config_file)
-        except zenoh.ZError as exc:
-            raise ZenohError(f"the Zenoh config {config_file} is not valid: {_zenoh_reason(exc)}") from None
-    else:
-        cfg = zenoh.Config()
-
-    def unset(key: str) -> bool:
-        return cfg.get_json(key) == stock.get_json(key)
-
-    try:
-        if unset("mode"):
-            cfg.insert_json5("mode", json.dumps(mode))
-        for key in ("scouting/multicast/enabled", "scouting/gossip/enabled"):
-            if unset(key):
-                cfg.insert_json5(key, "false")
-        if listen:
-            cfg.insert_json5("listen/endpoints", json.dumps([check_endpoint(e, "listen endpoint") for e in listen]))
-        elif unset("listen/endpoints"):
-            cfg.insert_json5("listen/endpoints", json.dumps(default_listen))
-        if connect:
-            cfg.insert_json5("connect/endpoints", json.dumps([check_endpoint(e, "connect endpoint") for e in connect]))
-    except zenoh.ZError as exc:
-        raise ZenohError(f"bad Zenoh endpoint: {_zenoh_reason(exc)}") from None
-    return cfg
-
-
-def open_session(cfg: zenoh.Config) -> zenoh.Session:
-    """``zenoh.open`` with one clear line for what goes wrong (a port in use, an address not here)."""
-    try:
-        return zenoh.open(cfg)
-    except zenoh.ZError as exc:
-        reason = _zenoh_reason(exc)
-        m = re.search(r"bound to (\S+?):? \[.*?(Address already in use|Cannot assign requested address)", reason)
-        if m and m[2] == "Address already in use":
-            raise ZenohError(
-                f"Zenoh cannot listen on {m[1]}: the port is in use (another server?); "
-                "choose another with --zenoh-listen, or --no-zenoh"
-            ) from None
-        if m:
-            raise ZenohError(f"Zenoh cannot listen on {m[1]}: no such address on this machine") from None
-        m = re.search(r"Unable to connect to any of \[(.*)\]", reason)
-        if m:
-            where = ", ".join(re.findall(r"Single\(([^)]*)\)", m[1])) or m[1]
-            raise ZenohUnreachable(f"nothing answers at {where}: is the server (or router) running there?") from None
-        raise ZenohError(f"Zenoh cannot start: {reason}") from None
 
 
 # ---------------------------------------------------------------------------------------- reasons
@@ -638,32 +440,3 @@ class ZenohBridge:
             if next_t < now - period:  # fell behind (a stalled machine): no burst to catch up
                 next_t = now
             self._stop.wait(max(0.0, next_t - now))
-
-
-def _r(a, nd: int = 5) -> list[float]:
-    return [round(float(v), nd) for v in a]
-
-
-def state_message(snap, pointers: dict, rejected: dict, devices: dict, seq: int = 0) -> dict:
-    """The ``PREFIX/state`` JSON object of one :class:`~app.live.runner.Snapshot`."""
-    return {
-        "t": round(snap.t, 4),
-        "seq": seq,
-        "stamp": round(time.time(), 4),
-        "mode": snap.mode,
-        "status": snap.status,
-        "fallen": bool(snap.fell),
-        "fall_reason": snap.fall_reason,
-        "paused": bool(snap.paused),
-        "zmp": _r(snap.zmp),
-        "zmp_ref": _r(snap.zmp_ref),
-        "com": _r(snap.com),
-        "feet": {SIDE_NAME[s]: _r(p) for s, p in snap.feet.items()},
-        "targets": {SIDE_NAME[s]: None if p is None else _r(p) for s, p in snap.targets.items()},
-        "pointers": pointers,
-        "joints": {k: round(float(v), 5) for k, v in snap.joints.items()},
-        "realtime_factor": round(float(snap.realtime_factor), 3),
-        "steps": int(snap.steps),
-        "rejected": rejected,
-        "devices": devices,
-    }
