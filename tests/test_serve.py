@@ -134,3 +134,18 @@ def test_the_dockerfile_runs_a_command_this_cli_accepts():
     line = next(x for x in (ROOT / "Dockerfile").read_text().splitlines() if x.startswith("CMD "))
     args = build_parser().parse_args(_json.loads(line[4:]))
     assert args.host == "0.0.0.0" and args.zenoh_listen == ["tcp/0.0.0.0:7447"]
+
+
+def test_a_replay_builds_its_terrain_and_the_page_shows_it(live):
+    """The shipped stairs track replays on its own terrain: the page draws the stairs and its
+    terrain choice says so, without that choice restarting the robot; Reset goes back."""
+    live.app.start_replay("stairs")
+    wait_for(lambda: live.app.replay is not None and live.app.loop.snapshot.t > 0.5, 30, "the replay to run")
+    assert live.app.loop.session.cfg.sim.terrain == "stairs"
+    assert live.ui.gui.terrain.value == "stairs" and len(live.ui.scene.blocks) == 5
+    t = live.app.loop.snapshot.t
+    wait_for(lambda: live.app.loop.snapshot.t > t + 0.5, 30, "the replay to go on")
+    assert live.app.replay is not None  # showing its terrain did not reset the session
+    live.app.reset()
+    wait_for(lambda: live.app.replay is None and live.ui.gui.terrain.value == "flat", 30, "the reset")
+    assert live.app.loop.session.cfg.sim.terrain == "flat" and not live.ui.scene.blocks

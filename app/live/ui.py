@@ -86,6 +86,7 @@ class TeleopUI:
     def __init__(self, server: viser.ViserServer, app: LiveApp, bridge=None) -> None:
         self.server, self.app, self.bridge = server, app, bridge
         self.frames = 0  # scene updates drawn (for the benchmark)
+        self._showing = False  # the page's settings are being set to what runs (no reset)
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._camera_target: dict[int, np.ndarray] = {}
@@ -195,6 +196,8 @@ class TeleopUI:
                     self.app.mailbox.claim(s, "browser")
 
     def _apply_settings(self) -> None:
+        if self._showing:  # our own assignment in _on_reset, not the operator's choice
+            return
         g = self.gui
         generator = next(k for k, v in COM_GENERATORS.items() if v == g.com_generator.value)
         new = LiveSettings(
@@ -215,9 +218,17 @@ class TeleopUI:
         g.com_generator.value = COM_GENERATORS[st.com_generator]
 
     def _on_reset(self) -> None:
-        """After a reset (loop thread): the terrain may have changed; the gizmos go back to the soles."""
+        """After a reset or the start of a replay (loop thread): the terrain may have changed
+        (the dropdown shows a replay's own), the gizmos go back to the soles."""
         self._draw_terrain(self.scene)
         self.gizmos.reset()
+        self._showing = True
+        try:
+            self._show_settings(self.app.settings)
+            if self.app.replay is not None:
+                self.gui.terrain.value = self.app.loop.session.cfg.sim.terrain or "flat"
+        finally:
+            self._showing = False
 
     # ------------------------------------------------------------------ drawing (its own thread)
     def start(self) -> TeleopUI:
