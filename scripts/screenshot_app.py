@@ -40,8 +40,8 @@ def main() -> int:
             wait_for(lambda: live.app.loop.snapshot.mode == "SR", 60, "the left foot to lift")
             left.carry(0.15)
             snap = live.app.loop.snapshot
-            centre = 0.5 * (snap.feet["l"] + snap.feet["r"])
-            set_camera(client, centre + (1.3, -1.5, 1.0), centre + (0.0, 0.0, 0.45), page=page)
+            x, y, z = 0.5 * (snap.feet["l"] + snap.feet["r"])
+            set_camera(client, (x + 1.3, y - 1.5, z + 1.0), (x, y, z + 0.45), page=page)
             for close in page.locator(".mantine-Notification-closeButton").all():  # "software WebGL"
                 close.click()
             page.screenshot(path=args.out)

@@ -14,11 +14,13 @@ from mcap.writer import Writer
 
 from app.cli import main
 from app.paths import RECORDINGS, ROOT
+from app.recording.mcap_reader import read_mcap
 from app.recording.recorder import Recorder, RecordingError
-from app.recording.recording import load_recording, read_mcap, replay_file
+from app.recording.recording import load_recording
 from app.recording.settings import SettingError, apply_settings, config_from_json, config_to_json, valid_keys
 from app.recording.state import STATE_TOPIC, state_schema
 from app.recording.trackgen import TrackBuilder
+from app.recording.verify import replay_file
 from app.session.loop import Session, SessionConfig
 from app.session.pointers import InvalidPointer, parse_pointer
 from app.session.sources import PointerMailbox

@@ -36,8 +36,8 @@ def add_replay_args(p: argparse.ArgumentParser) -> None:
 
 def replay_command(args: argparse.Namespace) -> int:
     from app.paths import resolve_track
-    from app.recording.recording import format_summary, replay_file
     from app.recording.replay import print_progress
+    from app.recording.verify import format_summary, replay_file
     from controller import ControllerConfig
 
     settings = list(getattr(args, "set", []) or [])

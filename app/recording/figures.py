@@ -70,7 +70,7 @@ def _states_by_replay(path: pathlib.Path) -> list[bytes]:
 
 def load_run(path: str | pathlib.Path, label: str | None = None) -> Run:
     """The time series of a recording (or of a re-simulated track); :class:`TrackError` if bad."""
-    from app.recording.recording import read_mcap
+    from app.recording.mcap_reader import read_mcap
 
     path = pathlib.Path(path)
     contents = read_mcap(path, topics={STATE_TOPIC, *CHANNEL.values()})
