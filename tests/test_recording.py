@@ -348,3 +348,32 @@ def test_the_live_loop_records_one_file_per_session_across_a_reset(tmp_path) -> 
         assert s["verified"] is True and not s["truncated"] and s["compared_ticks"] > 100, f
         assert s["final_state_matches"] is True
         assert read_mcap(f).messages["/pointer/right"], "the gizmo's targets were recorded"
+
+
+def test_a_flood_of_raw_messages_is_recorded_up_to_a_rate_and_counted(tmp_path) -> None:
+    """A device sending 10 000 bad samples a second must not fill the disk or the writer's
+    queue: each source's first RAW_PER_SOURCE_PER_S a second are recorded, the rest counted in /log."""
+    from app.recording.recorder import RAW_PER_SOURCE_PER_S
+
+    wall = [0.0]
+    session = Session(PointerMailbox(clock=lambda: 0.0))
+    rec = Recorder(session, tmp_path / "flood.mcap", clock=lambda: wall[0])
+    session.listeners.append(rec)
+    session.tick()
+    for second in range(2):
+        for i in range(3000):
+            wall[0] = second + i / 3000
+            rec.raw("r", "device:flood", b"\xff not json", False, "not JSON")
+            if i % 100 == 0:
+                rec.raw("l", "browser", '{"position": [0, 0.16, -0.01]}', True)
+        session.tick()
+    rec.close()
+    c = read_mcap(tmp_path / "flood.mcap")
+    raw = [json.loads(d) for _, d in c.messages["/pointer/raw"]]
+    assert sum(m["source"] == "device:flood" for m in raw) == 2 * RAW_PER_SOURCE_PER_S
+    assert sum(m["source"] == "browser" for m in raw) == 60  # a steady source loses nothing
+    logs = [json.loads(d)["message"] for _, d in c.messages["/log"]]
+    dropped = [
+        m for m in logs if m.startswith(f"{3000 - RAW_PER_SOURCE_PER_S} more raw pointer messages from device:flood")
+    ]
+    assert len(dropped) == 2 and rec.raw_dropped == 2 * (3000 - RAW_PER_SOURCE_PER_S), logs[-3:]

@@ -9,7 +9,8 @@ thread). It writes one MCAP file:
   ``log_time`` = that tick's simulation time. This is a pointer track in the documented form,
   so :class:`~app.session.sources.SampleSource` replays it exactly.
 - ``/pointer/raw``: what the sources sent, accepted or not, with the reason of a refusal
-  (:meth:`Recorder.raw`, called by the live app from any thread).
+  (:meth:`Recorder.raw`, called by the live app from any thread); at most
+  ``RAW_PER_SOURCE_PER_S`` a second per source, the rest of a flood counted in ``/log``.
 - ``/state``: the robot at the control rate (:func:`state_schema` lists the fields).
 - ``/log``: events, falls and refusals as ``foxglove.Log`` (Foxglove's Log panel).
 - metadata ``recording`` (robot file hash, the whole :class:`SessionConfig` as JSON, terrain,
@@ -62,6 +63,9 @@ from app.session.pointers import CHANNEL, POINTER_SCHEMA, SIDE_NAME
 from controller.controller import ControlOutput
 
 log = logging.getLogger("biped.recording")
+
+RAW_PER_SOURCE_PER_S = 500  # raw messages recorded a second per source; a flood beyond is counted in /log
+RAW_SOURCES_MAX = 256  # sources tracked for that limit (names come from the network)
 
 
 class RecordingError(AppError):
@@ -121,6 +125,9 @@ class Recorder:
         self.end_reason = ""
         self._fell_logged = False
         self._queue: collections.deque = collections.deque()
+        self._raw_lock = threading.Lock()
+        self._raw_window: dict[str, list] = {}  # per source: its second's start [s], recorded, not recorded
+        self.raw_dropped = 0  # raw messages not recorded: a source sent more than RAW_PER_SOURCE_PER_S
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._last_obj: dict[str, object] = {"l": None, "r": None}
@@ -202,8 +209,27 @@ class Recorder:
         """A pointer message as ``source`` sent it for ``side`` ("l"/"r" or "left"/"right"),
         whether it was accepted and ``reason`` (why it was refused or clamped). Safe from any
         thread; stamped with the simulation time of the last tick."""
-        if self.recording:
-            self._queue.append(("raw", self._last_ns, (side, source, message, accepted, reason, self.clock())))
+        if not self.recording:
+            return
+        now = self.clock()
+        with self._raw_lock:
+            window = self._raw_window.get(source)
+            if window is None or now - window[0] >= 1.0:  # a new second for this source
+                if window is not None and window[2]:
+                    self._queue.append(("log", self._last_ns, (3, self._raw_dropped_text(source, window[2]))))
+                if len(self._raw_window) >= RAW_SOURCES_MAX:
+                    self._raw_window.clear()
+                window = self._raw_window[source] = [now, 0, 0]  # start [s], recorded, not recorded
+            if window[1] >= RAW_PER_SOURCE_PER_S:
+                window[2] += 1
+                self.raw_dropped += 1
+                return
+            window[1] += 1
+        self._queue.append(("raw", self._last_ns, (side, source, message, accepted, reason, now)))
+
+    @staticmethod
+    def _raw_dropped_text(source: str, n: int) -> str:
+        return f"{n} more raw pointer messages from {source} not recorded (at most {RAW_PER_SOURCE_PER_S} a second)"
 
     # ------------------------------------------------------------------ the observer (loop thread)
     def __call__(self, session: Session, out: ControlOutput) -> None:
@@ -375,6 +401,11 @@ class Recorder:
                 self.closed = True
                 if self.error is None:
                     self.end_reason = reason
+                with self._raw_lock:  # the last second's flood, said before the file ends
+                    for source, (_start, _n, dropped) in self._raw_window.items():
+                        if dropped:
+                            self._queue.append(("log", self._last_ns, (3, self._raw_dropped_text(source, dropped))))
+                    self._raw_window.clear()
                 self._stop.set()
                 self._wake.set()
         if wait and threading.current_thread() is not self._thread:
