@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import pathlib
 import shlex
@@ -235,7 +236,7 @@ def _tmux(sock: str, *args: str) -> str:
 
 
 @pytest.mark.skipif(shutil.which("tmux") is None, reason="needs tmux")
-def test_keyboard_client_in_a_real_terminal_lifts_a_foot():
+def test_keyboard_client_in_a_real_terminal_lifts_turns_and_sets_down_a_foot():
     from zenoh_harness import PYTHON
 
     sock = f"biped-test-{os.getpid()}"
@@ -262,11 +263,15 @@ def test_keyboard_client_in_a_real_terminal_lifts_a_foot():
             wait_until(lambda: "mode SL" in screen(), 5, "the client to show SL")
             _tmux(sock, "send-keys", "-t", "kb", "Up", "Up", "Up", "Up", "Up")  # 10 cm forward
             wait_until(lambda: watch.latest()["feet"]["right"][0] > feet0["right"][0] + 0.07, 5, "the foot forward")
+            _tmux(sock, "send-keys", "-t", "kb", "e", "e", "e", "e")  # the toe 20 degrees out
+            wait_until(lambda: "-20 deg" in screen(), 5, "the client to show the heading")
+            wait_until(lambda: watch.latest()["headings"]["right"] < math.radians(-15), 10, "the sole to turn")
             _tmux(sock, "send-keys", "-t", "kb", "Space")  # put it down
             wait_until(lambda: watch.latest()["mode"] == "D", 10, "double support again")
             states = watch.since(t0)
             assert modes_of(states)[-3:] == ["TL", "SL", "D"], modes_of(states)  # from D (the first state)
             assert not any(s["fallen"] for s in states)
+            assert abs(watch.latest()["headings"]["right"] - math.radians(-20)) < math.radians(5)  # landed turned
             _tmux(sock, "send-keys", "-t", "kb", "x")
             wait_until(lambda: not watch.latest()["devices"]["kb"]["alive"], 5, "the client to quit")
         finally:
