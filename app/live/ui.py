@@ -9,6 +9,7 @@ One thread of its own (:meth:`TeleopUI.start`) draws the loop's latest snapshot 
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -308,7 +309,8 @@ class TeleopUI:
         for s in ("l", "r"):
             st = status[SIDE_NAME[s]]
             stale = " (stale)" if st["stale"] and st["source"] != "browser" else ""
-            lines.append(f"- {SIDE_NAME[s]} foot: **{st['source']}**{stale}")
+            heading = f", heading {math.degrees(snap.feet_yaw[s]):+.0f} deg" if abs(snap.feet_yaw[s]) > 0.01 else ""
+            lines.append(f"- {SIDE_NAME[s]} foot: **{st['source']}**{stale}{heading}")
             g.take_back[s].visible = st["source"] != "browser"
         if self.bridge is not None:
             devices = self.bridge.devices()
