@@ -27,6 +27,7 @@ def task_weights(
     out: np.ndarray,
     rotating: bool = False,
     yielding: bool = False,
+    tilt: float = 0.0,
 ) -> np.ndarray:
     """Diagonal of W_A (8) for v_d2 = [L_Gdxy, omega_Bd, v_Sd], eq. (39b) or (39d).
 
@@ -37,7 +38,9 @@ def task_weights(
     ``Deviations.rotator_delay``); then ``Deviations.rotator_w_l_floor`` and
     ``rotator_torso_pitch_weight`` apply; ``yielding``: rotating and past
     ``Deviations.rotator_swing_delay``, when ``rotator_swing_weight`` applies. A disabled
-    rotator never rotates: (39b) always.
+    rotator never rotates: (39b) always. ``tilt`` [rad]: the torso's tilt from upright;
+    from ``Deviations.rotator_pitch_free_tilt`` on, the free pitch weight returns to the
+    torso's over ``rotator_pitch_free_band`` [rad] (linearly: no jump).
     """
     if single or not cfg.enabled:  # disabled rotator: W_A always as (39b), section V-E
         wl1 = cfg.w_l * zmp_error[1] ** 2 / cfg.foot_width**2
@@ -51,6 +54,9 @@ def task_weights(
             out[0:2] = np.maximum(out[0:2], dev.rotator_w_l_floor)
         if rotating and dev.rotator_torso_pitch_weight is not None:
             out[3] = dev.rotator_torso_pitch_weight
+            if dev.rotator_pitch_free_tilt is not None:  # the torso is not let fold over
+                share = (tilt - dev.rotator_pitch_free_tilt) / dev.rotator_pitch_free_band
+                out[3] += (wb - out[3]) * min(max(share, 0.0), 1.0)
         out[5:8] = cfg.w_s1 if dev.w_s1 is None else dev.w_s1
         if yielding and dev.rotator_swing_weight is not None:
             out[5:7] = dev.rotator_swing_weight  # the swing foot's horizontal rows (x, y)

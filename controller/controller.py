@@ -206,7 +206,10 @@ class Controller:
         l_gd = self.momentum.update(rate, cfg.dt)
         w_l_prev = self._w_a[0:2].copy()
         yielding = rotating and s.t - self.t_single >= dev.rotator_swing_delay
-        w_a = task_weights(rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating, yielding)
+        tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
+        w_a = task_weights(
+            rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating, yielding, tilt
+        )
         w_a[0:2] = w_l_prev + low_pass_alpha(cfg.dt, dev.w_l_tau) * (w_a[0:2] - w_l_prev)
 
         # Saturated P controllers (17b-d): R_B_ref = Rz(yaw_b_ref), R_S_ref = Rz(yaw_s_ref) (paper: I).

@@ -272,6 +272,8 @@ class Deviations:
     rotator_w_l_floor: tuple[float, float] | None = (5.0, 3.0)
     rotator_torso_pitch_weight: float | None = 0.001
     rotator_swing_weight: tuple[float, float] | None = (150.0, 70.0)
+    rotator_pitch_free_tilt: float | None = 0.5
+    rotator_pitch_free_band: float = 0.1
     rotator_swing_delay: float = 0.5
     reach_clamp: bool = True
     reach_max: float = 0.74
@@ -326,6 +328,7 @@ class Deviations:
             rotator_w_l_floor=None,
             rotator_torso_pitch_weight=None,
             rotator_swing_weight=None,
+            rotator_pitch_free_tilt=None,
             reach_clamp=False,
             swing_height_max=None,
             feet_min_apart=0.0,
