@@ -348,24 +348,17 @@ class Controller:
             pointer_below = p_s_ref[2] < e.sole[mode.other][2] - 0.01
             side = 1.0 if mode.other == "l" else -1.0
             rot = cfg.rotator
-            p_s_ref = keep_feet_apart(
-                p_s_ref,
-                e.sole[mode.support],
-                side,
-                rot.foot_length,
-                rot.foot_width,
-                min_apart=cfg.dev.feet_min_apart,
-                support_yaw=yaw_sup,
-                relative_yaw=wrap_angle(yaw_s - yaw_sup),
-            )
             high = False
             if cfg.dev.swing_height_max is not None:
                 r_sup = e.sole_R[mode.support]
                 d = cfg.dev
+                # the frame keep-apart uses: judged in the measured heading, a pointer 12 m
+                # ahead moved sideways by 12 m x the support sole's 0.02 rad of pivot
+                ws_yaw = yaw_sup if d.turning else math.atan2(float(r_sup[1, 0]), float(r_sup[0, 0]))
                 p_s_ref, high = clamp_to_workspace(
                     p_s_ref,
                     e.sole[mode.support],
-                    math.atan2(float(r_sup[1, 0]), float(r_sup[0, 0])),
+                    ws_yaw,
                     d.swing_height_max,
                     d.swing_height_back_slope,
                     d.swing_height_min,
@@ -376,6 +369,18 @@ class Controller:
                     math.inf if d.swing_reach_out is None else d.swing_reach_out,
                     d.swing_reach_out_raised,
                 )
+            # keep-apart after the workspace: its clip along the support sole must not
+            # carry a target across the other foot
+            p_s_ref = keep_feet_apart(
+                p_s_ref,
+                e.sole[mode.support],
+                side,
+                rot.foot_length,
+                rot.foot_width,
+                min_apart=cfg.dev.feet_min_apart,
+                support_yaw=yaw_sup,
+                relative_yaw=wrap_angle(yaw_s - yaw_sup),
+            )
             drop = cfg.dev.reach_lower_max - self.h_lower if pointer_below else 0.0
             floor = float(e.sole[mode.support][2])
             if cfg.dev.ground_map:
