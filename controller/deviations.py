@@ -129,6 +129,16 @@ class Deviations:
     (100, 100) 0.42 / 0.55; (150, 50) 0.45 / 0.39 but landings up to 1.9 cm off; below 100
     the fore-aft swing differs by more than 2 cm. Not in the first 0.5 s: the COM is still
     arriving, and a foot lifted behind the body drifted 5.7 cm instead of 2.6.
+    ``rotator_pitch_free_tilt`` [rad]: from this tilt of the torso on, the free pitch of
+    ``rotator_torso_pitch_weight`` returns to ``torso_weight_single``, linearly over
+    ``rotator_pitch_free_band`` [rad] (paper: W_A,4 = eps whatever the tilt). A sole held
+    behind and up (careless_high_pointer: 0.2 m behind, 0.11 m up, then brought forward)
+    puts the swing ankle on its dorsiflexion threshold (-0.91 rad) and PDIK used the free
+    pitch instead: the torso folded forward to 0.63-0.71 rad on seeds 0-4 (fall limit 0.7;
+    seed 4 fell, and reached 0.70 before issue 11's rules too); with 0.5 it peaks at 0.51 on
+    each seed. Pointers far ahead and up ((100, 0, 12) m and the like) and one held 0.46 m
+    out and 0.15 m up fell the same way and stand now. Scenario 4's counter-rotation peaks at
+    0.36-0.46 rad and is untouched.
     None of these options applies with the rotator disabled ("off" of scenario 4: (39b)
     always).
 
@@ -162,7 +172,10 @@ class Deviations:
     0.11 m at 0.3 m behind stands; the bound 0.30 + 1.0 x (0.15 at 0.15 m behind, 0.10 at
     0.2 m) keeps the 0.07 m lift of a trailing foot 0.2 m behind (walk_forward_6) and the
     0.15 m of scenario 1's trailing foot 0.14 m behind. ``swing_reach_ahead`` and
-    ``swing_reach_behind`` [m] bound the target's offset along the support sole's heading:
+    ``swing_reach_behind`` [m] bound the target's offset along the support sole's heading
+    (with ``turning``, the heading keep-apart uses; keep-apart then acts on the clipped
+    target: clipped in the measured heading, 0.02 rad off after the support sole pivoted, a
+    pointer 12 m ahead moved 0.24 m sideways, across the other sole, and never landed):
     the reach clamp is judged from the swing hip, which moves with the torso, so a pointer
     far ahead and up ((2, 0, 0.5) m) pulled the foot from 0.56 to 0.65 m ahead as the torso
     pitched back, which let it go further, and the robot fell after 3 s; 0.53 m ahead at

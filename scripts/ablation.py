@@ -59,6 +59,7 @@ GROUPS = {
     ),
     "rotator W_A,1-2 floor and free pitch": ("rotator_w_l_floor", "rotator_torso_pitch_weight"),
     "rotator: the swing foot yields": ("rotator_swing_weight",),
+    "rotator: the free pitch held again beyond 0.5 rad of tilt": ("rotator_pitch_free_tilt",),
     "turning (headings of 17b/17d, rules in the support sole's frame)": ("turning",),
     "ground map and COM height over the support level (stairs)": ("ground_map", "com_height_follows_ground"),
 }
@@ -91,7 +92,10 @@ def evaluate(cfg: ControllerConfig, seeds: list[int]) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", default="0")
-    seeds = [int(s) for s in ap.parse_args().seeds.split(",")]
+    ap.add_argument("--only", default="", help="comma-separated substrings: only the rows whose name has one")
+    args = ap.parse_args()
+    seeds = [int(s) for s in args.seeds.split(",")]
+    only = [w for w in args.only.split(",") if w]
     paper = Deviations.none()
     rows = [("default (all deviations)", ControllerConfig.default())]
     for name, fields in GROUPS.items():
@@ -103,6 +107,8 @@ def main() -> None:
     )
     print("|---|---|---|---|---|---|---|---|")
     for name, cfg in rows:
+        if only and not any(w in name for w in only):
+            continue
         r = evaluate(cfg, seeds)
         err, margin, landing = r["median_max_ss_zmp_error_m"], r["median_min_zmp_margin_m"], r["p90_landing_error_m"]
         print(

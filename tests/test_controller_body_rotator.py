@@ -92,3 +92,17 @@ def test_the_default_integrator_bounds_the_rate_and_the_momentum_and_leaks() -> 
     for _ in range(100):  # 0.5 s without a rate: (1 - dt/tau)^n, about exp(-1)
         out = integ.update(np.zeros(2), 0.005)
     assert np.allclose(out, np.array([1.0, -1.0]) * d.rotator_l_max * (1 - 0.005 / d.rotator_leak_tau) ** 100)
+
+
+def test_the_free_torso_pitch_is_held_again_once_the_torso_tilts_past_its_bound() -> None:
+    """``Deviations.rotator_pitch_free_tilt``: W_A,4 is the free pitch weight below the
+    bound, the torso's weight a band beyond it, linear between (no jump)."""
+    d = Deviations()
+    lo, band, held = d.rotator_pitch_free_tilt, d.rotator_pitch_free_band, d.torso_weight_single
+    free = d.rotator_torso_pitch_weight
+    assert _weights(d, True, (0.0, 0.0), rotating=True, tilt=lo - 0.01)[3] == free
+    mid = _weights(d, True, (0.0, 0.0), rotating=True, tilt=lo + 0.5 * band)[3]
+    assert mid == pytest.approx(free + 0.5 * (held - free))
+    assert _weights(d, True, (0.0, 0.0), rotating=True, tilt=lo + 2 * band)[3] == pytest.approx(held)
+    off = d.__class__(**{**d.__dict__, "rotator_pitch_free_tilt": None})
+    assert _weights(off, True, (0.0, 0.0), rotating=True, tilt=1.0)[3] == free
