@@ -293,6 +293,11 @@ class Controller:
             height = max(0.0, float(e.sole[sw][2] - ground))
             v_sd[2] = max(v_sd[2], -(dev.landing_speed + dev.landing_approach_gain * height))
         if dev.landing_speed is not None:
+            if self.landing and dev.landing_unlatch_height is not None:  # lifted clear again: no longer landing
+                ground = self.ground_target if dev.ground_map and self.ground_target is not None else None
+                ground = float(e.sole[self.mode.support][2]) if ground is None else ground
+                lifted = float(e.sole[sw][2]) - ground > dev.landing_unlatch_height
+                self.landing = not (lifted and e.force[sw] < dev.touchdown_arm_n)
             self.landing = self.landing or (self.touchdown[sw].armed and e.force[sw] > dev.landing_n)
             if self.landing:  # latched until the mode changes: no slamming after a bounce
                 v_sd[2] = max(v_sd[2], -dev.landing_speed)
@@ -368,6 +373,8 @@ class Controller:
                     side,
                     math.inf if d.swing_reach_out is None else d.swing_reach_out,
                     d.swing_reach_out_raised,
+                    d.swing_reach_behind_across,
+                    (d.feet_min_apart, 2.0 * d.feet_min_apart),
                 )
             # keep-apart after the workspace: its clip along the support sole must not
             # carry a target across the other foot

@@ -74,6 +74,11 @@ class Deviations:
     velocity command is limited to this until the mode changes (paper: the P controller (17c) keeps
     pushing toward the pointer, which is below the ground; the servo integrators wound up
     against the floor in the 20 ms before e_SD and the robot vaulted off its feet).
+    ``landing_unlatch_height`` [m]: the latch is released once the sole carries less than
+    ``touchdown_arm_n`` again and is more than this above the ground under it (paper: no
+    latch; without the release a sole that brushed the floor 0.4 m ahead, 89 N, pointer
+    (12, 0, 0) m, then lifted and carried back, came down at 0.05 m/s from 7 cm and had not
+    landed 1.4 s after the pointer was lowered).
 
     ``landing_approach_gain`` [1/s]: in single support the swing sole descends at most at
     ``landing_speed + gain * h``, with h its height above the support sole (paper: (17c)
@@ -272,6 +277,7 @@ class Deviations:
     liftoff_clearance: float | None = 0.03
     landing_speed: float | None = 0.05
     landing_n: float = 60.0
+    landing_unlatch_height: float | None = 0.03
     landing_approach_gain: float | None = 10.0
     r_lift_from_stance: bool = True
     r_lift_fraction: float = 0.45
@@ -298,6 +304,7 @@ class Deviations:
     swing_height_min: float = 0.05
     swing_reach_ahead: float = 0.40
     swing_reach_behind: float = 0.50
+    swing_reach_behind_across: float | None = 0.30
     swing_reach_out: float | None = None
     swing_reach_out_raised: float | None = None
     feet_min_apart: float = 0.12

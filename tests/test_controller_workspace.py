@@ -82,34 +82,38 @@ box = st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0), st.floats(-1.0, 2.0)
 garbage = st.tuples(*[st.sampled_from([-100.0, -37.5, 0.0, 12.0, 100.0])] * 3)
 
 
-# Pointers the robot still falls on (issue 11), found by the property test below once new
-# code changed what it draws (Hypothesis draws partly from constants it finds in the
-# project's modules): each test fails (strict xfail), so that a fix shows. The property
-# test is left as it was and fails on them.
-KNOWN_FALLS = {
-    # far behind and across: the left sole lands 0.27 m behind and 0.24 m beside the right
-    # one; in D both soles then pivot on the floor and the robot spins (heading -0.88 rad at
-    # the fall, 5.0 s, seed 0). It stands with Deviations.turning off, yet in D the turning
-    # references differ from the paper's by 1 mrad here: a stance on the edge of falling.
-    ((-37.5, -37.5, 0.0), "l"),
-    # far ahead, across and below the floor: the right sole lands on its heel while still
-    # carried forward (ankle pitch -0.09 rad), 3 cm up, and the robot falls 3 s later;
-    # it falls the same way before issue 11's turning and stairs rules (commit 2142023).
-    ((1.4116176545465686, 1.7, -0.9660221530228039), "r"),
-    # far ahead and across, at floor level: falls at 7.4 s after two landings, heading 2.8
-    # rad, also before issue 11's rules (commit 2142023)
-    ((1.0, 0.5, 0.0), "r"),
-    # held 0.46 m out from the right sole and 0.15 m up: the hip and ankle roll joints sit on
-    # their thresholds and PDIK rolls the torso over (Deviations.swing_reach_out would hold
-    # it, but is off: it changes scenario 4)
+# Pointers that made the robot fall or never land on this branch, found by sweeping the
+# property test's "garbage" values (125 pointers x 2 feet; Hypothesis draws partly from
+# constants it finds in the project's modules, so new code changes what it tries), each
+# with the rule that fixed it. Before issue 11 (d700ece) 19 of those 250 failed too.
+ONCE_FELL = (
+    # torso folded over the rotator's free pitch (0.6-0.7 rad): rotator_pitch_free_tilt
     ((0.0, 0.30, 0.15), "l"),
-}
+    ((100.0, 0.0, 12.0), "r"),
+    ((1.4116176545465686, 1.7, -0.9660221530228039), "r"),
+    # clipped 0.40 m ahead in a frame 0.02 rad off keep-apart's: moved 0.24 m across the
+    # other sole, never landed (the workspace in keep-apart's frame, keep-apart after it)
+    ((12.0, 0.0, 0.0), "l"),
+    # swept 0.5 m behind and across, torso at 0.47 rad by touchdown, fell in D:
+    # swing_reach_behind_across
+    ((-37.5, -37.5, 0.0), "l"),
+    ((-100.0, -100.0, 0.0), "l"),
+    ((-37.5, 37.5, 0.0), "r"),
+    # brushed the floor ahead (landing latch set), lifted, carried back, came down at
+    # 0.05 m/s and had not landed: landing_unlatch_height
+    ((12.0, 0.0, 0.0), "r"),
+    ((1.0, 0.5, 0.0), "r"),
+)
 
 
-@pytest.mark.xfail(strict=True, reason="known fall: see KNOWN_FALLS")
-@pytest.mark.parametrize(("target", "side"), sorted(KNOWN_FALLS))
-def test_known_falls_still_fall(target: tuple[float, float, float], side: str) -> None:
-    assert not _hold_and_return(target, side).metrics.fell
+@pytest.mark.parametrize(("target", "side"), ONCE_FELL)
+def test_pointers_that_once_toppled_the_robot_or_kept_the_foot_up_now_land(
+    target: tuple[float, float, float], side: str
+) -> None:
+    session = _hold_and_return(target, side)
+    m = session.metrics
+    assert not m.fell, f"{target} {side}: {m.fall_reason} at {m.fall_time_s}"
+    assert session.controller.mode.value == "D" and m.steps >= 1
 
 
 @settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
