@@ -110,6 +110,7 @@ class Controller:
         self._v_sd = np.zeros(3)
         self._w_bd = np.zeros(3)
         self._z_liftoff, self._cleared = 0.0, True
+        self._behind_liftoff = 0.0
         self.t_single = -math.inf
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
         self.pointer_yaw: dict[str, float | None] = {"l": None, "r": None}
@@ -172,6 +173,10 @@ class Controller:
             if tr.mode.single:
                 self.t_single = s.t
                 self._z_liftoff = float(e.sole[tr.mode.other][2])
+                sup, lift = e.sole[tr.mode.support], e.sole[tr.mode.other]
+                r_sup = e.sole_R[tr.mode.support]
+                behind = -(float(r_sup[0, 0]) * float(lift[0] - sup[0]) + float(r_sup[1, 0]) * float(lift[1] - sup[1]))
+                self._behind_liftoff = max(0.0, behind)  # how far behind the support sole it lifted off [m]
                 self._cleared = False
                 self.touchdown[tr.mode.other].reset()
             elif tr.event in ("e_SDL", "e_SDR"):
@@ -353,31 +358,6 @@ class Controller:
             pointer_below = p_s_ref[2] < e.sole[mode.other][2] - 0.01
             side = 1.0 if mode.other == "l" else -1.0
             rot = cfg.rotator
-            high = False
-            if cfg.dev.swing_height_max is not None:
-                r_sup = e.sole_R[mode.support]
-                d = cfg.dev
-                # the frame keep-apart uses: judged in the measured heading, a pointer 12 m
-                # ahead moved sideways by 12 m x the support sole's 0.02 rad of pivot
-                ws_yaw = yaw_sup if d.turning else math.atan2(float(r_sup[1, 0]), float(r_sup[0, 0]))
-                p_s_ref, high = clamp_to_workspace(
-                    p_s_ref,
-                    e.sole[mode.support],
-                    ws_yaw,
-                    d.swing_height_max,
-                    d.swing_height_back_slope,
-                    d.swing_height_min,
-                    d.swing_reach_ahead,
-                    d.swing_reach_behind,
-                    self._z_liftoff + d.swing_height_min if d.ground_map else -math.inf,
-                    side,
-                    math.inf if d.swing_reach_out is None else d.swing_reach_out,
-                    d.swing_reach_out_raised,
-                    d.swing_reach_behind_across,
-                    (d.feet_min_apart, 2.0 * d.feet_min_apart),
-                )
-            # keep-apart after the workspace: its clip along the support sole must not
-            # carry a target across the other foot
             p_s_ref = keep_feet_apart(
                 p_s_ref,
                 e.sole[mode.support],
@@ -388,6 +368,24 @@ class Controller:
                 support_yaw=yaw_sup,
                 relative_yaw=wrap_angle(yaw_s - yaw_sup),
             )
+            high = False
+            if cfg.dev.swing_height_max is not None:
+                r_sup = e.sole_R[mode.support]
+                d = cfg.dev
+                p_s_ref, high = clamp_to_workspace(
+                    p_s_ref,
+                    e.sole[mode.support],
+                    math.atan2(float(r_sup[1, 0]), float(r_sup[0, 0])),
+                    d.swing_height_max,
+                    d.swing_height_back_slope,
+                    d.swing_height_min,
+                    d.swing_reach_ahead,
+                    max(d.swing_reach_behind, self._behind_liftoff) if d.swing_reach_behind_liftoff else d.swing_reach_behind,
+                    self._z_liftoff + d.swing_height_min if d.ground_map else -math.inf,
+                    side,
+                    math.inf if d.swing_reach_out is None else d.swing_reach_out,
+                    d.swing_reach_out_raised,
+                )
             drop = cfg.dev.reach_lower_max - self.h_lower if pointer_below else 0.0
             floor = float(e.sole[mode.support][2])
             if cfg.dev.ground_map:

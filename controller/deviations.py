@@ -177,19 +177,25 @@ class Deviations:
     0.11 m at 0.3 m behind stands; the bound 0.30 + 1.0 x (0.15 at 0.15 m behind, 0.10 at
     0.2 m) keeps the 0.07 m lift of a trailing foot 0.2 m behind (walk_forward_6) and the
     0.15 m of scenario 1's trailing foot 0.14 m behind. ``swing_reach_ahead`` and
-    ``swing_reach_behind`` [m] bound the target's offset along the support sole's heading
-    (with ``turning``, the heading keep-apart uses; keep-apart then acts on the clipped
-    target: clipped in the measured heading, 0.02 rad off after the support sole pivoted, a
-    pointer 12 m ahead moved 0.24 m sideways, across the other sole, and never landed):
+    ``swing_reach_behind`` [m] bound the target's offset along the support sole's heading:
     the reach clamp is judged from the swing hip, which moves with the torso, so a pointer
     far ahead and up ((2, 0, 0.5) m) pulled the foot from 0.56 to 0.65 m ahead as the torso
     pitched back, which let it go further, and the robot fell after 3 s; 0.53 m ahead at
     0.3 m up holds (torso tilt at most 0.30 rad over 5 s). Landing spots within reach are
-    never that far. ``feet_min_apart`` [m]: ahead of or behind the support sole the swing
+    never that far. Behind: 0.30 m, but never ahead of where the sole lifted off
+    (``swing_reach_behind_liftoff``: the stairs' trailing sole lifts 0.35 m behind, and a
+    bound ahead of it dragged its toe into the riser, 127 contact-steps over seeds 0-4). At
+    0.50 m, pointers swept far behind ((-37.5, 0, 0), (-100, 0, 0), (-37.5, -37.5, 0) m)
+    put the sole 0.37-0.5 m behind, the torso pitched to 0.45-0.47 rad by touchdown and the
+    robot fell from that stance in D or on the way back (property-test sweep, seed 0).
+    ``feet_min_apart`` [m]: ahead of or behind the support sole the swing
     target still keeps this far to its own side (the keep-apart rule of ``reach_clamp``
     alone let it go onto the support sole's line: a left pointer sent far behind and to the
     right, (-37.5, -100, 0) m, landed the foot straight behind the right one and the robot
-    fell from that stance on the way back). 0.12 m is below every shipped track's stance.
+    fell from that stance on the way back). 0.20 m (was 0.12): pointers sent far ahead and
+    across ((1.0, 0.5, 0) m right, (12, -37.5, -37.5) m left) landed the sole 0.4 m ahead and
+    0.12 m beside the other one, and the robot fell on the way back (7.0-7.4 s, seed 0;
+    (1.0, 0.5, 0) also before issue 11). 0.20 m is below every shipped track's stance.
     ``swing_reach_out`` [m]: the target's offset across the support sole toward its own side
     is at most this (the reach clamp's 0.36 m from the hip let a left sole be held 0.46 m out
     from the right one, 0.10-0.15 m up: the hip and ankle roll joints sat on their
@@ -303,11 +309,11 @@ class Deviations:
     swing_height_back_slope: float = 0.7
     swing_height_min: float = 0.05
     swing_reach_ahead: float = 0.40
-    swing_reach_behind: float = 0.50
-    swing_reach_behind_across: float | None = 0.30
+    swing_reach_behind: float = 0.30
+    swing_reach_behind_liftoff: bool = True
     swing_reach_out: float | None = None
     swing_reach_out_raised: float | None = None
-    feet_min_apart: float = 0.12
+    feet_min_apart: float = 0.20
     turning: bool = True
     swing_yaw_max: float = 0.6
     ground_map: bool = True

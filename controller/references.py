@@ -112,8 +112,6 @@ def clamp_to_workspace(
     side: float = 0.0,
     outward: float = math.inf,
     outward_raised: float | None = None,
-    behind_across: float | None = None,
-    across: tuple[float, float] = (0.12, 0.24),
 ) -> tuple[np.ndarray, bool]:
     """The swing target with its offset along the support sole's heading (``support_yaw``
     [rad]) within ``[-behind, ahead]`` [m] of the support sole and its height above that
@@ -126,16 +124,10 @@ def clamp_to_workspace(
     side is at most ``outward`` [m] up to ``h_min`` above the support sole and at most
     ``outward_raised`` [m] (default: the same) from ``2 h_min`` up, linearly between (a
     clip whose bound moves with the clipped height by at most (outward - outward_raised) /
-    h_min per metre: still continuous). With ``behind_across`` [m] and ``side``, the bound
-    behind is ``behind_across`` while the target's offset toward its own side is at most
-    ``across[0]`` [m] and ``behind`` from ``across[1]`` on, linearly between (a foot swept
-    far behind and across the body)."""
+    h_min per metre: still continuous)."""
     c, s = math.cos(support_yaw), math.sin(support_yaw)
     dx, dy = float(target_sole[0] - support_sole[0]), float(target_sole[1] - support_sole[1])
     forward, lateral = c * dx + s * dy, -s * dx + c * dy
-    if behind_across is not None and side != 0.0:
-        share = (side * lateral - across[0]) / (across[1] - across[0])
-        behind = behind_across + (behind - behind_across) * min(max(share, 0.0), 1.0)
     f = min(max(forward, -behind), ahead)
     top = max(float(support_sole[2]) + swing_height_bound(f, h_max, back_slope, h_min), lowest_top)
     if outward_raised is not None and side != 0.0:

@@ -91,18 +91,21 @@ ONCE_FELL = (
     ((0.0, 0.30, 0.15), "l"),
     ((100.0, 0.0, 12.0), "r"),
     ((1.4116176545465686, 1.7, -0.9660221530228039), "r"),
-    # clipped 0.40 m ahead in a frame 0.02 rad off keep-apart's: moved 0.24 m across the
-    # other sole, never landed (the workspace in keep-apart's frame, keep-apart after it)
-    ((12.0, 0.0, 0.0), "l"),
-    # swept 0.5 m behind and across, torso at 0.47 rad by touchdown, fell in D:
-    # swing_reach_behind_across
+    # swept 0.5 m behind, torso at 0.45-0.47 rad by touchdown, fell in D or on the way
+    # back: swing_reach_behind 0.30 (never ahead of where the sole lifted off)
     ((-37.5, -37.5, 0.0), "l"),
     ((-100.0, -100.0, 0.0), "l"),
     ((-37.5, 37.5, 0.0), "r"),
+    ((-37.5, 0.0, 0.0), "l"),
+    ((-100.0, 0.0, 0.0), "r"),
+    # landed 0.4 m ahead and 0.12 m beside the other sole, fell on the way back:
+    # feet_min_apart 0.20
+    ((12.0, -37.5, -37.5), "l"),
+    ((1.0, 0.5, 0.0), "r"),
     # brushed the floor ahead (landing latch set), lifted, carried back, came down at
     # 0.05 m/s and had not landed: landing_unlatch_height
     ((12.0, 0.0, 0.0), "r"),
-    ((1.0, 0.5, 0.0), "r"),
+    ((12.0, 0.0, 0.0), "l"),
 )
 
 
