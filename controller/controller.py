@@ -107,6 +107,7 @@ class Controller:
         self.u = np.zeros(12)
         self.h_lower = 0.0
         self.landing = False
+        self._z_latched = 0.0  # swing sole height when the landing latch was set [m]
         self._v_sd = np.zeros(3)
         self._w_bd = np.zeros(3)
         self._z_liftoff, self._cleared = 0.0, True
@@ -299,11 +300,10 @@ class Controller:
             v_sd[2] = max(v_sd[2], -(dev.landing_speed + dev.landing_approach_gain * height))
         if dev.landing_speed is not None:
             if self.landing and dev.landing_unlatch_height is not None:  # lifted clear again: no longer landing
-                ground = self.ground_target if dev.ground_map and self.ground_target is not None else None
-                ground = float(e.sole[self.mode.support][2]) if ground is None else ground
-                lifted = float(e.sole[sw][2]) - ground > dev.landing_unlatch_height
+                lifted = float(e.sole[sw][2]) - self._z_latched > dev.landing_unlatch_height
                 self.landing = not (lifted and e.force[sw] < dev.touchdown_arm_n)
-            self.landing = self.landing or (self.touchdown[sw].armed and e.force[sw] > dev.landing_n)
+            if not self.landing and self.touchdown[sw].armed and e.force[sw] > dev.landing_n:
+                self.landing, self._z_latched = True, float(e.sole[sw][2])
             if self.landing:  # latched until the mode changes: no slamming after a bounce
                 v_sd[2] = max(v_sd[2], -dev.landing_speed)
         self._v_sd = v_sd  # what was commanded: the next acceleration limit starts here

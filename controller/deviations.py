@@ -75,7 +75,8 @@ class Deviations:
     pushing toward the pointer, which is below the ground; the servo integrators wound up
     against the floor in the 20 ms before e_SD and the robot vaulted off its feet).
     ``landing_unlatch_height`` [m]: the latch is released once the sole carries less than
-    ``touchdown_arm_n`` again and is more than this above the ground under it (paper: no
+    ``touchdown_arm_n`` again and has risen more than this above where it was latched (a
+    bounce is millimetres; paper: no
     latch; without the release a sole that brushed the floor 0.4 m ahead, 89 N, pointer
     (12, 0, 0) m, then lifted and carried back, came down at 0.05 m/s from 7 cm and had not
     landed 1.4 s after the pointer was lowered).

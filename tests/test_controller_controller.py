@@ -207,3 +207,28 @@ def test_a_sole_that_touched_lands_at_landing_speed_even_after_a_bounce() -> Non
     for _ in range(20):  # it bounces off again: still latched until the mode changes
         out = h.step(2 * MG_CELL, 0.0)
         assert out.v_sd[2] == pytest.approx(-dev.landing_speed)
+
+
+def test_the_landing_latch_is_released_once_the_sole_is_lifted_clear_again() -> None:
+    """``Deviations.landing_unlatch_height``: a sole that touched (latch set), was unloaded
+    and has risen more than 3 cm above where it touched descends by the landing approach
+    again, not at the landing speed."""
+    dev = ControllerConfig.default().dev
+    h = Harness(ControllerConfig.default())
+    h.to_single_support_left()
+    h.q = _raised_right_foot()
+    h.ctl.set_pointer("r", np.array([0.05, -0.16, -0.1]))
+    for _ in range(60):
+        out = h.step(2 * MG_CELL, 0.0)
+    touched = out.swing[2]
+    out = h.step(2 * MG_CELL, 80.0 / 4)  # latched
+    assert out.v_sd[2] == pytest.approx(-dev.landing_speed)
+    q = _raised_right_foot()
+    q[8] -= 0.3
+    q[9] += 0.6
+    q[10] -= 0.3
+    h.q = q  # the operator carried it up again
+    for _ in range(30):
+        out = h.step(2 * MG_CELL, 0.0)
+    assert out.swing[2] - touched > dev.landing_unlatch_height
+    assert out.v_sd[2] < -1.5 * dev.landing_speed  # no longer held at the landing speed
