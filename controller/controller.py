@@ -107,9 +107,11 @@ class Controller:
         self.u = np.zeros(12)
         self.h_lower = 0.0
         self.landing = False
+        self._z_latched = 0.0  # swing sole height when the landing latch was set [m]
         self._v_sd = np.zeros(3)
         self._w_bd = np.zeros(3)
         self._z_liftoff, self._cleared = 0.0, True
+        self._behind_liftoff = 0.0
         self.t_single = -math.inf
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
         self.pointer_yaw: dict[str, float | None] = {"l": None, "r": None}
@@ -172,6 +174,10 @@ class Controller:
             if tr.mode.single:
                 self.t_single = s.t
                 self._z_liftoff = float(e.sole[tr.mode.other][2])
+                sup, lift = e.sole[tr.mode.support], e.sole[tr.mode.other]
+                r_sup = e.sole_R[tr.mode.support]
+                behind = -(float(r_sup[0, 0]) * float(lift[0] - sup[0]) + float(r_sup[1, 0]) * float(lift[1] - sup[1]))
+                self._behind_liftoff = max(0.0, behind)  # how far behind the support sole it lifted off [m]
                 self._cleared = False
                 self.touchdown[tr.mode.other].reset()
             elif tr.event in ("e_SDL", "e_SDR"):
@@ -206,7 +212,10 @@ class Controller:
         l_gd = self.momentum.update(rate, cfg.dt)
         w_l_prev = self._w_a[0:2].copy()
         yielding = rotating and s.t - self.t_single >= dev.rotator_swing_delay
-        w_a = task_weights(rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating, yielding)
+        tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
+        w_a = task_weights(
+            rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating, yielding, tilt
+        )
         w_a[0:2] = w_l_prev + low_pass_alpha(cfg.dt, dev.w_l_tau) * (w_a[0:2] - w_l_prev)
 
         # Saturated P controllers (17b-d): R_B_ref = Rz(yaw_b_ref), R_S_ref = Rz(yaw_s_ref) (paper: I).
@@ -290,7 +299,11 @@ class Controller:
             height = max(0.0, float(e.sole[sw][2] - ground))
             v_sd[2] = max(v_sd[2], -(dev.landing_speed + dev.landing_approach_gain * height))
         if dev.landing_speed is not None:
-            self.landing = self.landing or (self.touchdown[sw].armed and e.force[sw] > dev.landing_n)
+            if self.landing and dev.landing_unlatch_height is not None:  # lifted clear again: no longer landing
+                lifted = float(e.sole[sw][2]) - self._z_latched > dev.landing_unlatch_height
+                self.landing = not (lifted and e.force[sw] < dev.touchdown_arm_n)
+            if not self.landing and self.touchdown[sw].armed and e.force[sw] > dev.landing_n:
+                self.landing, self._z_latched = True, float(e.sole[sw][2])
             if self.landing:  # latched until the mode changes: no slamming after a bounce
                 v_sd[2] = max(v_sd[2], -dev.landing_speed)
         self._v_sd = v_sd  # what was commanded: the next acceleration limit starts here
@@ -367,7 +380,7 @@ class Controller:
                     d.swing_height_back_slope,
                     d.swing_height_min,
                     d.swing_reach_ahead,
-                    d.swing_reach_behind,
+                    max(d.swing_reach_behind, self._behind_liftoff) if d.swing_reach_behind_liftoff else d.swing_reach_behind,
                     self._z_liftoff + d.swing_height_min if d.ground_map else -math.inf,
                     side,
                     math.inf if d.swing_reach_out is None else d.swing_reach_out,

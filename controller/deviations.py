@@ -74,6 +74,12 @@ class Deviations:
     velocity command is limited to this until the mode changes (paper: the P controller (17c) keeps
     pushing toward the pointer, which is below the ground; the servo integrators wound up
     against the floor in the 20 ms before e_SD and the robot vaulted off its feet).
+    ``landing_unlatch_height`` [m]: the latch is released once the sole carries less than
+    ``touchdown_arm_n`` again and has risen more than this above where it was latched (a
+    bounce is millimetres; paper: no
+    latch; without the release a sole that brushed the floor 0.4 m ahead, 89 N, pointer
+    (12, 0, 0) m, then lifted and carried back, came down at 0.05 m/s from 7 cm and had not
+    landed 1.4 s after the pointer was lowered).
 
     ``landing_approach_gain`` [1/s]: in single support the swing sole descends at most at
     ``landing_speed + gain * h``, with h its height above the support sole (paper: (17c)
@@ -129,6 +135,16 @@ class Deviations:
     (100, 100) 0.42 / 0.55; (150, 50) 0.45 / 0.39 but landings up to 1.9 cm off; below 100
     the fore-aft swing differs by more than 2 cm. Not in the first 0.5 s: the COM is still
     arriving, and a foot lifted behind the body drifted 5.7 cm instead of 2.6.
+    ``rotator_pitch_free_tilt`` [rad]: from this tilt of the torso on, the free pitch of
+    ``rotator_torso_pitch_weight`` returns to ``torso_weight_single``, linearly over
+    ``rotator_pitch_free_band`` [rad] (paper: W_A,4 = eps whatever the tilt). A sole held
+    behind and up (careless_high_pointer: 0.2 m behind, 0.11 m up, then brought forward)
+    puts the swing ankle on its dorsiflexion threshold (-0.91 rad) and PDIK used the free
+    pitch instead: the torso folded forward to 0.63-0.71 rad on seeds 0-4 (fall limit 0.7;
+    seed 4 fell, and reached 0.70 before issue 11's rules too); with 0.5 it peaks at 0.51 on
+    each seed. Pointers far ahead and up ((100, 0, 12) m and the like) and one held 0.46 m
+    out and 0.15 m up fell the same way and stand now. Scenario 4's counter-rotation peaks at
+    0.36-0.46 rad and is untouched.
     None of these options applies with the rotator disabled ("off" of scenario 4: (39b)
     always).
 
@@ -167,11 +183,20 @@ class Deviations:
     far ahead and up ((2, 0, 0.5) m) pulled the foot from 0.56 to 0.65 m ahead as the torso
     pitched back, which let it go further, and the robot fell after 3 s; 0.53 m ahead at
     0.3 m up holds (torso tilt at most 0.30 rad over 5 s). Landing spots within reach are
-    never that far. ``feet_min_apart`` [m]: ahead of or behind the support sole the swing
+    never that far. Behind: 0.30 m, but never ahead of where the sole lifted off
+    (``swing_reach_behind_liftoff``: the stairs' trailing sole lifts 0.35 m behind, and a
+    bound ahead of it dragged its toe into the riser, 127 contact-steps over seeds 0-4). At
+    0.50 m, pointers swept far behind ((-37.5, 0, 0), (-100, 0, 0), (-37.5, -37.5, 0) m)
+    put the sole 0.37-0.5 m behind, the torso pitched to 0.45-0.47 rad by touchdown and the
+    robot fell from that stance in D or on the way back (property-test sweep, seed 0).
+    ``feet_min_apart`` [m]: ahead of or behind the support sole the swing
     target still keeps this far to its own side (the keep-apart rule of ``reach_clamp``
     alone let it go onto the support sole's line: a left pointer sent far behind and to the
     right, (-37.5, -100, 0) m, landed the foot straight behind the right one and the robot
-    fell from that stance on the way back). 0.12 m is below every shipped track's stance.
+    fell from that stance on the way back). 0.20 m (was 0.12): pointers sent far ahead and
+    across ((1.0, 0.5, 0) m right, (12, -37.5, -37.5) m left) landed the sole 0.4 m ahead and
+    0.12 m beside the other one, and the robot fell on the way back (7.0-7.4 s, seed 0;
+    (1.0, 0.5, 0) also before issue 11). 0.20 m is below every shipped track's stance.
     ``swing_reach_out`` [m]: the target's offset across the support sole toward its own side
     is at most this (the reach clamp's 0.36 m from the hip let a left sole be held 0.46 m out
     from the right one, 0.10-0.15 m up: the hip and ankle roll joints sat on their
@@ -259,6 +284,7 @@ class Deviations:
     liftoff_clearance: float | None = 0.03
     landing_speed: float | None = 0.05
     landing_n: float = 60.0
+    landing_unlatch_height: float | None = 0.03
     landing_approach_gain: float | None = 10.0
     r_lift_from_stance: bool = True
     r_lift_fraction: float = 0.45
@@ -272,6 +298,8 @@ class Deviations:
     rotator_w_l_floor: tuple[float, float] | None = (5.0, 3.0)
     rotator_torso_pitch_weight: float | None = 0.001
     rotator_swing_weight: tuple[float, float] | None = (150.0, 70.0)
+    rotator_pitch_free_tilt: float | None = 0.5
+    rotator_pitch_free_band: float = 0.1
     rotator_swing_delay: float = 0.5
     reach_clamp: bool = True
     reach_max: float = 0.74
@@ -282,10 +310,11 @@ class Deviations:
     swing_height_back_slope: float = 0.7
     swing_height_min: float = 0.05
     swing_reach_ahead: float = 0.40
-    swing_reach_behind: float = 0.50
+    swing_reach_behind: float = 0.30
+    swing_reach_behind_liftoff: bool = True
     swing_reach_out: float | None = None
     swing_reach_out_raised: float | None = None
-    feet_min_apart: float = 0.12
+    feet_min_apart: float = 0.20
     turning: bool = True
     swing_yaw_max: float = 0.6
     ground_map: bool = True
@@ -326,6 +355,7 @@ class Deviations:
             rotator_w_l_floor=None,
             rotator_torso_pitch_weight=None,
             rotator_swing_weight=None,
+            rotator_pitch_free_tilt=None,
             reach_clamp=False,
             swing_height_max=None,
             feet_min_apart=0.0,
