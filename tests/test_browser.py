@@ -224,7 +224,8 @@ def test_one_operator_at_a_time(chromium, live):
 
 def test_take_over_a_replay_and_step_on_from_there(chromium, live):
     """A replay of the shipped 6-step walk, paused and taken over mid-way: the same session goes
-    on from the replayed state without a jump, and the mouse then drives it (a step in place)."""
+    on from the replayed state without a jump, and the mouse then drives it: the trailing foot
+    lifted high and carried forward (that once threw the robot: tests/test_operator_cases.py)."""
     live.app.start_replay("walk_forward_6")
     ticks: list[tuple[float, bool, np.ndarray]] = []  # (t, replaying, both soles) every tick
 
@@ -251,10 +252,11 @@ def test_take_over_a_replay_and_step_on_from_there(chromium, live):
     assert after.mode == "D"
     side = "r" if after.feet["r"][0] <= after.feet["l"][0] else "l"  # the trailing foot
     start = after.feet[side].copy()
-    mouse = Mouse(page, client, live, side)  # the browser drives: lift the foot, set it down again
+    mouse = Mouse(page, client, live, side)  # the browser drives: the trailing foot a step forward
     mouse.lift()
+    mouse.carry(0.2)
     mouse.lower()
     snap = live.app.loop.snapshot
     assert snap.steps == after.steps + 1 and not snap.fell
-    assert np.linalg.norm(snap.feet[side][:2] - start[:2]) < 0.03
+    assert 0.1 < snap.feet[side][0] - start[0] < 0.3, (snap.feet[side], start)
     page.close()
