@@ -213,9 +213,7 @@ class Controller:
         w_l_prev = self._w_a[0:2].copy()
         yielding = rotating and s.t - self.t_single >= dev.rotator_swing_delay
         tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
-        w_a = task_weights(
-            rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating, yielding, tilt
-        )
+        w_a = task_weights(rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating, yielding, tilt)
         w_a[0:2] = w_l_prev + low_pass_alpha(cfg.dt, dev.w_l_tau) * (w_a[0:2] - w_l_prev)
 
         # Saturated P controllers (17b-d): R_B_ref = Rz(yaw_b_ref), R_S_ref = Rz(yaw_s_ref) (paper: I).
@@ -380,7 +378,7 @@ class Controller:
                     d.swing_height_back_slope,
                     d.swing_height_min,
                     d.swing_reach_ahead,
-                    max(d.swing_reach_behind, self._behind_liftoff) if d.swing_reach_behind_liftoff else d.swing_reach_behind,
+                    max(d.swing_reach_behind, self._behind_liftoff if d.swing_reach_behind_liftoff else 0.0),
                     self._z_liftoff + d.swing_height_min if d.ground_map else -math.inf,
                     side,
                     math.inf if d.swing_reach_out is None else d.swing_reach_out,
