@@ -11,7 +11,7 @@ import pytest
 
 from controller import ControllerConfig, Mode
 from controller.references import Footprint, clamp_to_workspace, ground_under
-from tests.test_controller_controller import MG_CELL, Harness
+from test_controller_controller import MG_CELL, Harness
 
 L, W = 0.30, 0.24
 

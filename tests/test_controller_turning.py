@@ -13,7 +13,7 @@ import pytest
 from controller import ControllerConfig, Mode
 from controller.references import clamp_to_reach, keep_feet_apart
 from controller.rotations import log_rotation, mean_yaw, rot_z, wrap_angle, yaw_of
-from tests.test_controller_controller import MG_CELL, Q0, Harness
+from test_controller_controller import MG_CELL, Q0, Harness
 
 # ------------------------------------------------------------------ rotations
 
