@@ -8,10 +8,10 @@ import math
 
 import numpy as np
 import pytest
+from test_controller_controller import MG_CELL, Harness
 
 from controller import ControllerConfig, Mode
 from controller.references import Footprint, clamp_to_workspace, ground_under
-from test_controller_controller import MG_CELL, Harness
 
 L, W = 0.30, 0.24
 

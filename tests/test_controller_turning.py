@@ -9,11 +9,11 @@ import math
 
 import numpy as np
 import pytest
+from test_controller_controller import MG_CELL, Q0, Harness
 
 from controller import ControllerConfig, Mode
 from controller.references import clamp_to_reach, keep_feet_apart
 from controller.rotations import log_rotation, mean_yaw, rot_z, wrap_angle, yaw_of
-from test_controller_controller import MG_CELL, Q0, Harness
 
 # ------------------------------------------------------------------ rotations
 
