@@ -215,6 +215,13 @@ class Controller:
         tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
         w_a = task_weights(rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating, yielding, tilt)
         w_a[0:2] = w_l_prev + low_pass_alpha(cfg.dt, dev.w_l_tau) * (w_a[0:2] - w_l_prev)
+        if yielding and dev.rotator_swing_weight is not None and dev.rotator_swing_hold_height is not None:
+            known = dev.ground_map and self.ground_target is not None
+            level = self.ground_target if known else float(e.sole[self.mode.support][2])
+            held = 1.0 - (float(e.sole[sw][2]) - level) / dev.rotator_swing_hold_height
+            if held > 0.0:  # landing: the swing foot's x, y rows back toward w_S1
+                w_s1 = rot.w_s1 if dev.w_s1 is None else dev.w_s1
+                w_a[5:7] += min(held, 1.0) * (w_s1 - w_a[5:7])
 
         # Saturated P controllers (17b-d): R_B_ref = Rz(yaw_b_ref), R_S_ref = Rz(yaw_s_ref) (paper: I).
         if dev.turning:

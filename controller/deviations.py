@@ -135,6 +135,17 @@ class Deviations:
     (100, 100) 0.42 / 0.55; (150, 50) 0.45 / 0.39 but landings up to 1.9 cm off; below 100
     the fore-aft swing differs by more than 2 cm. Not in the first 0.5 s: the COM is still
     arriving, and a foot lifted behind the body drifted 5.7 cm instead of 2.6.
+    ``rotator_swing_hold_height`` [m]: within this height above the ground under the swing
+    target (``ground_map``; over unknown ground, the support sole's level) the swing foot
+    stops yielding, its x, y weights returning linearly to ``w_S1`` as it comes down (None:
+    it yields until touchdown). Over unknown ground the sole comes down its last 7 cm at
+    ``unknown_ground_speed``, 0.27 s longer in single support, and a yielding sole drifted
+    up to 1.3 cm sideways meanwhile: landings 1.67 cm off (walk_forward_6, seed 4) and
+    1.81 cm (careless_quick_steps, seed 1). Held, the worst landing of seeds 0-4 over the
+    shipped tracks other than stairs, walk_square and careless_out_of_reach (short by design)
+    is 1.11 cm (walk_forward_6: the rest is leg odometry, 1.1 cm over six steps).
+    0.05 m also holds the landings, but walk_square seed 4 fell (e_TS at once after e_DTR
+    on step 28, as 0.03 m and 0.06 m did); 0.04 m walks it on seeds 0-4.
     ``rotator_pitch_free_tilt`` [rad]: from this tilt of the torso on, the free pitch of
     ``rotator_torso_pitch_weight`` returns to ``torso_weight_single``, linearly over
     ``rotator_pitch_free_band`` [rad] (paper: W_A,4 = eps whatever the tilt). A sole held
@@ -301,6 +312,7 @@ class Deviations:
     rotator_pitch_free_tilt: float | None = 0.5
     rotator_pitch_free_band: float = 0.1
     rotator_swing_delay: float = 0.5
+    rotator_swing_hold_height: float | None = 0.04
     reach_clamp: bool = True
     reach_max: float = 0.74
     reach_lateral: float = 0.36
