@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -118,7 +119,9 @@ class Controller:
         self._yaw_keep: dict[str, float | None] = {"l": None, "r": None}  # heading last asked [rad]
         self._yaw_landed: dict[str, float] = {}  # each sole's heading at its last touchdown [rad]
         self.yaw_b_ref, self.yaw_s_ref = 0.0, 0.0
-        self.footprints: list[Footprint] = []  # where the soles have stood (Deviations.ground_map)
+        self._footprints: list[Footprint] = []  # where the soles have stood (Deviations.ground_map)
+        self._pending: dict[str, tuple[np.ndarray, float]] = {}  # D updates not yet written
+        self._rz: dict[float, np.ndarray] = {}  # rot_z by heading (_rot_z)
         self._footprint_of: dict[str, int] = {}  # index of each sole's current footprint
         self.ground_target: float | None = None  # ground level under the swing target [m], None: unknown
         self._level: float | None = None  # the support level the COM height follows [m]
@@ -149,6 +152,7 @@ class Controller:
         cfg, dev = self.cfg, self.cfg.dev
         e = self.est.update(s, self.mode.support if self.mode.single else None)
         self.estimate = e
+        self._yaw = {"l": yaw_of(e.sole_R["l"]), "r": yaw_of(e.sole_R["r"])}  # the soles' headings [rad]
         if not self.fell:
             tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
             if tilt > cfg.fall_tilt or e.com[2] < cfg.fall_com_height:
@@ -182,7 +186,7 @@ class Controller:
                 self.touchdown[tr.mode.other].reset()
             elif tr.event in ("e_SDL", "e_SDR"):
                 landed = "r" if tr.event == "e_SDL" else "l"
-                self._yaw_landed[landed] = yaw_of(e.sole_R[landed])
+                self._yaw_landed[landed] = self._yaw[landed]
         if dev.ground_map:
             self._update_footprints(e, tr.event)
         refs = self._refs(e)
@@ -212,7 +216,6 @@ class Controller:
         l_gd = self.momentum.update(rate, cfg.dt)
         w_l_prev = self._w_a[0:2].copy()
         yielding = rotating and s.t - self.t_single >= dev.rotator_swing_delay
-        tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
         w_a = task_weights(rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating, yielding, tilt)
         w_a[0:2] = w_l_prev + low_pass_alpha(cfg.dt, dev.w_l_tau) * (w_a[0:2] - w_l_prev)
         if yielding and dev.rotator_swing_weight is not None and dev.rotator_swing_hold_height is not None:
@@ -225,7 +228,7 @@ class Controller:
 
         # Saturated P controllers (17b-d): R_B_ref = Rz(yaw_b_ref), R_S_ref = Rz(yaw_s_ref) (paper: I).
         if dev.turning:
-            r_b_err, r_s_err = rot_z(refs.yaw_b_ref) @ e.R_B.T, rot_z(refs.yaw_s_ref) @ e.sole_R[sw].T
+            r_b_err, r_s_err = self._rot_z(refs.yaw_b_ref) @ e.R_B.T, self._rot_z(refs.yaw_s_ref) @ e.sole_R[sw].T
         else:
             r_b_err, r_s_err = e.R_B.T, e.sole_R[sw].T
         w_bd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(r_b_err))
@@ -260,21 +263,54 @@ class Controller:
     # ------------------------------------------------------------------ helpers
     MAX_FOOTPRINTS = 64
 
+    _LANDED: ClassVar[dict[str, str]] = {"e_SDL": "r", "e_SDR": "l"}  # event -> the side that landed
+
     def _update_footprints(self, e: Estimate, event: str | None) -> None:
         """Keep where each sole stands: both at the first step, a new footprint for a sole
         that has just landed (e_SDL/e_SDR), and in D each grounded sole's current
-        estimate (it settles after touchdown)."""
-        landed = {"e_SDL": "r", "e_SDR": "l"}.get(event or "")
-        for side in ("l", "r"):
-            if side not in self._footprint_of or side == landed:
-                self.footprints.append(Footprint(e.sole[side].copy(), yaw_of(e.sole_R[side])))
-                self._footprint_of[side] = len(self.footprints) - 1
-            elif self.mode is Mode.D:
-                self.footprints[self._footprint_of[side]] = Footprint(e.sole[side].copy(), yaw_of(e.sole_R[side]))
-        drop = len(self.footprints) - self.MAX_FOOTPRINTS
-        if drop > 0:
-            del self.footprints[:drop]
-            self._footprint_of = {side: i - drop for side, i in self._footprint_of.items()}
+        estimate (it settles after touchdown; kept pending, written when the footprints
+        are next read or changed)."""
+        landed = self._LANDED.get(event) if event is not None else None
+        of = self._footprint_of
+        if landed is not None or len(of) < 2:
+            self._flush_footprints()
+            for side in ("l", "r"):
+                if side not in of or side == landed:
+                    self._footprints.append(Footprint(e.sole[side].copy(), yaw_of(e.sole_R[side])))
+                    of[side] = len(self._footprints) - 1
+                elif self.mode is Mode.D:
+                    self._pending[side] = (e.sole[side], self._yaw[side])
+            drop = len(self._footprints) - self.MAX_FOOTPRINTS
+            if drop > 0:
+                del self._footprints[:drop]
+                self._footprint_of = {side: i - drop for side, i in of.items()}
+        elif self.mode is Mode.D:
+            pending = self._pending
+            sole = e.sole
+            pending["l"] = (sole["l"], self._yaw["l"])
+            pending["r"] = (sole["r"], self._yaw["r"])
+
+    def _flush_footprints(self) -> None:
+        if self._pending:
+            for side, (centre, yaw) in self._pending.items():
+                self._footprints[self._footprint_of[side]] = Footprint(centre.copy(), yaw)
+            self._pending.clear()
+
+    @property
+    def footprints(self) -> list[Footprint]:
+        """Where the soles have stood (``Deviations.ground_map``), oldest first."""
+        self._flush_footprints()
+        return self._footprints
+
+    def _rot_z(self, yaw: float) -> np.ndarray:
+        """``rot_z(yaw)``, kept for the few headings of the last steps (R_B_ref is constant
+        in D, R_S_ref while the pointer's yaw is); not to be modified."""
+        r = self._rz.get(yaw)
+        if r is None:
+            if len(self._rz) >= 8:
+                self._rz.clear()
+            r = self._rz[yaw] = rot_z(yaw)
+        return r
 
     def _ground(self, p: np.ndarray) -> float | None:
         rot = self.cfg.rotator
@@ -336,12 +372,13 @@ class Controller:
         if not self.cfg.dev.turning:
             return 0.0, 0.0, 0.0
         mode = self.mode
-        yaw = {side: yaw_of(e.sole_R[side]) for side in ("l", "r")}
-        for side, kept in self._yaw_keep.items():
-            if kept is None:  # nothing asked yet: the heading the foot has after the reset
-                self._yaw_keep[side] = yaw[side]
-            if side not in self._yaw_landed:
-                self._yaw_landed[side] = yaw[side]
+        yaw = self._yaw
+        if len(self._yaw_landed) < 2 or None in self._yaw_keep.values():
+            for side, kept in self._yaw_keep.items():
+                if kept is None:  # nothing asked yet: the heading the foot has after the reset
+                    self._yaw_keep[side] = yaw[side]
+                if side not in self._yaw_landed:
+                    self._yaw_landed[side] = yaw[side]
         landed = self._yaw_landed
         yaw_sup = landed[mode.support]
         if mode.single:
