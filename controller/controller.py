@@ -412,12 +412,11 @@ class Controller:
             )
             high = False
             if cfg.dev.swing_height_max is not None:
-                r_sup = e.sole_R[mode.support]
                 d = cfg.dev
                 p_s_ref, high = clamp_to_workspace(
                     p_s_ref,
                     e.sole[mode.support],
-                    math.atan2(float(r_sup[1, 0]), float(r_sup[0, 0])),
+                    self._yaw[mode.support],
                     d.swing_height_max,
                     d.swing_height_back_slope,
                     d.swing_height_min,
