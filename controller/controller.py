@@ -27,7 +27,16 @@ from controller.references import (
     swing_reference,
     zmp_reference,
 )
-from controller.rotations import log_rotation, low_pass_alpha, mean_yaw, rot_z, sat, sat_scalar, wrap_angle, yaw_of
+from controller.rotations import (
+    log_rotation,
+    low_pass_alpha,
+    mean_yaw,
+    rot_z_shared,
+    sat,
+    sat_scalar,
+    wrap_angle,
+    yaw_of,
+)
 from controller.sensors import SensorReading
 
 
@@ -121,7 +130,6 @@ class Controller:
         self.yaw_b_ref, self.yaw_s_ref = 0.0, 0.0
         self._footprints: list[Footprint] = []  # where the soles have stood (Deviations.ground_map)
         self._pending: dict[str, tuple[np.ndarray, float]] = {}  # D updates not yet written
-        self._rz: dict[float, np.ndarray] = {}  # rot_z by heading (_rot_z)
         self._footprint_of: dict[str, int] = {}  # index of each sole's current footprint
         self.ground_target: float | None = None  # ground level under the swing target [m], None: unknown
         self._level: float | None = None  # the support level the COM height follows [m]
@@ -228,7 +236,7 @@ class Controller:
 
         # Saturated P controllers (17b-d): R_B_ref = Rz(yaw_b_ref), R_S_ref = Rz(yaw_s_ref) (paper: I).
         if dev.turning:
-            r_b_err, r_s_err = self._rot_z(refs.yaw_b_ref) @ e.R_B.T, self._rot_z(refs.yaw_s_ref) @ e.sole_R[sw].T
+            r_b_err, r_s_err = rot_z_shared(refs.yaw_b_ref) @ e.R_B.T, rot_z_shared(refs.yaw_s_ref) @ e.sole_R[sw].T
         else:
             r_b_err, r_s_err = e.R_B.T, e.sole_R[sw].T
         w_bd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(r_b_err))
@@ -301,16 +309,6 @@ class Controller:
         """Where the soles have stood (``Deviations.ground_map``), oldest first."""
         self._flush_footprints()
         return self._footprints
-
-    def _rot_z(self, yaw: float) -> np.ndarray:
-        """``rot_z(yaw)``, kept for the few headings of the last steps (R_B_ref is constant
-        in D, R_S_ref while the pointer's yaw is); not to be modified."""
-        r = self._rz.get(yaw)
-        if r is None:
-            if len(self._rz) >= 8:
-                self._rz.clear()
-            r = self._rz[yaw] = rot_z(yaw)
-        return r
 
     def _ground(self, p: np.ndarray) -> float | None:
         rot = self.cfg.rotator

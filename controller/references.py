@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controller.modes import Mode
-from controller.rotations import rot_z
+from controller.rotations import rot_z_shared
 
 ANKLE_HEIGHT = 0.08  # ankle axes above the sole [m] (assets/biped.xml)
 
@@ -73,12 +73,12 @@ def clamp_to_reach(
     lift = np.array([0.0, 0.0, ANKLE_HEIGHT])
     d = target_sole + lift - hip
     if yaw != 0.0:
-        d = rot_z(-yaw) @ d
+        d = rot_z_shared(-yaw) @ d
     sideways = abs(d[1]) > lateral
     d[1] = min(max(float(d[1]), -lateral), lateral)
     on_floor = max(float(d[2]), floor_z + ANKLE_HEIGHT - float(hip[2]))
     horizontal = math.hypot(d[0], d[1])
-    back = rot_z(yaw) if yaw != 0.0 else None
+    back = rot_z_shared(yaw) if yaw != 0.0 else None
     if horizontal * horizontal + on_floor * on_floor <= reach * reach:
         return hip + (d if back is None else back @ d) - lift, sideways, False
     low = on_floor + drop  # the same spot seen from the lowered hip

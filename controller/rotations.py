@@ -89,3 +89,18 @@ def mean_yaw(a: float, b: float) -> float:
     """The heading halfway between ``a`` and ``b`` [rad] along the shorter arc (the circular
     mean of two angles), wrapped into ``[-pi, pi)``."""
     return wrap_angle(a + 0.5 * wrap_angle(b - a))
+
+
+_ROT_Z: dict[float, np.ndarray] = {}
+
+
+def rot_z_shared(yaw: float) -> np.ndarray:
+    """``rot_z(yaw)``, one shared array per heading for the few headings of the last
+    steps (a support sole's heading is constant through single support): read only."""
+    r = _ROT_Z.get(yaw)
+    if r is None:
+        if len(_ROT_Z) >= 16:
+            _ROT_Z.clear()
+        r = _ROT_Z[yaw] = rot_z(yaw)
+        r.flags.writeable = False
+    return r
