@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -26,7 +27,16 @@ from controller.references import (
     swing_reference,
     zmp_reference,
 )
-from controller.rotations import log_rotation, low_pass_alpha, mean_yaw, rot_z, sat, sat_scalar, wrap_angle, yaw_of
+from controller.rotations import (
+    log_rotation,
+    low_pass_alpha,
+    mean_yaw,
+    rot_z_shared,
+    sat,
+    sat_scalar,
+    wrap_angle,
+    yaw_of,
+)
 from controller.sensors import SensorReading
 
 
@@ -118,7 +128,8 @@ class Controller:
         self._yaw_keep: dict[str, float | None] = {"l": None, "r": None}  # heading last asked [rad]
         self._yaw_landed: dict[str, float] = {}  # each sole's heading at its last touchdown [rad]
         self.yaw_b_ref, self.yaw_s_ref = 0.0, 0.0
-        self.footprints: list[Footprint] = []  # where the soles have stood (Deviations.ground_map)
+        self._footprints: list[Footprint] = []  # where the soles have stood (Deviations.ground_map)
+        self._pending: dict[str, tuple[np.ndarray, float]] = {}  # D updates not yet written
         self._footprint_of: dict[str, int] = {}  # index of each sole's current footprint
         self.ground_target: float | None = None  # ground level under the swing target [m], None: unknown
         self._level: float | None = None  # the support level the COM height follows [m]
@@ -149,6 +160,7 @@ class Controller:
         cfg, dev = self.cfg, self.cfg.dev
         e = self.est.update(s, self.mode.support if self.mode.single else None)
         self.estimate = e
+        self._yaw = {"l": yaw_of(e.sole_R["l"]), "r": yaw_of(e.sole_R["r"])}  # the soles' headings [rad]
         if not self.fell:
             tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
             if tilt > cfg.fall_tilt or e.com[2] < cfg.fall_com_height:
@@ -182,7 +194,7 @@ class Controller:
                 self.touchdown[tr.mode.other].reset()
             elif tr.event in ("e_SDL", "e_SDR"):
                 landed = "r" if tr.event == "e_SDL" else "l"
-                self._yaw_landed[landed] = yaw_of(e.sole_R[landed])
+                self._yaw_landed[landed] = self._yaw[landed]
         if dev.ground_map:
             self._update_footprints(e, tr.event)
         refs = self._refs(e)
@@ -212,13 +224,19 @@ class Controller:
         l_gd = self.momentum.update(rate, cfg.dt)
         w_l_prev = self._w_a[0:2].copy()
         yielding = rotating and s.t - self.t_single >= dev.rotator_swing_delay
-        tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
         w_a = task_weights(rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating, yielding, tilt)
         w_a[0:2] = w_l_prev + low_pass_alpha(cfg.dt, dev.w_l_tau) * (w_a[0:2] - w_l_prev)
+        if yielding and dev.rotator_swing_weight is not None and dev.rotator_swing_hold_height is not None:
+            known = dev.ground_map and self.ground_target is not None
+            level = self.ground_target if known else float(e.sole[self.mode.support][2])
+            held = 1.0 - (float(e.sole[sw][2]) - level) / dev.rotator_swing_hold_height
+            if held > 0.0:  # landing: the swing foot's x, y rows back toward w_S1
+                w_s1 = rot.w_s1 if dev.w_s1 is None else dev.w_s1
+                w_a[5:7] += min(held, 1.0) * (w_s1 - w_a[5:7])
 
         # Saturated P controllers (17b-d): R_B_ref = Rz(yaw_b_ref), R_S_ref = Rz(yaw_s_ref) (paper: I).
         if dev.turning:
-            r_b_err, r_s_err = rot_z(refs.yaw_b_ref) @ e.R_B.T, rot_z(refs.yaw_s_ref) @ e.sole_R[sw].T
+            r_b_err, r_s_err = rot_z_shared(refs.yaw_b_ref) @ e.R_B.T, rot_z_shared(refs.yaw_s_ref) @ e.sole_R[sw].T
         else:
             r_b_err, r_s_err = e.R_B.T, e.sole_R[sw].T
         w_bd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(r_b_err))
@@ -253,21 +271,44 @@ class Controller:
     # ------------------------------------------------------------------ helpers
     MAX_FOOTPRINTS = 64
 
+    _LANDED: ClassVar[dict[str, str]] = {"e_SDL": "r", "e_SDR": "l"}  # event -> the side that landed
+
     def _update_footprints(self, e: Estimate, event: str | None) -> None:
         """Keep where each sole stands: both at the first step, a new footprint for a sole
         that has just landed (e_SDL/e_SDR), and in D each grounded sole's current
-        estimate (it settles after touchdown)."""
-        landed = {"e_SDL": "r", "e_SDR": "l"}.get(event or "")
-        for side in ("l", "r"):
-            if side not in self._footprint_of or side == landed:
-                self.footprints.append(Footprint(e.sole[side].copy(), yaw_of(e.sole_R[side])))
-                self._footprint_of[side] = len(self.footprints) - 1
-            elif self.mode is Mode.D:
-                self.footprints[self._footprint_of[side]] = Footprint(e.sole[side].copy(), yaw_of(e.sole_R[side]))
-        drop = len(self.footprints) - self.MAX_FOOTPRINTS
-        if drop > 0:
-            del self.footprints[:drop]
-            self._footprint_of = {side: i - drop for side, i in self._footprint_of.items()}
+        estimate (it settles after touchdown; kept pending, written when the footprints
+        are next read or changed)."""
+        landed = self._LANDED.get(event) if event is not None else None
+        of = self._footprint_of
+        if landed is not None or len(of) < 2:
+            self._flush_footprints()
+            for side in ("l", "r"):
+                if side not in of or side == landed:
+                    self._footprints.append(Footprint(e.sole[side].copy(), yaw_of(e.sole_R[side])))
+                    of[side] = len(self._footprints) - 1
+                elif self.mode is Mode.D:
+                    self._pending[side] = (e.sole[side], self._yaw[side])
+            drop = len(self._footprints) - self.MAX_FOOTPRINTS
+            if drop > 0:
+                del self._footprints[:drop]
+                self._footprint_of = {side: i - drop for side, i in of.items()}
+        elif self.mode is Mode.D:
+            pending = self._pending
+            sole = e.sole
+            pending["l"] = (sole["l"], self._yaw["l"])
+            pending["r"] = (sole["r"], self._yaw["r"])
+
+    def _flush_footprints(self) -> None:
+        if self._pending:
+            for side, (centre, yaw) in self._pending.items():
+                self._footprints[self._footprint_of[side]] = Footprint(centre.copy(), yaw)
+            self._pending.clear()
+
+    @property
+    def footprints(self) -> list[Footprint]:
+        """Where the soles have stood (``Deviations.ground_map``), oldest first."""
+        self._flush_footprints()
+        return self._footprints
 
     def _ground(self, p: np.ndarray) -> float | None:
         rot = self.cfg.rotator
@@ -329,12 +370,13 @@ class Controller:
         if not self.cfg.dev.turning:
             return 0.0, 0.0, 0.0
         mode = self.mode
-        yaw = {side: yaw_of(e.sole_R[side]) for side in ("l", "r")}
-        for side, kept in self._yaw_keep.items():
-            if kept is None:  # nothing asked yet: the heading the foot has after the reset
-                self._yaw_keep[side] = yaw[side]
-            if side not in self._yaw_landed:
-                self._yaw_landed[side] = yaw[side]
+        yaw = self._yaw
+        if len(self._yaw_landed) < 2 or None in self._yaw_keep.values():
+            for side, kept in self._yaw_keep.items():
+                if kept is None:  # nothing asked yet: the heading the foot has after the reset
+                    self._yaw_keep[side] = yaw[side]
+                if side not in self._yaw_landed:
+                    self._yaw_landed[side] = yaw[side]
         landed = self._yaw_landed
         yaw_sup = landed[mode.support]
         if mode.single:
@@ -368,12 +410,11 @@ class Controller:
             )
             high = False
             if cfg.dev.swing_height_max is not None:
-                r_sup = e.sole_R[mode.support]
                 d = cfg.dev
                 p_s_ref, high = clamp_to_workspace(
                     p_s_ref,
                     e.sole[mode.support],
-                    math.atan2(float(r_sup[1, 0]), float(r_sup[0, 0])),
+                    self._yaw[mode.support],
                     d.swing_height_max,
                     d.swing_height_back_slope,
                     d.swing_height_min,
