@@ -60,6 +60,7 @@ GROUPS = {
     "rotator W_A,1-2 floor and free pitch": ("rotator_w_l_floor", "rotator_torso_pitch_weight"),
     "rotator: the swing foot yields": ("rotator_swing_weight",),
     "rotator: the free pitch held again beyond 0.5 rad of tilt": ("rotator_pitch_free_tilt",),
+    "rotator: the swing foot held again within 4 cm of the ground": ("rotator_swing_hold_height",),
     "turning (headings of 17b/17d, rules in the support sole's frame)": ("turning",),
     "ground map and COM height over the support level (stairs)": ("ground_map", "com_height_follows_ground"),
 }
