@@ -113,10 +113,7 @@ ONCE_FELL = (
 def test_pointers_that_once_toppled_the_robot_or_kept_the_foot_up_now_land(
     target: tuple[float, float, float], side: str
 ) -> None:
-    session = _hold_and_return(target, side)
-    m = session.metrics
-    assert not m.fell, f"{target} {side}: {m.fall_reason} at {m.fall_time_s}"
-    assert session.controller.mode.value == "D" and m.steps >= 1
+    _assert_it_lands(target, side)
 
 
 @settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
@@ -124,7 +121,12 @@ def test_pointers_that_once_toppled_the_robot_or_kept_the_foot_up_now_land(
 def test_any_pointer_held_three_seconds_then_brought_back_lands_the_foot_without_a_fall(
     target: tuple[float, float, float], side: str
 ) -> None:
+    _assert_it_lands(target, side)
+
+
+def _assert_it_lands(target: tuple[float, float, float], side: str) -> None:
+    """The pointer held 3 s at ``target``, brought back and lowered: no fall, the foot is down."""
     session = _hold_and_return(target, side)
     m = session.metrics
     assert not m.fell, f"{target} {side}: {m.fall_reason} at {m.fall_time_s}"
-    assert session.controller.mode.value == "D" and m.steps >= 1  # the foot is down
+    assert session.controller.mode.value == "D" and m.steps >= 1
