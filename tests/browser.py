@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import io
+import json
 import math
+import pathlib
 import shutil
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 
@@ -125,3 +129,12 @@ def robot_fraction(rgb: np.ndarray) -> float:
 def wait_drawn(page, share: float = 0.02, timeout: float = 60) -> float:
     """Wait until the canvas shows the robot (each screenshot renders a fresh frame)."""
     return wait_for(lambda: (f := robot_fraction(canvas_rgb(page))) > share and f, timeout, "the robot to be drawn")
+
+
+def replay_verify(folder) -> dict:
+    """The one recording a session left in ``folder``, replayed headless by the CLI with
+    ``--verify``: its JSON summary."""
+    (recording,) = pathlib.Path(folder).glob("session-*.mcap")
+    r = subprocess.run([sys.executable, "-m", "app.cli", "replay", str(recording), "--verify", "--json"],
+                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    return json.loads(r.stdout.splitlines()[-1])

@@ -3,14 +3,21 @@ port, driven by Debian's Chromium through Playwright, with the mouse as a person
 
 from __future__ import annotations
 
-import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from browser import CHROMIUM_ARGS, VIEWPORT, canvas_rgb, chromium_path, drag, robot_fraction, set_camera, wait_for
+from browser import (
+    CHROMIUM_ARGS,
+    VIEWPORT,
+    canvas_rgb,
+    chromium_path,
+    drag,
+    replay_verify,
+    robot_fraction,
+    set_camera,
+    wait_for,
+)
 from playwright import sync_api as playwright
 
 from app.live.gizmos import TURN_SCALE, yaw_of_wxyz
@@ -143,10 +150,7 @@ def test_a_whole_turning_step_with_the_mouse_recorded_then_reset(chromium, tmp_p
     finally:
         live.stop()
     # The recorded session replays exactly, headless.
-    (recording,) = tmp_path.glob("session-*.mcap")
-    r = subprocess.run([sys.executable, "-m", "app.cli", "replay", str(recording), "--verify", "--json"],
-                       capture_output=True, text=True, timeout=300)  # fmt: skip
-    summary = json.loads(r.stdout.splitlines()[-1])
+    summary = replay_verify(tmp_path)
     assert summary["verified"] and summary["steps"] == 1, summary
     assert abs(summary["landing_yaw_error_rad"][0]) < math.radians(5), summary  # the heading was recorded
 

@@ -4,12 +4,11 @@ the page lists the device, the operator's lock refuses it, and the session repla
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
 
 import numpy as np
-from browser import wait_for
+from browser import replay_verify, wait_for
 
 from app.live.gizmos import yaw_of_wxyz
 from app.live.server import LiveServer, LiveSettings, free_port
@@ -58,9 +57,6 @@ def test_a_device_drives_a_foot_and_the_gizmo_follows_it(tmp_path):
         play.kill()
         live.stop()
     # The session the device drove replays exactly, headless.
-    (recording,) = tmp_path.glob("session-*.mcap")
-    r = subprocess.run([sys.executable, "-m", "app.cli", "replay", str(recording), "--verify", "--json"],
-                       capture_output=True, text=True, timeout=300)  # fmt: skip
-    summary = json.loads(r.stdout.splitlines()[-1])
+    summary = replay_verify(tmp_path)
     assert summary["verified"] and summary["rejected_messages"] == 0, summary
     assert [m for _, m in summary["modes"]][:3] == ["D", "TL", "SL"]
