@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import ClassVar
 
 import numpy as np
 
@@ -12,32 +11,25 @@ from controller.body_rotator import AngularMomentumIntegrator, rotator_rate, tas
 from controller.com_shifter import com_shifter_acceleration, ct_zmp
 from controller.config import ControllerConfig
 from controller.estimator import Estimate, Estimator
+from controller.ground import Footprint, GroundMap, SupportLevel
+from controller.headings import Headings
 from controller.jacobians import Kinematics
 from controller.model import RobotModel
 from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.pdik import chan_dubey_weights, pdik
 from controller.preview import PreviewController
 from controller.references import (
-    Footprint,
     References,
     clamp_to_reach,
     clamp_to_workspace,
-    ground_under,
     keep_feet_apart,
     swing_reference,
     zmp_reference,
 )
-from controller.rotations import (
-    log_rotation,
-    low_pass_alpha,
-    mean_yaw,
-    rot_z_shared,
-    sat,
-    sat_scalar,
-    wrap_angle,
-    yaw_of,
-)
+from controller.rotations import log_rotation, low_pass_alpha, rot_z_shared, sat, sat_scalar, wrap_angle, yaw_of
 from controller.sensors import SensorReading
+
+_LANDED = {"e_SDL": "r", "e_SDR": "l"}  # event -> the side that has just touched down
 
 
 @dataclass
@@ -125,15 +117,11 @@ class Controller:
         self.t_single = -math.inf
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
         self.pointer_yaw: dict[str, float | None] = {"l": None, "r": None}
-        self._yaw_keep: dict[str, float | None] = {"l": None, "r": None}  # heading last asked [rad]
-        self._yaw_landed: dict[str, float] = {}  # each sole's heading at its last touchdown [rad]
+        self.headings = Headings(self.cfg.dev.swing_yaw_max)
         self.yaw_b_ref, self.yaw_s_ref = 0.0, 0.0
-        self._footprints: list[Footprint] = []  # where the soles have stood (Deviations.ground_map)
-        self._pending: dict[str, tuple[np.ndarray, float]] = {}  # D updates not yet written
-        self._footprint_of: dict[str, int] = {}  # index of each sole's current footprint
+        self.ground = GroundMap()  # where the soles have stood (Deviations.ground_map)
         self.ground_target: float | None = None  # ground level under the swing target [m], None: unknown
-        self._level: float | None = None  # the support level the COM height follows [m]
-        self._level_target = 0.0
+        self.support_level = SupportLevel(self.cfg.dev.ground_level_rate)  # what the COM height follows
         self.momentum.reset()
         self.est.reset("l", anchor)
         for td in self.touchdown.values():
@@ -153,7 +141,7 @@ class Controller:
         self.pointer[side] = None if position is None else np.asarray(position, dtype=float)
         self.pointer_yaw[side] = None if yaw is None else float(yaw)
         if yaw is not None:
-            self._yaw_keep[side] = float(yaw)
+            self.headings.ask(side, float(yaw))
 
     # ------------------------------------------------------------------ one control step
     def step(self, s: SensorReading) -> ControlOutput:
@@ -192,11 +180,11 @@ class Controller:
                 self._behind_liftoff = max(0.0, behind)  # how far behind the support sole it lifted off [m]
                 self._cleared = False
                 self.touchdown[tr.mode.other].reset()
-            elif tr.event in ("e_SDL", "e_SDR"):
-                landed = "r" if tr.event == "e_SDL" else "l"
-                self._yaw_landed[landed] = self._yaw[landed]
+        landed = _LANDED.get(tr.event or "")  # the sole that has just touched down, if any
+        if landed is not None:
+            self.headings.touched_down(landed, self._yaw[landed])
         if dev.ground_map:
-            self._update_footprints(e, tr.event)
+            self.ground.update(e.sole, self._yaw, landed, self.mode is Mode.D)
         refs = self._refs(e)
 
         # Constrained Jacobians (12)-(13) of this step's support foot.
@@ -269,50 +257,14 @@ class Controller:
         return self._output(s.t, e, tr.event, tr.status, refs, a, r_lift, l_gd, com_vel, v_sd)
 
     # ------------------------------------------------------------------ helpers
-    MAX_FOOTPRINTS = 64
-
-    _LANDED: ClassVar[dict[str, str]] = {"e_SDL": "r", "e_SDR": "l"}  # event -> the side that landed
-
-    def _update_footprints(self, e: Estimate, event: str | None) -> None:
-        """Keep where each sole stands: both at the first step, a new footprint for a sole
-        that has just landed (e_SDL/e_SDR), and in D each grounded sole's current
-        estimate (it settles after touchdown; kept pending, written when the footprints
-        are next read or changed)."""
-        landed = self._LANDED.get(event) if event is not None else None
-        of = self._footprint_of
-        if landed is not None or len(of) < 2:
-            self._flush_footprints()
-            for side in ("l", "r"):
-                if side not in of or side == landed:
-                    self._footprints.append(Footprint(e.sole[side].copy(), yaw_of(e.sole_R[side])))
-                    of[side] = len(self._footprints) - 1
-                elif self.mode is Mode.D:
-                    self._pending[side] = (e.sole[side], self._yaw[side])
-            drop = len(self._footprints) - self.MAX_FOOTPRINTS
-            if drop > 0:
-                del self._footprints[:drop]
-                self._footprint_of = {side: i - drop for side, i in of.items()}
-        elif self.mode is Mode.D:
-            pending = self._pending
-            sole = e.sole
-            pending["l"] = (sole["l"], self._yaw["l"])
-            pending["r"] = (sole["r"], self._yaw["r"])
-
-    def _flush_footprints(self) -> None:
-        if self._pending:
-            for side, (centre, yaw) in self._pending.items():
-                self._footprints[self._footprint_of[side]] = Footprint(centre.copy(), yaw)
-            self._pending.clear()
-
     @property
     def footprints(self) -> list[Footprint]:
         """Where the soles have stood (``Deviations.ground_map``), oldest first."""
-        self._flush_footprints()
-        return self._footprints
+        return self.ground.footprints
 
     def _ground(self, p: np.ndarray) -> float | None:
         rot = self.cfg.rotator
-        return ground_under(p, self.footprints, rot.foot_length, rot.foot_width, self.cfg.dev.ground_known_margin)
+        return self.ground.ground_under(p, rot.foot_length, rot.foot_width, self.cfg.dev.ground_known_margin)
 
     def _swing_velocity(self, v_sd: np.ndarray, e: Estimate, sw: str) -> np.ndarray:
         """(17c) shaped in single support by the lift-off clearance, the acceleration limit
@@ -359,38 +311,12 @@ class Controller:
         d = 0.5 * math.hypot(*(e.sole["l"][:2] - e.sole["r"][:2]).tolist())
         return min(cfg.rotator.foot_width / 2.0, cfg.dev.r_lift_fraction * d)
 
-    def _yaw_refs(self, e: Estimate) -> tuple[float, float, float]:
-        """Headings [rad] of R_B_ref, R_S_ref and the support sole (``Deviations.turning``;
-        all 0 without it). A grounded sole's heading is the one it had at its touchdown (at
-        the first step after a reset): a sole that pivots on the ground afterwards must not
-        turn the torso, or the torso turns it further. R_B_ref: the mean of the soles'
-        headings (the swing sole's as it turns, in single support); R_S_ref: the swing
-        pointer's yaw, or without one the heading last asked for that foot, within
-        ``swing_yaw_max`` of the support sole's (in D/TL/TR the "S" sole's own)."""
-        if not self.cfg.dev.turning:
-            return 0.0, 0.0, 0.0
-        mode = self.mode
-        yaw = self._yaw
-        if len(self._yaw_landed) < 2 or None in self._yaw_keep.values():
-            for side, kept in self._yaw_keep.items():
-                if kept is None:  # nothing asked yet: the heading the foot has after the reset
-                    self._yaw_keep[side] = yaw[side]
-                if side not in self._yaw_landed:
-                    self._yaw_landed[side] = yaw[side]
-        landed = self._yaw_landed
-        yaw_sup = landed[mode.support]
-        if mode.single:
-            asked = self.pointer_yaw[mode.other]
-            rel = wrap_angle((self._yaw_keep[mode.other] if asked is None else asked) - yaw_sup)
-            bound = self.cfg.dev.swing_yaw_max
-            yaw_s = wrap_angle(yaw_sup + min(max(rel, -bound), bound))
-            return mean_yaw(yaw_sup, yaw[mode.other]), yaw_s, yaw_sup  # the torso follows the turning sole
-        return mean_yaw(landed["l"], landed["r"]), yaw[mode.other], yaw_sup
-
     def _refs(self, e: Estimate) -> References:
         cfg, mode = self.cfg, self.mode
         p_s_ref = swing_reference(mode, e.sole["l"], e.sole["r"], self.pointer["l"], self.pointer["r"])
-        yaw_b, yaw_s, yaw_sup = self._yaw_refs(e)
+        yaw_b, yaw_s, yaw_sup = (
+            self.headings.refs(mode, self._yaw, self.pointer_yaw[mode.other]) if cfg.dev.turning else (0.0, 0.0, 0.0)
+        )
         self.yaw_b_ref, self.yaw_s_ref = yaw_b, yaw_s
         clamped = False
         if mode.single and cfg.dev.reach_clamp:
@@ -444,25 +370,14 @@ class Controller:
         return References(r_ref, cfg.com.h_g - self.h_lower + self._ground_level(e), p_s_ref, clamped, yaw_b, yaw_s)
 
     def _ground_level(self, e: Estimate) -> float:
-        """The level [m] the COM height of (15b) stands on, reached at ``ground_level_rate``
-        (``Deviations.com_height_follows_ground``; 0 without it): in single support the
-        support sole's, or the level the swing sole lifted off from if higher; held through
-        D, TL and TR, but within the levels of the two soles (the mean of the soles' before
-        the first step)."""
-        dev = self.cfg.dev
-        if not dev.com_height_follows_ground:
+        """The level [m] under the COM height of (15b) (0 without
+        ``Deviations.com_height_follows_ground``)."""
+        if not self.cfg.dev.com_height_follows_ground:
             return 0.0
-        if self._level is None:
-            self._level = self._level_target = 0.5 * float(e.sole["l"][2] + e.sole["r"][2])
-        z_l, z_r = float(e.sole["l"][2]), float(e.sole["r"][2])
-        if self.mode.single:  # not below where the swing sole lifted off: stepping down, the COM stays up
-            self._level_target = max(float(e.sole[self.mode.support][2]), self._z_liftoff)
-        else:  # held, but within the levels of the two soles (both on one tread: that tread's)
-            self._level_target = min(max(self._level_target, min(z_l, z_r)), max(z_l, z_r))
-        target = self._level_target
-        step = dev.ground_level_rate * self.cfg.dt
-        self._level += min(max(target - self._level, -step), step)
-        return self._level
+        support = float(e.sole[self.mode.support][2]) if self.mode.single else None
+        return self.support_level.update(
+            float(e.sole["l"][2]), float(e.sole["r"][2]), support, self._z_liftoff, self.cfg.dt
+        )
 
     def _com_acceleration(self, r_ref: np.ndarray, com: np.ndarray, com_vel: np.ndarray) -> np.ndarray:
         cfg = self.cfg

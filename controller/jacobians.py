@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from controller.linalg import solve
 from controller.model import RobotModel
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -47,7 +48,7 @@ class Kinematics:
     def constraint_map(self, support: str) -> np.ndarray:
         """``K`` of (11): base velocity (Pinocchio's, 6) per leg joint velocity (12)."""
         jc = self.frame_jacobian(f"{support}_sole")
-        return -np.linalg.solve(jc[:, :6], jc[:, self._legs])
+        return -solve(jc[:, :6], jc[:, self._legs])
 
     def constrained(self, rows: np.ndarray, k: np.ndarray) -> np.ndarray:
         """Task rows (``n x nv``) as functions of the 12 leg velocities under (10)."""

@@ -13,6 +13,8 @@ from functools import cache
 
 import numpy as np
 
+from controller.linalg import solve
+
 
 def chan_dubey_weights(
     q: np.ndarray,
@@ -68,10 +70,10 @@ def pdik(
     a = j1w @ j1w.T
     if damping:
         a = a + damping * _identity(a.shape[0])
-    j1w_pinv = np.linalg.solve(a, j1w).T  # (22c): J^T (J J^T)^-1
+    j1w_pinv = solve(a, j1w).T  # (22c): J^T (J J^T)^-1
     x1 = j1w_pinv @ v1
     n = j1w.shape[1]
     jt = j2w - (j2w @ j1w_pinv) @ j1w  # (22d): J_2W (I - J_1W^+ J_1W)
     jtw = jt.T * w_a  # J~^T W_A
-    x2 = np.linalg.solve(jtw @ jt + _identity(n), jtw @ (v2 - j2w @ x1))  # (22e)
+    x2 = solve(jtw @ jt + _identity(n), jtw @ (v2 - j2w @ x1))  # (22e)
     return s * (x1 + x2)

@@ -190,25 +190,3 @@ def keep_feet_apart(
         else:
             out[0], out[1] = support_sole[0] + c * along - s * across, support_sole[1] + s * along + c * across
     return out
-
-
-@dataclass(frozen=True)
-class Footprint:
-    """Where a sole has stood: its centre [m] (world, leg odometry) and heading [rad]."""
-
-    centre: np.ndarray
-    yaw: float
-
-
-def ground_under(
-    point: np.ndarray, footprints: list[Footprint], length: float, width: float, margin: float
-) -> float | None:
-    """Height [m] of the ground under ``point`` (x, y) as known from where the soles have
-    stood: the level of the newest footprint whose ``length`` x ``width`` [m] rectangle,
-    grown by ``margin`` [m] on every side, contains the point; None (unknown) if none does."""
-    for f in reversed(footprints):
-        c, s = math.cos(f.yaw), math.sin(f.yaw)
-        dx, dy = float(point[0] - f.centre[0]), float(point[1] - f.centre[1])
-        if abs(c * dx + s * dy) <= 0.5 * length + margin and abs(-s * dx + c * dy) <= 0.5 * width + margin:
-            return float(f.centre[2])
-    return None

@@ -51,7 +51,7 @@ class Log:
         self.mode.append(out.mode.value)
         self.torso.append(_heading(session, sim.imu_site))
         self.com.append(sim.com().copy())
-        self.level.append(ctl._level if ctl._level is not None else 0.0)
+        self.level.append(ctl.support_level.level or 0.0)
         q = sim.data.qpos[7:19]
         for side, i in (("l", 4), ("r", 10)):
             self.sole[side].append(sim.sole_position(side))

@@ -11,7 +11,8 @@ import pytest
 from test_controller_controller import MG_CELL, Harness
 
 from controller import ControllerConfig, Mode
-from controller.references import Footprint, clamp_to_workspace, ground_under
+from controller.ground import Footprint, GroundMap, ground_under
+from controller.references import clamp_to_workspace
 
 L, W = 0.30, 0.24
 
@@ -31,6 +32,27 @@ def test_a_turned_footprint_is_its_turned_rectangle() -> None:
     assert ground_under(np.array([0.0, 0.14]), prints, L, W, 0.0) == pytest.approx(0.1)  # 0.14 < L/2 along it
     assert ground_under(np.array([0.11, 0.0]), prints, L, W, 0.0) == pytest.approx(0.1)
     assert ground_under(np.array([0.13, 0.0]), prints, L, W, 0.0) is None  # 0.13 > W/2 across it
+
+
+def test_the_ground_map_keeps_a_footprint_per_touchdown_and_lets_a_grounded_sole_settle() -> None:
+    g = GroundMap()
+    yaw = {"l": 0.0, "r": 0.0}
+    g.update({"l": np.array([0.0, 0.16, 0.0]), "r": np.array([0.0, -0.16, 0.0])}, yaw, None, grounded=True)
+    assert [f.centre[1] for f in g.footprints] == [0.16, -0.16]  # both soles at the first update
+    g.update({"l": np.array([0.0, 0.16, 0.0]), "r": np.array([0.01, -0.16, 0.0])}, yaw, None, grounded=True)
+    assert g.footprints[1].centre[0] == 0.01  # in D a grounded sole's print follows its estimate
+    g.update({"l": np.array([0.0, 0.16, 0.0]), "r": np.array([0.3, -0.16, 0.08])}, yaw, None, grounded=False)
+    assert len(g.footprints) == 2 and g.footprints[1].centre[0] == 0.01  # a lifted sole leaves its print
+    g.update({"l": np.array([0.0, 0.16, 0.0]), "r": np.array([0.35, -0.16, 0.08])}, {"l": 0.0, "r": 0.4}, "r", False)
+    assert len(g.footprints) == 3 and g.footprints[2].yaw == 0.4  # a touchdown: a new print, with its heading
+    assert g.ground_under(np.array([0.35, -0.16]), L, W, 0.0) == pytest.approx(0.08)
+    assert g.ground_under(np.array([0.0, -0.16]), L, W, 0.0) == 0.0  # the old print is still known ground
+    for i in range(2 * GroundMap.MAX_FOOTPRINTS):
+        g.update({"l": np.array([0.0, 0.16, 0.0]), "r": np.array([float(i), -0.16, 0.0])}, yaw, "r", False)
+    assert len(g.footprints) == GroundMap.MAX_FOOTPRINTS  # the oldest are dropped
+    g.update({"l": np.array([0.02, 0.16, 0.0]), "r": np.array([500.0, -0.16, 0.0])}, yaw, None, grounded=True)
+    assert g.footprints[-1].centre[0] == 500.0  # the right sole's current print, after the drops
+    assert g.ground_under(np.array([0.02, 0.16]), L, W, 0.0) == 0.0  # and the left one's, still known
 
 
 def test_the_workspace_height_bound_never_pushes_a_sole_into_the_tread_it_lifts_off() -> None:
@@ -60,7 +82,7 @@ def test_the_com_height_reference_follows_the_support_sole_and_holds_through_dou
     refs = []
     for _ in range(100):  # 0.5 s in SL
         out = h.step(2 * MG_CELL, 0.0)
-        refs.append(h.ctl._level)
+        refs.append(h.ctl.support_level.level)
     rate = 0.2 * 0.005
     assert refs[0] == pytest.approx(rate, abs=1e-9)  # toward it at ground_level_rate
     assert refs[-1] == pytest.approx(0.08, abs=1e-9)
@@ -96,4 +118,4 @@ def test_in_single_support_the_level_is_not_below_the_one_the_swing_sole_lifted_
     h.ctl._z_liftoff = 0.08  # as if the right sole had lifted off a tread 8 cm up
     for _ in range(100):
         h.step(2 * MG_CELL, 0.0)
-    assert h.ctl._level == pytest.approx(0.08, abs=1e-9)
+    assert h.ctl.support_level.level == pytest.approx(0.08, abs=1e-9)

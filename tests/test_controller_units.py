@@ -13,6 +13,7 @@ from hypothesis.extra.numpy import arrays
 
 from controller.com_shifter import simulate_cart_table
 from controller.config import ComShifter
+from controller.linalg import solve
 from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.pdik import chan_dubey_weights, pdik
 from controller.preview import PreviewController
@@ -94,6 +95,22 @@ def test_pdik_low_priority_improves_with_its_weight() -> None:
     j1, v1, j2, v2 = _random_problem(rng)
     errs = [np.linalg.norm(j2 @ pdik(j1, v1, j2, v2, np.full(8, w), np.ones(12)) - v2) for w in (0.01, 1, 100)]
     assert errs[0] > errs[1] > errs[2]
+
+
+@given(st.integers(1, 12), st.integers(0, 12), st.integers(0, 2**32 - 1))
+def test_solve_gives_the_values_of_numpy_solve_bit_for_bit(n: int, k: int, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(n, n)) + n * np.eye(n)
+    b = rng.normal(size=n) if k == 0 else rng.normal(size=(n, k))
+    x = solve(a, b)
+    assert x.shape == b.shape and np.array_equal(x, np.linalg.solve(a, b))
+    assert np.allclose(a @ x, b)
+
+
+def test_solve_of_a_singular_system_gives_nan_not_a_wrong_answer() -> None:
+    with pytest.warns(RuntimeWarning, match="invalid value"):
+        x = solve(np.zeros((3, 3)), np.ones(3))
+    assert np.isnan(x).all()
 
 
 def test_chan_dubey_weight_grows_toward_a_threshold_and_is_one_moving_back() -> None:
