@@ -353,7 +353,7 @@ def test_the_live_loop_records_one_file_per_session_across_a_reset(tmp_path) -> 
 def test_a_flood_of_raw_messages_is_recorded_up_to_a_rate_and_counted(tmp_path) -> None:
     """A device sending 10 000 bad samples a second must not fill the disk or the writer's
     queue: each source's first RAW_PER_SOURCE_PER_S a second are recorded, the rest counted in /log."""
-    from app.recording.recorder import RAW_PER_SOURCE_PER_S
+    from app.recording.raw import RAW_PER_SOURCE_PER_S
 
     wall = [0.0]
     session = Session(PointerMailbox(clock=lambda: 0.0))

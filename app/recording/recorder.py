@@ -44,11 +44,11 @@ from mcap.writer import CompressionType, Writer
 
 from app.errors import AppError
 from app.recording.metadata import _version, default_path, recording_metadata
+from app.recording.raw import RawLimit, raw_record
 from app.recording.state import (
     _TF,
     LOG_SCHEMA,
     LOG_TOPIC,
-    RAW_MAX_CHARS,
     RAW_SCHEMA,
     RAW_TOPIC,
     SCENE_EVERY,
@@ -63,9 +63,6 @@ from app.session.pointers import CHANNEL, POINTER_SCHEMA, SIDE_NAME
 from controller.controller import ControlOutput
 
 log = logging.getLogger("biped.recording")
-
-RAW_PER_SOURCE_PER_S = 500  # raw messages recorded a second per source; a flood beyond is counted in /log
-RAW_SOURCES_MAX = 256  # sources tracked for that limit (names come from the network)
 
 
 class RecordingError(AppError):
@@ -125,9 +122,7 @@ class Recorder:
         self.end_reason = ""
         self._fell_logged = False
         self._queue: collections.deque = collections.deque()
-        self._raw_lock = threading.Lock()
-        self._raw_window: dict[str, list] = {}  # per source: its second's start [s], recorded, not recorded
-        self.raw_dropped = 0  # raw messages not recorded: a source sent more than RAW_PER_SOURCE_PER_S
+        self._raw_limit = RawLimit()
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._last_obj: dict[str, object] = {"l": None, "r": None}
@@ -212,24 +207,19 @@ class Recorder:
         if not self.recording:
             return
         now = self.clock()
-        with self._raw_lock:
-            window = self._raw_window.get(source)
-            if window is None or now - window[0] >= 1.0:  # a new second for this source
-                if window is not None and window[2]:
-                    self._queue.append(("log", self._last_ns, (3, self._raw_dropped_text(source, window[2]))))
-                if len(self._raw_window) >= RAW_SOURCES_MAX:
-                    self._raw_window.clear()
-                window = self._raw_window[source] = [now, 0, 0]  # start [s], recorded, not recorded
-            if window[1] >= RAW_PER_SOURCE_PER_S:
-                window[2] += 1
-                self.raw_dropped += 1
-                return
-            window[1] += 1
-        self._queue.append(("raw", self._last_ns, (side, source, message, accepted, reason, now)))
+        admitted, left_out = self._raw_limit.admit(source, now)
+        self._log_left_out(left_out)
+        if admitted:
+            self._queue.append(("raw", self._last_ns, (side, source, message, accepted, reason, now)))
 
-    @staticmethod
-    def _raw_dropped_text(source: str, n: int) -> str:
-        return f"{n} more raw pointer messages from {source} not recorded (at most {RAW_PER_SOURCE_PER_S} a second)"
+    @property
+    def raw_dropped(self) -> int:
+        """Raw messages not recorded: a source sent more than ``RAW_PER_SOURCE_PER_S`` a second."""
+        return self._raw_limit.dropped
+
+    def _log_left_out(self, left_out: list[tuple[str, int]]) -> None:
+        for source, n in left_out:
+            self._queue.append(("log", self._last_ns, (3, self._raw_limit.text(source, n))))
 
     # ------------------------------------------------------------------ the observer (loop thread)
     def __call__(self, session: Session, out: ControlOutput) -> None:
@@ -315,27 +305,11 @@ class Recorder:
     def _write_raw(
         self, ns: int, side: str, source: str, message: Any, accepted: bool, reason: Any, wall: float
     ) -> None:
-        if isinstance(message, bytes):
-            text = message[: RAW_MAX_CHARS * 4].decode("utf-8", errors="replace")
-        elif isinstance(message, str):
-            text = message
-        else:
-            try:
-                text = json.dumps(message)
-            except (TypeError, ValueError):
-                text = repr(message)
-        side = SIDE_NAME.get(side, side)
-        body = {
-            "side": side,
-            "source": str(source),
-            "accepted": bool(accepted),
-            "reason": None if reason is None else str(reason),
-            "raw": text[:RAW_MAX_CHARS],
-            "wall_s": round(wall - self._t_wall0, 6),
-        }
+        body = raw_record(side, source, message, accepted, reason, wall - self._t_wall0)
         self._writer.add_message(self._ch_raw, log_time=ns, data=json.dumps(body).encode(), publish_time=ns)
         if not accepted or reason:
-            self._log(ns, 3, f"{side} pointer from {source} {'refused' if not accepted else 'clamped'}: {reason}")
+            verb = "refused" if not accepted else "clamped"
+            self._log(ns, 3, f"{body['side']} pointer from {body['source']} {verb}: {body['reason']}")
 
     def _log(self, ns: int, level: int, message: str) -> None:
         body = {
@@ -401,11 +375,7 @@ class Recorder:
                 self.closed = True
                 if self.error is None:
                     self.end_reason = reason
-                with self._raw_lock:  # the last second's flood, said before the file ends
-                    for source, (_start, _n, dropped) in self._raw_window.items():
-                        if dropped:
-                            self._queue.append(("log", self._last_ns, (3, self._raw_dropped_text(source, dropped))))
-                    self._raw_window.clear()
+                self._log_left_out(self._raw_limit.close())  # the last second's flood, said before the file ends
                 self._stop.set()
                 self._wake.set()
         if wait and threading.current_thread() is not self._thread:
