@@ -27,20 +27,18 @@ import math
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 import zenoh
 
 from app.live.zenoh_config import DEFAULT_PREFIX, DEVICE_NAME, check_prefix, open_session, zenoh_config
+from app.live.zenoh_devices import MAX_DEVICES, DeviceRegistry
 from app.live.zenoh_state import state_message
 from app.session.pointers import MAX_PAYLOAD_BYTES, SIDE_NAME, InvalidPointer, RejectCounter, parse_pointer
 
 log = logging.getLogger("biped.zenoh")
 STATE_HZ = 50.0
 ANONYMOUS = "anonymous"  # the device name of samples without a (valid) attachment
-MAX_DEVICES = 64  # names tracked at most (a flood of names must not grow memory)
-GONE_KEEP_S = 30.0  # a device whose token went away stays listed (alive: false) this long
 RING_SIZE = 1024  # pointer samples kept between two drains (100 ms of a 10 kHz flood; then the oldest go)
 INTAKE_POLL_S = 0.0005  # the intake thread's sleep between drains under a flood [s]
 INTAKE_MIN_GAP_S = 0.0005  # samples closer than this count as a flood [s]
@@ -74,20 +72,6 @@ def reason_kind(reason: str) -> str:
     return "invalid"
 
 
-# ---------------------------------------------------------------------------------------- devices
-@dataclass
-class DeviceInfo:
-    """What the bridge knows of one device name."""
-
-    token: bool = False  # its liveliness token is declared
-    token_since: float | None = None
-    gone_at: float | None = None
-    last_sample: float | None = None
-    sides: set[str] = field(default_factory=set)  # sides it has sent accepted samples for
-    accepted: int = 0
-    refused: int = 0
-
-
 class ZenohBridge:
     """Pointer samples from Zenoh into ``mailbox``; ``loop``'s state out to ``PREFIX/state``.
 
@@ -116,8 +100,7 @@ class ZenohBridge:
         self.states_published = 0
         self.devices_allowed = True  # False: every device sample is refused (the page's control lock)
         self.samples_seen = 0
-        self._lock = threading.Lock()
-        self._devices: dict[str, DeviceInfo] = {}
+        self.registry = DeviceRegistry(clock)
         self._driver: dict[str, str] = {}  # per side: the device whose sample it last accepted
         self._last_offer: dict[tuple[str, str], float] = {}  # (side, source): time of its last offer
         self._displaced: dict[str, tuple[str, np.ndarray]] = {}  # per side: (source, position) taken back
@@ -286,15 +269,7 @@ class ZenohBridge:
         accepted = self.mailbox.offer(side, msg, source, auto_claim=self._may_take(side, source, msg, now))
         if accepted:
             self._driver[side] = source
-        with self._lock:
-            info = self._device(name)
-            if info is not None:
-                info.last_sample = now
-                if accepted:
-                    info.accepted += 1
-                    info.sides.add(SIDE_NAME[side])
-                else:
-                    info.refused += 1
+        self.registry.sample(name, side, accepted)
 
     def _may_take(self, side: str, source: str, msg, now: float) -> bool:
         """Whether ``source`` may take ``side`` from an idle owner (``auto_claim``).
@@ -346,30 +321,7 @@ class ZenohBridge:
             refuse(side, source, raw, reason, kind)
         else:
             self.rejects.add(source, reason, kind=kind)
-        now = self.clock()
-        with self._lock:
-            info = self._device(name)
-            if info is not None:
-                info.refused += 1
-                info.last_sample = now
-
-    def _device(self, name: str) -> DeviceInfo | None:
-        """The record of ``name`` (created if there is room); call with the lock held."""
-        info = self._devices.get(name)
-        if info is None:
-            if len(self._devices) >= MAX_DEVICES:
-                self._forget_gone()
-                if len(self._devices) >= MAX_DEVICES:
-                    return None
-            info = self._devices[name] = DeviceInfo()
-        return info
-
-    def _forget_gone(self) -> None:
-        now = self.clock()
-        for name, info in list(self._devices.items()):
-            old = now - GONE_KEEP_S
-            if not info.token and (info.gone_at or -math.inf) < old and (info.last_sample or -math.inf) < old:
-                del self._devices[name]
+        self.registry.sample(name, side, accepted=False)
 
     def _on_liveliness(self, sample: zenoh.Sample) -> None:
         try:
@@ -377,42 +329,16 @@ class ZenohBridge:
             name = key[len(self.prefix) + len("/device/") :]
             if not DEVICE_NAME.fullmatch(name):
                 return
-            now = self.clock()
-            with self._lock:
-                info = self._device(name)
-                if info is None:
-                    return
-                if sample.kind == zenoh.SampleKind.PUT:
-                    info.token, info.token_since, info.gone_at = True, now, None
-                else:
-                    info.token, info.gone_at = False, now
+            self.registry.token(name, present=sample.kind == zenoh.SampleKind.PUT)
             log.info("Zenoh device %s %s", name, "connected" if sample.kind == zenoh.SampleKind.PUT else "gone")
         except Exception:
             log.exception("liveliness handling failed")
 
     # ------------------------------------------------------------------ what the page shows
     def devices(self) -> dict[str, dict]:
-        """Devices by name: ``alive`` (its liveliness token is there), ``sides`` it has sent
-        for, ``drives`` (the sides it owns now), ``last_sample_age_s``, ``stale`` (no sample
-        for the mailbox's stale time), ``accepted``/``refused`` sample counts. A device
-        that went away stays listed (alive false) for 30 s."""
-        now = self.clock()
+        """:meth:`DeviceRegistry.listing` of the devices seen, with the mailbox's owners."""
         owners = {SIDE_NAME[s]: self.mailbox.owner(s) for s in SIDE_NAME}
-        out = {}
-        with self._lock:
-            self._forget_gone()
-            for name, info in self._devices.items():
-                age = None if info.last_sample is None else round(now - info.last_sample, 3)
-                out[name] = {
-                    "alive": info.token,
-                    "sides": sorted(info.sides),
-                    "drives": sorted(side for side, owner in owners.items() if owner == f"device:{name}"),
-                    "last_sample_age_s": age,
-                    "stale": age is None or age > self.mailbox.stale_s,
-                    "accepted": info.accepted,
-                    "refused": info.refused,
-                }
-        return out
+        return self.registry.listing(owners, self.mailbox.stale_s)
 
     # ------------------------------------------------------------------ state out (own thread)
     def state_message(self, seq: int = 0) -> dict | None:
