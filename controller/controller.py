@@ -28,6 +28,7 @@ from controller.references import (
 )
 from controller.rotations import log_rotation, low_pass_alpha, rot_z_shared, sat, sat_scalar, wrap_angle, yaw_of
 from controller.sensors import SensorReading
+from controller.swing import SwingShaper
 
 _LANDED = {"e_SDL": "r", "e_SDR": "l"}  # event -> the side that has just touched down
 
@@ -90,6 +91,7 @@ class Controller:
             for s in ("l", "r")
         }
         self.momentum = AngularMomentumIntegrator(d)
+        self.swing = SwingShaper(d, self.cfg.dt)  # (17c) in single support
         self.preview = (
             PreviewController(self.cfg.com.h_g, self.cfg.dt, self.cfg.preview_n)
             if self.cfg.com_generator == "preview"
@@ -108,11 +110,8 @@ class Controller:
         self.v_gd = np.zeros(2)
         self.u = np.zeros(12)
         self.h_lower = 0.0
-        self.landing = False
-        self._z_latched = 0.0  # swing sole height when the landing latch was set [m]
-        self._v_sd = np.zeros(3)
+        self.swing.reset()
         self._w_bd = np.zeros(3)
-        self._z_liftoff, self._cleared = 0.0, True
         self._behind_liftoff = 0.0
         self.t_single = -math.inf
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
@@ -170,15 +169,14 @@ class Controller:
         tr = next_mode(self.mode, inputs, dev.abort_transfer)
         if tr.mode is not self.mode:
             self.mode = tr.mode
-            self.landing = False
+            self.swing.mode_changed()
             if tr.mode.single:
                 self.t_single = s.t
-                self._z_liftoff = float(e.sole[tr.mode.other][2])
+                self.swing.lifted_off(float(e.sole[tr.mode.other][2]))
                 sup, lift = e.sole[tr.mode.support], e.sole[tr.mode.other]
                 r_sup = e.sole_R[tr.mode.support]
                 behind = -(float(r_sup[0, 0]) * float(lift[0] - sup[0]) + float(r_sup[1, 0]) * float(lift[1] - sup[1]))
                 self._behind_liftoff = max(0.0, behind)  # how far behind the support sole it lifted off [m]
-                self._cleared = False
                 self.touchdown[tr.mode.other].reset()
         landed = _LANDED.get(tr.event or "")  # the sole that has just touched down, if any
         if landed is not None:
@@ -231,7 +229,16 @@ class Controller:
         if dev.torso_acc_max is not None:  # no jump when the torso weight returns at touchdown
             w_bd = self._w_bd + sat(dev.torso_acc_max * cfg.dt, w_bd - self._w_bd)
         self._w_bd = w_bd
-        v_sd = self._swing_velocity(sat(cfg.p.v_lim, cfg.p.k_v * (refs.p_s_ref - e.sole[sw])), e, sw)
+        z_sw, z_sup = float(e.sole[sw][2]), float(e.sole[self.mode.support][2])
+        v_sd = self.swing.shape(
+            sat(cfg.p.v_lim, cfg.p.k_v * (refs.p_s_ref - e.sole[sw])),  # (17c)
+            self.mode.single,
+            z_sw,
+            z_sup,
+            e.force[sw],
+            self.touchdown[sw].armed,
+            self.ground_target if dev.ground_map else z_sup,
+        )
         w_sd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(r_s_err))
         hard = dev.grounded_foot_hard and not self.mode.single
         if hard:  # a grounded foot is a contact: it keeps its position and attitude
@@ -265,40 +272,6 @@ class Controller:
     def _ground(self, p: np.ndarray) -> float | None:
         rot = self.cfg.rotator
         return self.ground.ground_under(p, rot.foot_length, rot.foot_width, self.cfg.dev.ground_known_margin)
-
-    def _swing_velocity(self, v_sd: np.ndarray, e: Estimate, sw: str) -> np.ndarray:
-        """(17c) shaped in single support by the lift-off clearance, the acceleration limit
-        and the landing speed (``Deviations``); unchanged in D/TL/TR."""
-        dev, dt = self.cfg.dev, self.cfg.dt
-        if not self.mode.single:
-            self._v_sd = np.zeros(3)
-            return v_sd
-        if dev.liftoff_clearance is not None and not self._cleared:
-            risen = e.sole[sw][2] - self._z_liftoff
-            self._cleared = risen >= dev.liftoff_clearance
-            v_sd[:2] *= min(1.0, max(0.0, risen / dev.liftoff_clearance))
-        if dev.swing_acc_max is not None:
-            v_sd = self._v_sd + sat(dev.swing_acc_max * dt, v_sd - self._v_sd)
-        if dev.ground_map and self.ground_target is None:  # unknown ground: slowly until touchdown
-            limit = dev.unknown_ground_speed
-            if dev.landing_approach_gain is not None and dev.landing_speed is not None:  # fast while high above
-                above = float(e.sole[sw][2] - e.sole[self.mode.support][2]) - dev.unknown_ground_rise
-                limit = max(limit, dev.landing_speed + dev.landing_approach_gain * above)
-            v_sd[2] = max(v_sd[2], -limit)
-        elif dev.landing_approach_gain is not None and dev.landing_speed is not None:
-            ground = self.ground_target if dev.ground_map else float(e.sole[self.mode.support][2])
-            height = max(0.0, float(e.sole[sw][2] - ground))
-            v_sd[2] = max(v_sd[2], -(dev.landing_speed + dev.landing_approach_gain * height))
-        if dev.landing_speed is not None:
-            if self.landing and dev.landing_unlatch_height is not None:  # lifted clear again: no longer landing
-                lifted = float(e.sole[sw][2]) - self._z_latched > dev.landing_unlatch_height
-                self.landing = not (lifted and e.force[sw] < dev.touchdown_arm_n)
-            if not self.landing and self.touchdown[sw].armed and e.force[sw] > dev.landing_n:
-                self.landing, self._z_latched = True, float(e.sole[sw][2])
-            if self.landing:  # latched until the mode changes: no slamming after a bounce
-                v_sd[2] = max(v_sd[2], -dev.landing_speed)
-        self._v_sd = v_sd  # what was commanded: the next acceleration limit starts here
-        return v_sd
 
     def _raised(self, side: str, e: Estimate) -> bool:
         p = self.pointer[side]
@@ -346,7 +319,7 @@ class Controller:
                     d.swing_height_min,
                     d.swing_reach_ahead,
                     max(d.swing_reach_behind, self._behind_liftoff if d.swing_reach_behind_liftoff else 0.0),
-                    self._z_liftoff + d.swing_height_min if d.ground_map else -math.inf,
+                    self.swing.z_liftoff + d.swing_height_min if d.ground_map else -math.inf,
                     side,
                     math.inf if d.swing_reach_out is None else d.swing_reach_out,
                     d.swing_reach_out_raised,
@@ -376,7 +349,7 @@ class Controller:
             return 0.0
         support = float(e.sole[self.mode.support][2]) if self.mode.single else None
         return self.support_level.update(
-            float(e.sole["l"][2]), float(e.sole["r"][2]), support, self._z_liftoff, self.cfg.dt
+            float(e.sole["l"][2]), float(e.sole["r"][2]), support, self.swing.z_liftoff, self.cfg.dt
         )
 
     def _com_acceleration(self, r_ref: np.ndarray, com: np.ndarray, com_vel: np.ndarray) -> np.ndarray:

@@ -115,7 +115,7 @@ def test_in_single_support_the_level_is_not_below_the_one_the_swing_sole_lifted_
     stays at that tread's level until it has come down (in D it then follows the soles)."""
     h = Harness(ControllerConfig.default())
     h.to_single_support_left()
-    h.ctl._z_liftoff = 0.08  # as if the right sole had lifted off a tread 8 cm up
+    h.ctl.swing.z_liftoff = 0.08  # as if the right sole had lifted off a tread 8 cm up
     for _ in range(100):
         h.step(2 * MG_CELL, 0.0)
     assert h.ctl.support_level.level == pytest.approx(0.08, abs=1e-9)

@@ -1,0 +1,78 @@
+"""The swing foot's velocity (17c) shaped in single support (``Deviations``): the lift-off
+clearance, the acceleration limit, the landing approach and speed, and over unknown
+ground a slow descent until touchdown."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controller.deviations import Deviations
+from controller.rotations import sat
+
+
+class SwingShaper:
+    """State of one swing phase: where it lifted off, what was commanded last, the landing
+    latch. ``lifted_off`` at e_TS/e_TR; ``mode_changed`` at every change of mode."""
+
+    def __init__(self, dev: Deviations, dt: float) -> None:
+        self.dev, self.dt = dev, dt
+        self.reset()
+
+    def reset(self) -> None:
+        self.z_liftoff = 0.0  # swing sole height at lift-off [m]
+        self.landing = False  # the landing latch: set at first load, held until the mode changes
+        self._z_latched = 0.0  # swing sole height when the landing latch was set [m]
+        self._cleared = True
+        self._v_sd = np.zeros(3)
+
+    def lifted_off(self, z: float) -> None:
+        self.z_liftoff, self._cleared = z, False
+
+    def mode_changed(self) -> None:
+        self.landing = False
+
+    def shape(
+        self,
+        v_sd: np.ndarray,
+        single: bool,
+        z_sw: float,
+        z_sup: float,
+        force_sw: float,
+        armed: bool,
+        ground: float | None,
+    ) -> np.ndarray:
+        """``v_sd`` [m/s] of (17c) shaped; unchanged in D/TL/TR (``single`` false).
+        ``z_sw``, ``z_sup``: the swing and support soles' heights [m]; ``force_sw`` [N] the
+        swing sole's load, ``armed`` its touchdown detector's state; ``ground`` [m] the
+        level under the swing target (None: unknown ground)."""
+        dev, dt = self.dev, self.dt
+        if not single:
+            self._v_sd = np.zeros(3)
+            return v_sd
+        if dev.liftoff_clearance is not None and not self._cleared:
+            risen = z_sw - self.z_liftoff
+            self._cleared = risen >= dev.liftoff_clearance
+            v_sd[:2] *= min(1.0, max(0.0, risen / dev.liftoff_clearance))
+        if dev.swing_acc_max is not None:
+            v_sd = self._v_sd + sat(dev.swing_acc_max * dt, v_sd - self._v_sd)
+        approach = dev.landing_approach_gain is not None and dev.landing_speed is not None
+        if ground is None:  # unknown ground: slowly until touchdown
+            limit = dev.unknown_ground_speed
+            if approach:  # fast while high above
+                limit = max(
+                    limit, dev.landing_speed + dev.landing_approach_gain * (z_sw - z_sup - dev.unknown_ground_rise)
+                )
+            v_sd[2] = max(v_sd[2], -limit)
+        elif approach:
+            height = max(0.0, z_sw - ground)
+            v_sd[2] = max(v_sd[2], -(dev.landing_speed + dev.landing_approach_gain * height))
+        if dev.landing_speed is not None:
+            if self.landing and dev.landing_unlatch_height is not None:  # lifted clear again: no longer landing
+                lifted = z_sw - self._z_latched > dev.landing_unlatch_height
+                self.landing = not (lifted and force_sw < dev.touchdown_arm_n)
+            if not self.landing and armed and force_sw > dev.landing_n:
+                self.landing, self._z_latched = True, z_sw
+            if self.landing:  # latched until the mode changes: no slamming after a bounce
+                v_sd[2] = max(v_sd[2], -dev.landing_speed)
+        self._v_sd = v_sd  # what was commanded: the next acceleration limit starts here
+        return v_sd
