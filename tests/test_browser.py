@@ -163,6 +163,12 @@ def _whole_step(chromium, live):
     mouse.lift()
     mouse.carry(0.2)
     mouse.turn(-20.0)  # the toe 20 degrees out, to the right
+    footprint = live.ui.gizmos.feet["r"].footprint  # where the sole will land, as the page draws it
+    wait_for(
+        lambda: footprint.visible and abs(math.degrees(yaw_of_wxyz(footprint.wxyz)) + 20.0) < 3.0,
+        10,
+        "the landing footprint turned with the ring",
+    )
     mouse.lower()
     snap = live.app.loop.snapshot
     assert modes[:4] == ["D", "TL", "SL", "D"], modes
