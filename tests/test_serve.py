@@ -137,15 +137,21 @@ def test_the_dockerfile_runs_a_command_this_cli_accepts():
 
 
 def test_a_replay_builds_its_terrain_and_the_page_shows_it(live):
-    """The shipped stairs track replays on its own terrain: the page draws the stairs and its
-    terrain choice says so, without that choice restarting the robot; Reset goes back."""
+    """The shipped stairs track replays on its own terrain and configuration: the page draws
+    the stairs and its settings say what runs (not the live session's), without showing them
+    restarting the robot; Reset goes back to the live settings."""
+    live.app.reset(LiveSettings(body_rotator=False, model_errors=False))  # a live choice the track does not make
+    wait_for(lambda: not live.ui.gui.rotator.value and live.app.loop.snapshot.t > 0.2, 30, "the live settings")
     live.app.start_replay("stairs")
     wait_for(lambda: live.app.replay is not None and live.app.loop.snapshot.t > 0.5, 30, "the replay to run")
     assert live.app.loop.session.cfg.sim.terrain == "stairs"
     assert live.ui.gui.terrain.value == "stairs" and len(live.ui.scene.blocks) == 5
+    assert live.ui.gui.rotator.value and live.ui.gui.model_errors.value  # the track's: the defaults
     t = live.app.loop.snapshot.t
     wait_for(lambda: live.app.loop.snapshot.t > t + 0.5, 30, "the replay to go on")
     assert live.app.replay is not None  # showing its terrain did not reset the session
     live.app.reset()
     wait_for(lambda: live.app.replay is None and live.ui.gui.terrain.value == "flat", 30, "the reset")
     assert live.app.loop.session.cfg.sim.terrain == "flat" and not live.ui.scene.blocks
+    assert not live.ui.gui.rotator.value and not live.ui.gui.model_errors.value
+    assert not live.app.loop.session.cfg.controller.rotator.enabled

@@ -64,6 +64,18 @@ class LiveSettings:
         cfg = SessionConfig.seeded(ctl, self.seed, self.terrain)
         return cfg if self.model_errors else dataclasses.replace(cfg, model_errors=ModelErrors.off())
 
+    @classmethod
+    def of_session(cls, cfg: SessionConfig) -> LiveSettings:
+        """What the page's settings show of a session built otherwise (a replay, with its
+        own configuration): its terrain, body rotator, COM generator and model errors."""
+        return cls(
+            terrain=cfg.sim.terrain or "flat",
+            seed=cfg.sim.seed,
+            model_errors=cfg.model_errors.seed is not None,
+            body_rotator=cfg.controller.rotator.enabled,
+            com_generator=cfg.controller.com_generator,
+        )
+
 
 class LiveApp:
     """The live session's parts: mailbox, loop and settings. Thread-safe entry points only."""

@@ -219,15 +219,14 @@ class TeleopUI:
         g.com_generator.value = COM_GENERATORS[st.com_generator]
 
     def _on_reset(self) -> None:
-        """After a reset or the start of a replay (loop thread): the terrain may have changed
-        (the dropdown shows a replay's own), the gizmos go back to the soles."""
+        """After a reset or the start of a replay (loop thread): the terrain may have changed,
+        the settings show what runs (a replay's own), the gizmos go back to the soles."""
         self._draw_terrain(self.scene)
         self.gizmos.reset()
+        replay = self.app.replay is not None
         self._showing = True
         try:
-            self._show_settings(self.app.settings)
-            if self.app.replay is not None:
-                self.gui.terrain.value = self.app.loop.session.cfg.sim.terrain or "flat"
+            self._show_settings(LiveSettings.of_session(self.app.loop.session.cfg) if replay else self.app.settings)
         finally:
             self._showing = False
 
