@@ -165,8 +165,17 @@ class Controller:
             sw = self.mode.other
             touchdown[sw] = self.touchdown[sw].update(e.force[sw], cfg.dt)
         zmp_error = math.hypot(*(e.zmp_filtered - r_ref_now).tolist())
-        inputs = ModeInputs(raised["l"], raised["r"], zmp_error, r_lift, touchdown["l"], touchdown["r"])
-        tr = next_mode(self.mode, inputs, dev.abort_transfer)
+        capture_error, grounded = 0.0, False
+        if dev.lift_capture_point and self.mode in (Mode.TL, Mode.TR):  # xi = p_G + v_G / omega
+            xi = e.com[:2] + self.v_gd / cfg.com.omega
+            capture_error = math.hypot(*(xi - r_ref_now).tolist())
+        if dev.abort_before_liftoff and self.mode.single:  # the swing sole has not been unloaded yet
+            sw = self.mode.other
+            grounded = not self.touchdown[sw].armed and e.force[sw] > dev.touchdown_fire_n
+        inputs = ModeInputs(
+            raised["l"], raised["r"], zmp_error, r_lift, touchdown["l"], touchdown["r"], capture_error, grounded
+        )
+        tr = next_mode(self.mode, inputs, dev.abort_transfer, dev.abort_before_liftoff)
         if tr.mode is not self.mode:
             self.mode = tr.mode
             self.swing.mode_changed()
@@ -324,6 +333,17 @@ class Controller:
                     math.inf if d.swing_reach_out is None else d.swing_reach_out,
                     d.swing_reach_out_raised,
                 )
+                if high and d.keep_apart_after_workspace:  # the clamp may have moved it beside the support sole
+                    p_s_ref = keep_feet_apart(
+                        p_s_ref,
+                        e.sole[mode.support],
+                        side,
+                        rot.foot_length,
+                        rot.foot_width,
+                        min_apart=d.feet_min_apart,
+                        support_yaw=yaw_sup,
+                        relative_yaw=wrap_angle(yaw_s - yaw_sup),
+                    )
             drop = cfg.dev.reach_lower_max - self.h_lower if pointer_below else 0.0
             floor = float(e.sole[mode.support][2])
             if cfg.dev.ground_map:

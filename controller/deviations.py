@@ -222,6 +222,17 @@ class Deviations:
     and the rotator's ratio from 0.46 to 0.64 (seeds 0-2), so the scenario no longer shows
     the paper's effect; a bound that keeps both is not found yet. Only with ``reach_clamp``.
 
+    ``keep_apart_after_workspace``: the keep-apart rule (``feet_min_apart``) is applied again
+    after the swing workspace has clamped the target (paper: no rule; before it, keep-apart
+    ran first only). Keep-apart allows ``feet_min_apart`` beside the support sole only far
+    ahead or behind it, and the workspace then moved the target along the support sole's
+    heading back into the band beside it, where the soles need ``width + gap`` (0.26 m): a
+    left pointer far behind and across ((-1.13, -1.27, 0.01) m, seed 0) was clamped to
+    0.30 m behind and 0.20 m beside the right sole, the soles' boxes overlapped by 3 cm each
+    way, the left sole landed on the right one's heel (0.03 m up, measured in the
+    simulation) and tipped it over 13 degrees in D; the robot fell at 5.1 s. Only when the
+    workspace acted, so every track whose targets stay inside it is unchanged.
+
     ``turning``: the references of (17b) and (17d) turn about z (paper: R_B_ref = R_S_ref = I,
     so every step keeps the heading the robot started with and it can never round a
     corner). In single support the swing sole's R_S_ref is ``Rz(yaw)`` with the pointer's
@@ -273,6 +284,27 @@ class Deviations:
 
     ``abort_transfer``: in TL/TR, lowering the raised pointer again returns to D (paper: the
     transfer always completes). The foot is still on the ground, so the operator can undo.
+
+    ``abort_before_liftoff``: in SL/SR, lowering the swing pointer again returns to D
+    ("abort") while the swing sole has not left the floor: its touchdown detector has not
+    armed (it was never unloaded for ``touchdown_arm_s``) and it carries more than
+    ``touchdown_fire_n`` (paper: the lift always completes). Without it a pointer lowered
+    0.03 s after e_TS (on its way back down to -0.03 m) left the sole on the floor with
+    200-240 N on it: e_SD needs an armed detector, which needs an unloaded sole, so the
+    robot stayed in SR with the swing foot pushed into the floor and the torso pitching
+    back (24 degrees after 1.2 s) until the track ended (pointer (1.32, -1.27, -0.15) m left,
+    seed 0). It is ``abort_transfer`` one mode later: the foot is still down.
+
+    ``lift_capture_point``: e_TS (14e) also asks the capture point ``xi = p_G + v_Gd /
+    omega`` to be within ``r_lift`` of ``r_ref`` (paper: the ZMP alone). From rest the
+    ZMP test implies it: under (37)-(38) the capture point error decays at the ZMP's rate and
+    is 1/(1 + k_p / omega^2) = 0.24 of its error (and 0.7-1.5 cm when the ZMP test fires, the
+    shifter saturating). A transfer asked while the COM still moves (a step right after a
+    long one lands) meets the ZMP radius with the COM moving away: pointer (12, 100, 0) m
+    left, seed 0, landed 0.42 m ahead, e_DTR fired 0.44 s later while the COM was still
+    crossing from the right sole at 0.48 m/s, e_TS the next tick with the capture point
+    0.23 m from the right sole (its toe is 0.15 m ahead of its centre): the lifted foot had
+    to come down again, e_SDR and e_DTR fired together and the robot fell in D at 7.9 s.
 
     ``com_velocity_source``: the COM velocity in (37): "measured" (kinematics and joint
     encoder differences, low-passed with ``com_velocity_tau``) or "desired" (the shifter's
@@ -327,6 +359,7 @@ class Deviations:
     swing_reach_out: float | None = None
     swing_reach_out_raised: float | None = None
     feet_min_apart: float = 0.20
+    keep_apart_after_workspace: bool = True
     turning: bool = True
     swing_yaw_max: float = 0.6
     ground_map: bool = True
@@ -338,6 +371,8 @@ class Deviations:
     limit_weight_outside: float = 1e4
     limit_weight_max: float = 1e4
     abort_transfer: bool = True
+    abort_before_liftoff: bool = True
+    lift_capture_point: bool = True
     com_velocity_source: str = "desired"
     com_velocity_tau: float = 0.01
 
@@ -371,10 +406,13 @@ class Deviations:
             reach_clamp=False,
             swing_height_max=None,
             feet_min_apart=0.0,
+            keep_apart_after_workspace=False,
             turning=False,
             ground_map=False,
             com_height_follows_ground=False,
             limit_weight_outside=1.0,
             limit_weight_max=math.inf,
             abort_transfer=False,
+            abort_before_liftoff=False,
+            lift_capture_point=False,
         )

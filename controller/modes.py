@@ -7,7 +7,8 @@ support on the left/right foot). Events:
   test is on the level, not the edge: a pointer already held up when the robot enters D
   starts that foot's step. If both pointers are up in D, the robot waits in D (and says
   so in ``status``) until one is lowered: it cannot know which foot the operator means.
-- e_TS (14e): ``||r - r_ref|| <= r_lift``.
+- e_TS (14e): ``||r - r_ref|| <= r_lift`` (with ``Deviations.lift_capture_point`` also
+  ``||xi - r_ref|| <= r_lift``, xi the capture point ``p_G + v_G / omega``).
 - e_SDL / e_SDR (14c-d): the swing foot grounded, seen by its load cells.
 
 Inputs a mode does not allow (the support foot's pointer in single support, say) are
@@ -53,6 +54,8 @@ class ModeInputs:
     r_lift: float  # [m]
     touchdown_left: bool
     touchdown_right: bool
+    capture_error: float = 0.0  # ||xi - r_ref|| [m] in TL/TR (Deviations.lift_capture_point; 0: not tested)
+    swing_grounded: bool = False  # SL/SR: the swing sole has not left the floor (Deviations.abort_before_liftoff)
 
 
 @dataclass(frozen=True)
@@ -62,8 +65,11 @@ class Transition:
     status: str
 
 
-def next_mode(mode: Mode, x: ModeInputs, abort_transfer: bool) -> Transition:
-    """One step of Fig. 4: the new mode, the event that fired (or None) and a status line."""
+def next_mode(mode: Mode, x: ModeInputs, abort_transfer: bool, abort_before_liftoff: bool = False) -> Transition:
+    """One step of Fig. 4: the new mode, the event that fired (or None) and a status line.
+
+    ``abort_transfer``: in TL/TR a lowered pointer returns to D; ``abort_before_liftoff``:
+    so it does in SL/SR while ``x.swing_grounded`` (``Deviations``)."""
     if mode is Mode.D:
         if x.left_raised and x.right_raised:
             return Transition(mode, None, "both pointers raised: lower one to choose a foot")
@@ -76,10 +82,12 @@ def next_mode(mode: Mode, x: ModeInputs, abort_transfer: bool) -> Transition:
         raised = x.right_raised if mode is Mode.TL else x.left_raised
         if abort_transfer and not raised:
             return Transition(Mode.D, "abort", "pointer lowered before lift: back to D")
-        if x.zmp_error <= x.r_lift:
+        if x.zmp_error <= x.r_lift and x.capture_error <= x.r_lift:
             new = Mode.SL if mode is Mode.TL else Mode.SR
             return Transition(new, "e_TS", "single support: the swing foot follows its pointer")
         return Transition(mode, None, "shifting the ZMP")
+    if abort_before_liftoff and x.swing_grounded and not (x.right_raised if mode is Mode.SL else x.left_raised):
+        return Transition(Mode.D, "abort", "pointer lowered before the foot left the floor: back to D")
     if mode is Mode.SL and x.touchdown_right:
         return Transition(Mode.D, "e_SDL", "touchdown: double support")
     if mode is Mode.SR and x.touchdown_left:

@@ -53,7 +53,9 @@ class Harness:
 
 
 def test_events_of_eq_14_fire_at_the_thresholds_and_times_the_rules_give() -> None:
-    h = Harness(ControllerConfig.default())
+    # the pose is held, so the COM never leaves the midpoint: the ZMP test alone (the
+    # capture point of Deviations.lift_capture_point is the next test's)
+    h = Harness(ControllerConfig.default().with_dev(lift_capture_point=False))
     h.ctl.set_pointer("l", L_SOLE)
     h.ctl.set_pointer("r", R_SOLE + _up(0.015))  # under lift_height 0.02
     out = h.step()
@@ -71,6 +73,25 @@ def test_events_of_eq_14_fire_at_the_thresholds_and_times_the_rules_give() -> No
         assert h.step(2 * MG_CELL, 0.0).mode is Mode.SL
     events = [h.step(MG_CELL, 150.0 / 4).event for _ in range(4)]
     assert events == [None] * 3 + ["e_SDL"] and h.ctl.mode is Mode.D
+
+
+def test_e_ts_waits_until_the_capture_point_is_over_the_support_sole_too() -> None:
+    """``Deviations.lift_capture_point``: the ZMP is on the left sole at once, but the COM
+    (held at the midpoint, 0.16 m away) is not, and nor is its capture point while v_Gd is
+    small: e_TS waits until p_G + v_Gd / omega is within r_lift of the sole."""
+    h = Harness(ControllerConfig.default())
+    h.ctl.set_pointer("l", L_SOLE)
+    h.ctl.set_pointer("r", R_SOLE + _up(0.025))
+    assert h.step().event == "e_DTL"
+    omega = h.ctl.cfg.com.omega
+    for _ in range(200):
+        xi = h.ctl.estimate.com[:2] + h.ctl.v_gd / omega  # what the next step tests
+        out = h.step(2 * MG_CELL, 0.0)
+        if out.event == "e_TS":
+            break
+        assert out.mode is Mode.TL
+    assert out.event == "e_TS" and h.t > 7 * h.ctl.cfg.dt  # later than the ZMP alone (the 6th reading)
+    assert math.hypot(*(xi - L_SOLE[:2])) <= out.r_lift
 
 
 def test_the_com_shifter_of_eq_37_drives_the_com_toward_the_reference_zmp() -> None:

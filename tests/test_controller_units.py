@@ -208,6 +208,18 @@ def test_mode_machine_follows_fig_4_and_ignores_what_a_mode_does_not_allow() -> 
     assert next_mode(Mode.SR, _inputs(touchdown_left=True), True).event == "e_SDR"
 
 
+def test_e_ts_waits_for_the_capture_point_and_a_grounded_swing_sole_can_still_abort() -> None:
+    # Deviations.lift_capture_point: the ZMP within r_lift, the COM still moving away
+    moving = _inputs(right_raised=True, zmp_error=0.05, capture_error=0.2)
+    assert next_mode(Mode.TL, moving, True).mode is Mode.TL
+    # Deviations.abort_before_liftoff: lowered before the sole left the floor
+    lowered = _inputs(right_raised=False, swing_grounded=True)
+    assert next_mode(Mode.SL, lowered, True, True).event == "abort"
+    assert next_mode(Mode.SL, lowered, True, False).mode is Mode.SL  # the paper: the lift completes
+    assert next_mode(Mode.SL, _inputs(right_raised=False), True, True).mode is Mode.SL  # in the air: no abort
+    assert next_mode(Mode.SR, _inputs(left_raised=True, swing_grounded=True), True, True).mode is Mode.SR
+
+
 def test_touchdown_needs_an_unloaded_sole_first_and_a_sustained_load() -> None:
     td = TouchdownDetector(True, arm_n=30, arm_s=0.1, fire_n=100, fire_samples=4)
     assert not any(td.update(150.0, 0.005) for _ in range(50))  # still loaded after lift
