@@ -50,6 +50,9 @@ GROUPS = {
     ),
     "Chan-Dubey outside/cap": ("limit_weight_outside", "limit_weight_max"),
     "abort transfer": ("abort_transfer",),
+    "abort before lift-off": ("abort_before_liftoff",),
+    "capture point at e_TS": ("lift_capture_point",),
+    "keep-apart after the workspace": ("keep_apart_after_workspace",),
     "rotator bounds, leak, delay, gate": (
         "rotator_ldot_max",
         "rotator_l_max",
