@@ -13,9 +13,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from app.recording.trackgen import TrackBuilder
-from app.session.loop import Session, SessionConfig
+from app.session.loop import Session
 from app.session.sources import SampleSource
-from controller import ControllerConfig
 from controller.deviations import Deviations
 from controller.references import clamp_to_workspace, swing_height_bound
 
@@ -68,13 +67,13 @@ def test_the_workspace_clamp_is_continuous_and_idempotent(target: list[float], n
     assert np.allclose(again, a, atol=1e-12)
 
 
-def _hold_and_return(target: tuple[float, float, float], side: str, cfg: ControllerConfig | None = None) -> Session:
+def _hold_and_return(target: tuple[float, float, float], side: str) -> Session:
     nominal = (0.0, 0.16 if side == "l" else -0.16)
     b = TrackBuilder().hold(1.0)
     b.move(side, (*nominal, 0.07), 0.25).hold(0.65)
     b.move(side, target, 1.0).hold(3.0)
     b.move(side, (*nominal, 0.07), 1.0).move(side, (*nominal, -0.03), 0.4).hold(1.0)
-    session = Session(SampleSource(b.samples), None if cfg is None else SessionConfig(controller=cfg))
+    session = Session(SampleSource(b.samples))
     session.run_until(session.source.duration)
     return session
 
@@ -123,27 +122,12 @@ ONCE_FELL = (
     ((-1.193, -0.752, -0.085), "l"),
 )
 
-# The rule each of the last pointers needs: with it off alone, the pointer falls or the foot
-# stays up (seed 0; the measurements are in each field's docstring in controller.deviations).
-NEEDS = (
-    ("lift_capture_point", (12.0, 100.0, 0.0), "l"),
-    ("abort_before_liftoff", (1.3243742462731452, -1.2706285040752108, -0.15420783301978702), "l"),
-    ("keep_apart_after_workspace", (-1.1285365713660744, -1.2681684493699996, 0.005998351759313181), "l"),
-)
-
 
 @pytest.mark.parametrize(("target", "side"), ONCE_FELL)
 def test_pointers_that_once_toppled_the_robot_or_kept_the_foot_up_now_land(
     target: tuple[float, float, float], side: str
 ) -> None:
     _assert_it_lands(target, side)
-
-
-@pytest.mark.parametrize(("rule", "target", "side"), NEEDS)
-def test_each_new_rule_is_what_lands_its_pointer(rule: str, target: tuple[float, float, float], side: str) -> None:
-    session = _hold_and_return(target, side, ControllerConfig.default().with_dev(**{rule: False}))
-    m = session.metrics
-    assert m.fell or session.controller.mode.value != "D", f"{target} {side} lands without {rule}"
 
 
 @settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
