@@ -89,8 +89,14 @@ class ControlLock:
             items, operator = list(self.panels.items()), self.operator
         for cid, panel in items:
             if cid == operator:
-                panel.text.content = "**You are driving.** The other browsers watch."
-                panel.button.label, panel.button.disabled = "Release control", len(items) == 1
+                text = "**You are driving.** The other browsers watch."
+                label, disabled = "Release control", len(items) == 1
             else:
-                panel.text.content = "**Watching:** another browser drives. You get control when it leaves."
-                panel.button.label, panel.button.disabled = "Take control", operator is not None
+                text = "**Watching:** another browser drives. You get control when it leaves."
+                label, disabled = "Take control", operator is not None
+            # Only what changed: every browser that comes or goes refreshes every panel, and a
+            # panel of a browser leaving at that moment would get an update it never receives.
+            if panel.text.content != text:
+                panel.text.content = text
+            if (panel.button.label, panel.button.disabled) != (label, disabled):
+                panel.button.label, panel.button.disabled = label, disabled
