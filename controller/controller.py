@@ -306,16 +306,20 @@ class Controller:
             pointer_below = p_s_ref[2] < e.sole[mode.other][2] - 0.01
             side = 1.0 if mode.other == "l" else -1.0
             rot = cfg.rotator
-            p_s_ref = keep_feet_apart(
-                p_s_ref,
-                e.sole[mode.support],
-                side,
-                rot.foot_length,
-                rot.foot_width,
-                min_apart=cfg.dev.feet_min_apart,
-                support_yaw=yaw_sup,
-                relative_yaw=wrap_angle(yaw_s - yaw_sup),
-            )
+
+            def apart(p: np.ndarray) -> np.ndarray:
+                return keep_feet_apart(
+                    p,
+                    e.sole[mode.support],
+                    side,
+                    rot.foot_length,
+                    rot.foot_width,
+                    min_apart=cfg.dev.feet_min_apart,
+                    support_yaw=yaw_sup,
+                    relative_yaw=wrap_angle(yaw_s - yaw_sup),
+                )
+
+            p_s_ref = apart(p_s_ref)
             high = False
             if cfg.dev.swing_height_max is not None:
                 d = cfg.dev
@@ -334,16 +338,7 @@ class Controller:
                     d.swing_reach_out_raised,
                 )
                 if high and d.keep_apart_after_workspace:  # the clamp may have moved it beside the support sole
-                    p_s_ref = keep_feet_apart(
-                        p_s_ref,
-                        e.sole[mode.support],
-                        side,
-                        rot.foot_length,
-                        rot.foot_width,
-                        min_apart=d.feet_min_apart,
-                        support_yaw=yaw_sup,
-                        relative_yaw=wrap_angle(yaw_s - yaw_sup),
-                    )
+                    p_s_ref = apart(p_s_ref)
             drop = cfg.dev.reach_lower_max - self.h_lower if pointer_below else 0.0
             floor = float(e.sole[mode.support][2])
             if cfg.dev.ground_map:
