@@ -72,7 +72,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
 def _add_serve_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (default: this machine only)")
     p.add_argument("--port", type=int, default=8080, help="web port (0: any free port)")
-    p.add_argument("--terrain", default="flat", help="flat or scenario1")
+    p.add_argument("--terrain", default="flat", help="flat, scenario1 or stairs")
     p.add_argument("--config", choices=("default", "paper"), default="default", help="controller configuration")
     p.add_argument("--seed", type=int, default=0, help="seed of sensor noise and model errors")
     p.add_argument("--no-model-errors", action="store_true", help="give the controller the exact model")
