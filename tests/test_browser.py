@@ -225,6 +225,14 @@ def test_one_operator_at_a_time(chromium, live):
     assert live.app.loop.snapshot.mode == "D"
     target = live.app.loop.snapshot.targets["r"]
     assert target is None or target[2] < 0.02
+    # The watcher clicks a setting while a replay runs on its own terrain: the click is put
+    # back, and neither the watcher's choice nor the live settings end the replay.
+    live.app.start_replay("stairs")
+    wait_for(lambda: live.app.replay is not None and live.ui.gui.terrain.value == "stairs", 30, "the replay")
+    second.get_by_label("Body rotator").click(timeout=30_000)
+    second.get_by_text("Another browser drives: take control first.").wait_for(timeout=30_000)
+    assert live.app.replay is not None and live.app.loop.session.cfg.controller.rotator.enabled
+    assert live.ui.gui.rotator.value and live.ui.gui.terrain.value == "stairs"
     # The operator leaves: the watcher drives.
     first.close()
     second.get_by_text("You are driving.").wait_for(timeout=30_000)

@@ -88,6 +88,7 @@ class TeleopUI:
         self.server, self.app, self.bridge = server, app, bridge
         self.frames = 0  # scene updates drawn (for the benchmark)
         self._showing = False  # the page's settings are being set to what runs (no reset)
+        self._show_lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._camera_target: dict[int, np.ndarray] = {}
@@ -165,7 +166,7 @@ class TeleopUI:
             gui.add_markdown(HELP)
         h = GuiHandles(banner, mode, stats, sources, take_back, devices, pause, reset, terrain, rotator, com_gen,
                        model_errors, follow, plot_x, plot_y)  # fmt: skip
-        undo = lambda: self._show_settings(self.app.settings)  # noqa: E731 (a watcher's click is put back)
+        undo = self._show_running  # a watcher's click is put back
         pause.on_click(only(lambda _e: self.app.set_paused(not self.app.loop.paused)))
         reset.on_click(only(lambda _e: self.app.reset()))
         for handle in (terrain, rotator, com_gen, model_errors):
@@ -218,17 +219,22 @@ class TeleopUI:
         g.terrain.value, g.rotator.value, g.model_errors.value = st.terrain, st.body_rotator, st.model_errors
         g.com_generator.value = COM_GENERATORS[st.com_generator]
 
+    def _show_running(self) -> None:
+        """Show the settings of the session that runs (a replay's own, or one taken over from
+        a replay) without acting on them: after a reset, and to put back a watcher's click."""
+        with self._show_lock:
+            self._showing = True
+            try:
+                self._show_settings(LiveSettings.of_session(self.app.loop.session.cfg))
+            finally:
+                self._showing = False
+
     def _on_reset(self) -> None:
         """After a reset or the start of a replay (loop thread): the terrain may have changed,
-        the settings show what runs (a replay's own), the gizmos go back to the soles."""
+        the settings show what runs, the gizmos go back to the soles."""
         self._draw_terrain(self.scene)
         self.gizmos.reset()
-        replay = self.app.replay is not None
-        self._showing = True
-        try:
-            self._show_settings(LiveSettings.of_session(self.app.loop.session.cfg) if replay else self.app.settings)
-        finally:
-            self._showing = False
+        self._show_running()
 
     # ------------------------------------------------------------------ drawing (its own thread)
     def start(self) -> TeleopUI:
