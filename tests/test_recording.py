@@ -350,6 +350,16 @@ def test_the_live_loop_records_one_file_per_session_across_a_reset(tmp_path) -> 
         assert read_mcap(f).messages["/pointer/right"], "the gizmo's targets were recorded"
 
 
+def test_the_raw_limit_says_what_it_left_out_when_too_many_sources_make_it_start_over() -> None:
+    from app.recording.raw import RawLimit
+
+    limit = RawLimit(per_s=1, sources_max=2)
+    assert [limit.admit("a", 0.0)[0] for _ in range(3)] == [True, False, False]  # a's second: 1 recorded
+    assert limit.admit("b", 0.1) == (True, [])
+    assert limit.admit("c", 0.2) == (True, [("a", 2)])  # a third name: the windows start over
+    assert limit.dropped == 2 and limit.close() == []
+
+
 def test_a_flood_of_raw_messages_is_recorded_up_to_a_rate_and_counted(tmp_path) -> None:
     """A device sending 10 000 bad samples a second must not fill the disk or the writer's
     queue: each source's first RAW_PER_SOURCE_PER_S a second are recorded, the rest counted in /log."""

@@ -27,6 +27,7 @@ class ControlLock:
         self.operator: int | None = None  # client id of the browser that drives
         self.panels: dict[int, ClientPanel] = {}
         self._lock = threading.Lock()
+        self._refresh_lock = threading.Lock()
         self.on_change: list = []  # called with no argument when the operator changes or leaves
         server.on_client_connect(self._on_connect)
         server.on_client_disconnect(self._on_disconnect)
@@ -85,18 +86,21 @@ class ControlLock:
         self._refresh()
 
     def _refresh(self) -> None:
-        with self._lock:
-            items, operator = list(self.panels.items()), self.operator
-        for cid, panel in items:
-            if cid == operator:
-                text = "**You are driving.** The other browsers watch."
-                label, disabled = "Release control", len(items) == 1
-            else:
-                text = "**Watching:** another browser drives. You get control when it leaves."
-                label, disabled = "Take control", operator is not None
-            # Only what changed: every browser that comes or goes refreshes every panel, and a
-            # panel of a browser leaving at that moment would get an update it never receives.
-            if panel.text.content != text:
-                panel.text.content = text
-            if (panel.button.label, panel.button.disabled) != (label, disabled):
-                panel.button.label, panel.button.disabled = label, disabled
+        with self._refresh_lock:  # one at a time: two at once (a connect, a disconnect) could leave stale text
+            with self._lock:
+                items, operator = list(self.panels.items()), self.operator
+            for cid, panel in items:
+                if cid == operator:
+                    text = "**You are driving.** The other browsers watch."
+                    label, disabled = "Release control", len(items) == 1
+                else:
+                    text = "**Watching:** another browser drives. You get control when it leaves."
+                    label, disabled = "Take control", operator is not None
+                # Only what changed: every browser that comes or goes refreshes every panel, and a
+                # panel of a browser leaving at that moment would get an update it never receives.
+                if panel.text.content != text:
+                    panel.text.content = text
+                if panel.button.label != label:
+                    panel.button.label = label
+                if panel.button.disabled != disabled:
+                    panel.button.disabled = disabled

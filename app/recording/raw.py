@@ -34,7 +34,8 @@ class RawLimit:
             if window is None or now - window[0] >= 1.0:  # a new second for this source
                 if window is not None and window[2]:
                     closed.append((source, window[2]))
-                if len(self._windows) >= self.sources_max:
+                if len(self._windows) >= self.sources_max:  # too many names: start over, saying what was left out
+                    closed += [(name, w[2]) for name, w in self._windows.items() if w[2] and name != source]
                     self._windows.clear()
                 window = self._windows[source] = [now, 0, 0]
             if window[1] >= self.per_s:
