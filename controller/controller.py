@@ -166,7 +166,7 @@ class Controller:
             touchdown[sw] = self.touchdown[sw].update(e.force[sw], cfg.dt)
         zmp_error = math.hypot(*(e.zmp_filtered - r_ref_now).tolist())
         capture_error, grounded = 0.0, False
-        if dev.lift_capture_point and self.mode in (Mode.TL, Mode.TR):  # xi = p_G + v_G / omega
+        if dev.lift_capture_point and self.mode in (Mode.TL, Mode.TR):  # xi = p_G + v_Gd / omega
             xi = e.com[:2] + self.v_gd / cfg.com.omega
             capture_error = math.hypot(*(xi - r_ref_now).tolist())
         if dev.abort_before_liftoff and self.mode.single:  # the swing sole has not been unloaded yet
@@ -176,6 +176,9 @@ class Controller:
             raised["l"], raised["r"], zmp_error, r_lift, touchdown["l"], touchdown["r"], capture_error, grounded
         )
         tr = next_mode(self.mode, inputs, dev.abort_transfer, dev.abort_before_liftoff)
+        landed = _LANDED.get(tr.event or "")  # the sole that has just touched down, if any
+        if tr.event == "abort" and self.mode.single:  # back to D before lift-off: it stands where it is now
+            landed = self.mode.other
         if tr.mode is not self.mode:
             self.mode = tr.mode
             self.swing.mode_changed()
@@ -187,7 +190,6 @@ class Controller:
                 behind = -(float(r_sup[0, 0]) * float(lift[0] - sup[0]) + float(r_sup[1, 0]) * float(lift[1] - sup[1]))
                 self._behind_liftoff = max(0.0, behind)  # how far behind the support sole it lifted off [m]
                 self.touchdown[tr.mode.other].reset()
-        landed = _LANDED.get(tr.event or "")  # the sole that has just touched down, if any
         if landed is not None:
             self.headings.touched_down(landed, self._yaw[landed])
         if dev.ground_map:

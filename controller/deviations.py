@@ -293,7 +293,9 @@ class Deviations:
     200-240 N on it: e_SD needs an armed detector, which needs an unloaded sole, so the
     robot stayed in SR with the swing foot pushed into the floor and the torso pitching
     back (24 degrees after 1.2 s) until the track ended (pointer (1.32, -1.27, -0.15) m left,
-    seed 0). It is ``abort_transfer`` one mode later: the foot is still down.
+    seed 0). It is ``abort_transfer`` one mode later: the foot is still down, so it counts
+    as landed where it stands (its heading and footprint). Only with
+    ``touchdown_hysteresis`` (without it the detector is armed from the start).
 
     ``lift_capture_point``: e_TS (14e) also asks the capture point ``xi = p_G + v_Gd /
     omega`` to be within ``r_lift`` of ``r_ref`` (paper: the ZMP alone). From rest the

@@ -20,7 +20,8 @@ except ImportError:  # pragma: no cover - a NumPy without the module: the public
 def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``x`` with ``a x = b`` for a float64 square ``a`` and ``b`` of shape (n,) or (n, k):
     the values of ``np.linalg.solve(a, b)``. A singular ``a`` gives NaN (with NumPy's
-    "invalid value" warning) where ``np.linalg.solve`` raises ``LinAlgError``."""
+    "invalid value" warning) where ``np.linalg.solve`` raises ``LinAlgError``; NumPy's
+    floating-point error state applies as to any ufunc."""
     if _umath_linalg is None:  # pragma: no cover
         return np.linalg.solve(a, b)
     gesv = _umath_linalg.solve1 if b.ndim == 1 else _umath_linalg.solve

@@ -8,7 +8,7 @@ support on the left/right foot). Events:
   starts that foot's step. If both pointers are up in D, the robot waits in D (and says
   so in ``status``) until one is lowered: it cannot know which foot the operator means.
 - e_TS (14e): ``||r - r_ref|| <= r_lift`` (with ``Deviations.lift_capture_point`` also
-  ``||xi - r_ref|| <= r_lift``, xi the capture point ``p_G + v_G / omega``).
+  ``||xi - r_ref|| <= r_lift``, xi the capture point ``p_G + v_Gd / omega``).
 - e_SDL / e_SDR (14c-d): the swing foot grounded, seen by its load cells.
 
 Inputs a mode does not allow (the support foot's pointer in single support, say) are

@@ -12,7 +12,7 @@ from controller.rotations import sat
 
 class SwingShaper:
     """State of one swing phase: where it lifted off, what was commanded last, the landing
-    latch. ``lifted_off`` at e_TS/e_TR; ``mode_changed`` at every change of mode."""
+    latch. ``lifted_off`` at e_TS; ``mode_changed`` at every change of mode."""
 
     def __init__(self, dev: Deviations, dt: float) -> None:
         self.dev, self.dt = dev, dt
@@ -41,7 +41,8 @@ class SwingShaper:
         armed: bool,
         ground: float | None,
     ) -> np.ndarray:
-        """``v_sd`` [m/s] of (17c) shaped; unchanged in D/TL/TR (``single`` false).
+        """``v_sd`` [m/s] of (17c) shaped (in place, and returned); unchanged in D/TL/TR
+        (``single`` false).
         ``z_sw``, ``z_sup``: the swing and support soles' heights [m]; ``force_sw`` [N] the
         swing sole's load, ``armed`` its touchdown detector's state; ``ground`` [m] the
         level under the swing target (None: unknown ground)."""
