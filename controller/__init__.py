@@ -6,9 +6,10 @@ so the same code could drive real hardware.
 """
 
 from controller.config import ControllerConfig
-from controller.controller import Controller, ControlOutput
+from controller.controller import Controller
 from controller.errors import ControllerError, ModelError
 from controller.modes import Mode
+from controller.output import ControlOutput
 from controller.sensors import SensorReading
 
 __all__ = [

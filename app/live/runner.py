@@ -22,8 +22,8 @@ import numpy as np
 
 from app.session.loop import Session
 from app.session.metrics import convex_hull
-from controller.controller import ControlOutput
 from controller.model import ARM_JOINT_NAMES, LEG_JOINT_NAMES
+from controller.output import ControlOutput
 
 log = logging.getLogger("biped.live")
 

@@ -60,7 +60,7 @@ from app.recording.state import (
 )
 from app.session.loop import Session
 from app.session.pointers import CHANNEL, POINTER_SCHEMA, SIDE_NAME
-from controller.controller import ControlOutput
+from controller.output import ControlOutput
 
 log = logging.getLogger("biped.recording")
 

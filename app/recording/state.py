@@ -10,8 +10,8 @@ import numpy as np
 
 from app.session.loop import SOLE_CONTACT_N, Session
 from app.session.metrics import convex_hull
-from controller.controller import ControlOutput
 from controller.model import ARM_JOINT_NAMES, CELL_NAMES, LEG_JOINT_NAMES
+from controller.output import ControlOutput
 
 FORMAT = "biped-teleop recording"
 FORMAT_VERSION = "1"

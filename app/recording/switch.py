@@ -11,7 +11,7 @@ from typing import Any
 from app.recording.metadata import default_path
 from app.recording.recorder import Recorder, RecordingError
 from app.session.loop import Session
-from controller.controller import ControlOutput
+from controller.output import ControlOutput
 
 
 class Recording:

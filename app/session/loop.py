@@ -19,9 +19,9 @@ from app.session.metrics import RunMetrics, convex_hull
 from app.session.sources import PointerSource
 from app.sim.simulation import SimConfig, Simulation
 from controller import Controller, ControllerConfig
-from controller.controller import ControlOutput
 from controller.model import ModelErrors, RobotModel
 from controller.modes import Mode
+from controller.output import ControlOutput
 from controller.rotations import wrap_angle
 from controller.sensors import SensorReading
 

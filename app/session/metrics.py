@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controller.controller import ControlOutput
+from controller.output import ControlOutput
 
 
 def _cross(o: list[float], a: list[float], p: list[float]) -> float:

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.session.loop import Session
-from controller.controller import ControlOutput
+from controller.output import ControlOutput
 
 
 @dataclass
