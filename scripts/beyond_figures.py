@@ -30,11 +30,6 @@ FIGURES = ROOT / "docs" / "figures"
 HALF_L, HALF_W = BodyRotator.foot_length / 2, BodyRotator.foot_width / 2
 
 
-def _heading(session: Session, site: int) -> float:
-    r = session.sim.data.site_xmat[site]
-    return math.atan2(r[3], r[0])
-
-
 class Log:
     """One row per control step of what the figures show."""
 
@@ -49,18 +44,18 @@ class Log:
         sim, ctl = session.sim, session.controller
         self.t.append(out.t)
         self.mode.append(out.mode.value)
-        self.torso.append(_heading(session, sim.imu_site))
+        self.torso.append(sim.heading(sim.imu_site))
         self.com.append(sim.com().copy())
         self.level.append(ctl.support_level.level or 0.0)
         q = sim.data.qpos[7:19]
         for side, i in (("l", 4), ("r", 10)):
             self.sole[side].append(sim.sole_position(side))
-            self.sole_yaw[side].append(_heading(session, sim.sole_site[side]))
+            self.sole_yaw[side].append(sim.heading(sim.sole_site[side]))
             self.ankle[side].append(float(q[i]))
         if out.event in ("e_SDL", "e_SDR"):
             side = "r" if out.event == "e_SDL" else "l"
             self.landings.append(
-                (out.t, side, sim.sole_position(side), _heading(session, sim.sole_site[side]), ctl.pointer_yaw[side])
+                (out.t, side, sim.sole_position(side), sim.heading(sim.sole_site[side]), ctl.pointer_yaw[side])
             )
 
 

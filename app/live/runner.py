@@ -62,11 +62,6 @@ class Snapshot:
     steps: int
 
 
-def _heading(xmat: np.ndarray) -> float:
-    """Heading [rad] of a row-major 3 x 3 rotation (MuJoCo's ``xmat``): atan2(R_10, R_00)."""
-    return math.atan2(float(xmat[3]), float(xmat[0]))
-
-
 @dataclass
 class LoopStats:
     """Pacing figures: lateness of each tick against its wall-clock slot, and catch-ups given up."""
@@ -219,7 +214,7 @@ class LiveLoop:
             feet=feet,
             targets={k: None if v is None else v.copy() for k, v in ctl.pointer.items()},
             swing_ref=out.swing_ref.copy() if out is not None else feet["r"],
-            feet_yaw={side: _heading(d.site_xmat[sim.sole_site[side]]) for side in ("l", "r")},
+            feet_yaw={side: sim.heading(sim.sole_site[side]) for side in ("l", "r")},
             target_yaw=dict(ctl.pointer_yaw),
             swing_yaw_ref=out.yaw_s_ref if out is not None else 0.0,
             swing_ground=min(feet["l"][2], feet["r"][2]) if ctl.ground_target is None else ctl.ground_target,

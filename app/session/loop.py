@@ -8,7 +8,6 @@ no transport, and never reads the wall clock; a realtime server only decides *wh
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -160,9 +159,7 @@ class Session:
                 # the heading asked for (the pointer's yaw, else the one the controller held)
                 asked = self.controller.pointer_yaw[side]
                 asked = self._swing_yaw_ref if asked is None else asked
-                r_sole = sim.data.site_xmat[sim.sole_site[side]]  # row-major 3 x 3
-                m.record_landing_yaw(wrap_angle(math.atan2(r_sole[3], r_sole[0]) - asked))
+                m.record_landing_yaw(wrap_angle(sim.heading(sim.sole_site[side]) - asked))
         if out.mode.single:
             self._swing_yaw_ref = out.yaw_s_ref
-        r_imu = sim.data.site_xmat[sim.imu_site]  # row-major 3 x 3: heading = atan2(R_10, R_00)
-        m.record_pose(sim.sole_position("l"), sim.sole_position("r"), math.atan2(r_imu[3], r_imu[0]))
+        m.record_pose(sim.sole_position("l"), sim.sole_position("r"), sim.heading(sim.imu_site))

@@ -68,12 +68,6 @@ class SampleSource:
                 out[side] = self.pos[side][i]
         return out
 
-    def target(self, side: str) -> np.ndarray | None:
-        """The latest accepted position for ``side`` (None before the first) [m]."""
-        with self._lock:
-            f = self._feed[side]
-            return None if f is None else f.position.copy()
-
     def poll_yaw(self, t: float) -> dict[str, float | None]:
         out = {}
         for side in SIDES:

@@ -27,7 +27,7 @@ import numpy as np
 from app.paths import ROBOT_XML
 from app.sim.terrain import Block, add_terrain
 from controller.model import ARM_JOINT_NAMES, CELL_NAMES, LEG_JOINT_NAMES
-from controller.rotations import clip
+from controller.rotations import clip, yaw_of
 from controller.sensors import SensorReading
 
 
@@ -216,6 +216,10 @@ class Simulation:
 
     def sole_position(self, side: str) -> np.ndarray:
         return self.data.site_xpos[self.sole_site[side]].copy()
+
+    def heading(self, site: int) -> float:
+        """True heading [rad] of a site (a sole's, the IMU's) about the world's z axis."""
+        return yaw_of(self.data.site_xmat[site].reshape(3, 3))
 
     def _contact_pairs(self) -> list[tuple[int, int]]:
         n = self.data.ncon
