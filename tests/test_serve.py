@@ -124,6 +124,27 @@ def test_100_viewers_come_and_go_without_costing_realtime_or_memory(live):
     assert _rss_mb() - rss0 < 30, f"memory grew {_rss_mb() - rss0:.0f} MB over 100 viewers"
 
 
+def test_a_browser_seen_off_before_its_connect_callback_gets_no_panel_nor_control(live):
+    """viser runs the connect and disconnect callbacks of one browser on its thread pool, so
+    under load the disconnect may be handled first (the 100 viewers above found it). Played
+    here in that order: a browser comes and goes, then its connect callback runs."""
+
+    async def visit() -> viser.ClientHandle:
+        url = f"ws://127.0.0.1:{live.port}"
+        async with websockets.connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
+            await ws.send(_camera_message())
+            deadline = time.monotonic() + 10
+            while not (clients := live.server.get_clients()) and time.monotonic() < deadline:
+                await asyncio.sleep(0.02)
+            assert clients, "the viewer was never counted as connected"
+            return next(iter(clients.values()))
+
+    client = asyncio.run(visit())
+    wait_for(lambda: not live.server.get_clients() and not live.ui.lock.panels, 10, "the viewer to be released")
+    live.ui.lock._on_connect(client)  # its connect callback, late
+    assert not live.ui.lock.panels and live.ui.lock.operator is None
+
+
 def test_the_dockerfile_runs_a_command_this_cli_accepts():
     """The container's CMD parses (a renamed flag would break the image, and no engine runs here)."""
     import json as _json

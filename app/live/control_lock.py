@@ -53,13 +53,18 @@ class ControlLock:
         return wrapped
 
     def _on_connect(self, client: viser.ClientHandle) -> None:
-        with self._lock:
-            if self.operator is None:
-                self.operator = client.client_id
         panel = ClientPanel(client.gui.add_markdown("", order=-2), client.gui.add_button("Take control", order=-1))
         panel.button.on_click(lambda _e, c=client: self._take_or_release(c))
         with self._lock:
+            # viser runs connect and disconnect callbacks on its thread pool, so a browser that
+            # leaves at once may have been seen off already: it must not get a panel, nor control.
+            # viser forgets a client before it calls the disconnect callbacks, so a client still
+            # listed here has its disconnect callback, which takes this lock, still to come.
+            if client.client_id not in self.server.get_clients():
+                return
             self.panels[client.client_id] = panel
+            if self.operator is None:
+                self.operator = client.client_id
         self._refresh()
 
     def _on_disconnect(self, client: viser.ClientHandle) -> None:
