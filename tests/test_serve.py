@@ -12,6 +12,7 @@ import time
 import urllib.request
 
 import msgspec
+import numpy as np
 import pytest
 import viser
 import websockets
@@ -122,6 +123,38 @@ def test_100_viewers_come_and_go_without_costing_realtime_or_memory(live):
     assert live.ui.lock.operator is None
     assert (t1 - t0) / (w1 - w0) > 0.95, f"realtime factor {(t1 - t0) / (w1 - w0):.3f} while viewers came and went"
     assert _rss_mb() - rss0 < 30, f"memory grew {_rss_mb() - rss0:.0f} MB over 100 viewers"
+
+
+def test_each_browsers_camera_follows_the_robot_as_it_walks(live):
+    """ "Camera follows": each camera keeps its offset to the midpoint of the soles, in moves of
+    5 cm, in double support."""
+
+    def midpoint() -> np.ndarray:
+        feet = live.app.loop.snapshot.feet
+        return np.array([*(0.5 * (feet["l"][:2] + feet["r"][:2])), 0.0])
+
+    async def visit() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        url = f"ws://127.0.0.1:{live.port}"
+        async with websockets.connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
+            await ws.send(_camera_message())
+            drain = asyncio.create_task(ws.wait_closed())  # (the library buffers what arrives)
+            while not (clients := live.server.get_clients()):
+                await asyncio.sleep(0.02)
+            client, mid0 = next(iter(clients.values())), midpoint()
+            start = np.array(client.camera.position)
+            live.app.start_replay("walk_forward_6")
+            deadline = time.monotonic() + 60
+            while not (live.app.loop.snapshot.mode == "D" and midpoint()[0] > 0.25) and time.monotonic() < deadline:
+                await asyncio.sleep(0.05)
+            await asyncio.sleep(0.3)  # a scene update or more after the robot got there
+            moved, walked = np.array(client.camera.position) - start, midpoint() - mid0
+            drain.cancel()
+            return moved, walked, mid0
+
+    moved, walked, mid0 = asyncio.run(visit())
+    assert walked[0] > 0.25, f"the robot did not walk: {walked}"
+    assert np.abs(mid0).max() < 0.02  # the replay starts where the live robot stood
+    assert np.linalg.norm(moved - walked) < 0.06, f"the camera moved {moved}, the robot {walked}"
 
 
 def test_a_browser_seen_off_before_its_connect_callback_gets_no_panel_nor_control(live):

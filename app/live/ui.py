@@ -98,7 +98,6 @@ class TeleopUI:
         server.initial_camera.look_at = CAMERA_LOOK_AT
         self.lock = ControlLock(server)
         self.lock.on_change.append(lambda: self.gizmos.release())
-        server.on_client_disconnect(lambda client: self._camera_target.pop(client.client_id, None))
         self.scene = self._build_scene()
         self.gizmos = FootGizmos(server, app, self.lock.is_operator)
         self.gui = self._build_gui()
@@ -286,7 +285,10 @@ class TeleopUI:
         if snap.mode != "D" or any(self.gizmos.dragging.values()):
             return
         centre = np.array([*(0.5 * (snap.feet["l"][:2] + snap.feet["r"][:2])), 0.0])
-        for cid, client in self.server.get_clients().items():
+        clients = self.server.get_clients()
+        for gone in self._camera_target.keys() - clients.keys():  # (here, not in a disconnect callback:
+            del self._camera_target[gone]  # viser runs those on its thread pool, racing this loop)
+        for cid, client in clients.items():
             last = self._camera_target.setdefault(cid, centre)
             if np.linalg.norm(centre - last) < 0.05:
                 continue
