@@ -125,6 +125,11 @@ def test_100_viewers_come_and_go_without_costing_realtime_or_memory(live):
     assert _rss_mb() - rss0 < 30, f"memory grew {_rss_mb() - rss0:.0f} MB over 100 viewers"
 
 
+async def _receive_all(ws) -> None:
+    async for _ in ws:  # a viewer reads what the server sends, or the server's queue fills
+        pass
+
+
 def test_each_browsers_camera_follows_the_robot_as_it_walks(live):
     """ "Camera follows": each camera keeps its offset to the midpoint of the soles, in moves of
     5 cm, in double support."""
@@ -137,7 +142,7 @@ def test_each_browsers_camera_follows_the_robot_as_it_walks(live):
         url = f"ws://127.0.0.1:{live.port}"
         async with websockets.connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
             await ws.send(_camera_message())
-            drain = asyncio.create_task(ws.wait_closed())  # (the library buffers what arrives)
+            drain = asyncio.create_task(_receive_all(ws))
             while not (clients := live.server.get_clients()):
                 await asyncio.sleep(0.02)
             client, mid0 = next(iter(clients.values())), midpoint()
