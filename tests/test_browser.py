@@ -255,10 +255,12 @@ def test_take_over_a_replay_and_step_on_from_there(chromium, live):
     live.app.loop.observers.append(watch)
     page, client = open_page(chromium, live)
     page.get_by_text("Replaying").wait_for(timeout=30_000)
+    page.get_by_text("right foot: replay of walk_forward_6").wait_for(timeout=30_000)  # "Pointer sources"
     wait_for(lambda: live.app.loop.snapshot.paused, 120, "2 replayed steps and the pause")
     before = live.app.loop.snapshot
     page.get_by_role("button", name="Take over: drive from here").click(timeout=30_000)
     wait_for(lambda: live.app.replay is None, 30, "the take-over")
+    page.get_by_text("right foot: browser").wait_for(timeout=30_000)
     page.get_by_role("button", name="Resume").click(timeout=30_000)
     wait_for(lambda: live.app.loop.snapshot.t > before.t + 0.1, 30, "the live session to run on")
     after = live.app.loop.snapshot

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import math
+import pathlib
 import threading
 import time
 from dataclasses import dataclass, field
@@ -311,14 +312,15 @@ class TeleopUI:
         g.stats.content = f"t = {snap.t:6.1f} s · realtime x{snap.realtime_factor:.2f} · steps {snap.steps}" + (
             f" · {rej} pointer samples refused" if rej else ""
         )
-        status = self.app.mailbox.status()
+        status, replay = self.app.mailbox.status(), self.app.replay
         lines = []
         for s in ("l", "r"):
             st = status[SIDE_NAME[s]]
-            stale = " (stale)" if st["stale"] and st["source"] != "browser" else ""
+            source = f"replay of {pathlib.Path(replay['path']).name}" if replay else st["source"]
+            stale = " (stale)" if st["stale"] and not replay and source != "browser" else ""
             heading = f", heading {math.degrees(snap.feet_yaw[s]):+.0f} deg" if abs(snap.feet_yaw[s]) > 0.01 else ""
-            lines.append(f"- {SIDE_NAME[s]} foot: **{st['source']}**{stale}{heading}")
-            g.take_back[s].visible = st["source"] != "browser"
+            lines.append(f"- {SIDE_NAME[s]} foot: **{source}**{stale}{heading}")
+            g.take_back[s].visible = not replay and source != "browser"
         if self.bridge is not None:
             devices = self.bridge.devices()
             lines.append("- devices: " + (", ".join(sorted(devices)) if devices else "none connected"))
