@@ -261,6 +261,7 @@ def test_take_over_a_replay_and_step_on_from_there(chromium, live):
     page.get_by_role("button", name="Take over: drive from here").click(timeout=30_000)
     wait_for(lambda: live.app.replay is None, 30, "the take-over")
     page.get_by_text("right foot: browser").wait_for(timeout=30_000)
+    page.get_by_role("button", name="Record from the replay's start").wait_for(timeout=30_000)  # no restart
     page.get_by_role("button", name="Resume").click(timeout=30_000)
     wait_for(lambda: live.app.loop.snapshot.t > before.t + 0.1, 30, "the live session to run on")
     after = live.app.loop.snapshot

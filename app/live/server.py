@@ -8,6 +8,7 @@ and the process's signals.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import errno
 import logging
@@ -25,6 +26,8 @@ import viser
 from app.errors import AppError
 from app.live.runner import LiveLoop
 from app.paths import resolve_track, user_recordings
+from app.recording.history import AppliedPointers, HistoryTooLong
+from app.recording.recorder import RecordingError
 from app.recording.recording import load_recording
 from app.recording.switch import Recording
 from app.session.loop import Session, SessionConfig
@@ -33,6 +36,7 @@ from app.session.sources import PointerMailbox
 from app.sim.terrain import TERRAINS
 from controller import ControllerConfig
 from controller.model import ModelErrors
+from controller.output import ControlOutput
 
 log = logging.getLogger("biped.serve")
 
@@ -93,8 +97,11 @@ class LiveApp:
         self.mailbox = PointerMailbox(time.monotonic, self.rejects, on_raw=self.recording.raw)
         self.loop = LiveLoop(self._new_session(settings), on_tick=self._before_tick)
         self.loop.observers.append(self.recording)
+        self.loop.observers.append(self._keep_history)
         self.on_reset: list[Callable[[LiveApp], None]] = []
         self.replay: dict | None = None  # what is being replayed (``load_recording``'s info), None when live
+        self.history: AppliedPointers | None = None  # a session taken over from a replay: its pointers
+        self.taken_over_note = ""
 
     def _new_session(self, settings: LiveSettings) -> Session:
         return Session(self.mailbox, settings.session_config())
@@ -102,6 +109,10 @@ class LiveApp:
     def _before_tick(self, session: Session) -> None:
         """Keep the workspace centred on the robot (loop thread)."""
         self.mailbox.centre = 0.5 * (session.sim.sole_position("l")[:2] + session.sim.sole_position("r")[:2])
+
+    def _keep_history(self, session: Session, out: ControlOutput) -> None:
+        if self.history is not None:
+            self.history(session, out)
 
     def start(self) -> LiveApp:
         self.loop.start()
@@ -113,23 +124,37 @@ class LiveApp:
 
     def reset(self, settings: LiveSettings | None = None) -> None:
         """Rebuild the robot from ``settings`` (default: the current ones), live, between ticks."""
+        self.loop.submit(lambda loop: self._reset(loop, settings))
 
-        def command(loop: LiveLoop) -> None:
-            self.settings = settings or self.settings
-            self.mailbox.clear()
-            self.replay = None
-            loop.speed = 1.0
-            loop.replace_session(self._new_session(self.settings))
-            for fn in self.on_reset:
-                fn(self)
-
-        self.loop.submit(command)
+    def _reset(self, loop: LiveLoop, settings: LiveSettings | None = None) -> None:
+        self.settings = settings or self.settings
+        self.mailbox.clear()
+        self.replay = self.history = None
+        loop.speed = 1.0
+        loop.replace_session(self._new_session(self.settings))
+        for fn in self.on_reset:
+            fn(self)
 
     def record(self) -> None:
-        """Start recording: the robot restarts from its initial stance, so that the file
-        replays exactly (a recording always starts at a session start)."""
-        self.recording.arm()
-        self.reset()
+        """Start recording. A recording starts at a session start, so that it replays exactly:
+        a live session restarts from its initial stance; a session taken over from a replay
+        is recorded from that replay's start (its pointers until now, then on), and goes on."""
+
+        def command(loop: LiveLoop) -> None:
+            history = self.history
+            if history is not None and history.session is loop.session:
+                try:
+                    samples = history.samples
+                except HistoryTooLong as exc:
+                    self.log(f"cannot record this session from its start ({exc}): the robot restarts")
+                else:
+                    with contextlib.suppress(RecordingError):  # said through the status and the log
+                        self.recording.start(loop.session, samples, note=self.taken_over_note)
+                    return
+            self.recording.arm()
+            self._reset(loop)
+
+        self.loop.submit(command)
 
     def stop_recording(self) -> pathlib.Path | None:
         return self.recording.stop(wait=False)
@@ -140,7 +165,7 @@ class LiveApp:
         cfg, source, info = load_recording(resolve_track(path))
 
         def command(loop: LiveLoop) -> None:
-            self.replay = {**info, "path": str(path)}
+            self.replay, self.history = {**info, "path": str(path)}, None
             self.mailbox.clear()
             loop.replace_session(Session(source, cfg))
             for fn in self.on_reset:
@@ -157,6 +182,8 @@ class LiveApp:
             if self.replay is None:
                 return
             session = loop.session
+            self.history = AppliedPointers(session, session.source.applied())
+            self.taken_over_note = f"taken over from a replay of {self.replay['path']} at t = {session.time:.3f} s"
             self.mailbox.clear()
             ctl = session.controller
             for side, p in ctl.pointer.items():

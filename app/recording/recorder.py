@@ -19,7 +19,9 @@ thread). It writes one MCAP file:
 
 A recording starts at a session start (simulation time 0, before the first tick): a replay
 rebuilds the same session from the metadata and re-applies the pointers, so it reproduces the
-run bit for bit. Chunks are flushed at least every ``flush_s`` seconds of wall clock, so a
+run bit for bit. A session recorded from later on (taken over from a replay) brings the
+pointers it applied so far (``history``): they are written first, and ``/state`` starts at
+the first recorded tick. Chunks are flushed at least every ``flush_s`` seconds of wall clock, so a
 killed process leaves a file that replays up to its last chunk. Any write error (full disk,
 removed folder) stops the recorder with a :class:`RecordingError` in :attr:`Recorder.error`;
 the session goes on.
@@ -37,7 +39,7 @@ import pathlib
 import threading
 import time
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from mcap.writer import CompressionType, Writer
@@ -60,6 +62,7 @@ from app.recording.state import (
 )
 from app.session.loop import Session
 from app.session.pointers import CHANNEL, POINTER_SCHEMA, SIDE_NAME
+from app.session.sources import PointerSample
 from controller.output import ControlOutput
 
 log = logging.getLogger("biped.recording")
@@ -70,6 +73,11 @@ class RecordingError(AppError):
 
 
 # ---------------------------------------------------------------------------- the recorder
+def _pointer_text(v: Sequence[float], yaw: float | None) -> str:
+    """A ``/pointer`` message, full precision (``repr``), so that a replay applies the same bits."""
+    return f'{{"position":[{v[0]!r},{v[1]!r},{v[2]!r}]' + ("}" if yaw is None else f',"yaw":{yaw!r}}}')
+
+
 def _cannot_record(path: pathlib.Path, exc: OSError) -> RecordingError:
     return RecordingError(f"cannot record to {path}: {exc.strerror or exc}; choose a writable folder")
 
@@ -101,12 +109,14 @@ class Recorder:
         on_error: Callable[[RecordingError], None] | None = None,
         note: str = "",
         first: ControlOutput | None = None,
+        history: Sequence[PointerSample] | None = None,
     ) -> None:
         # A recording starts with the session: created before its first tick, or (``first``)
-        # from the observer call of that first tick, which sees the same thing.
+        # from the observer call of that first tick, which sees the same thing; or later, given
+        # the ``history`` of the pointers the session applied so far (app.recording.history).
         fresh = session.time == 0.0 and not session.metrics.modes
         first_tick = first is not None and first.t == 0.0 and len(session.metrics.modes) == 1
-        if not (first_tick if first is not None else fresh):
+        if history is None and not (first_tick if first is not None else fresh):
             raise RecordingError(
                 f"a recording starts at a session start, but this session is at t = {session.time:.3f} s: "
                 "reset the session (or create the recorder with it), then record"
@@ -132,6 +142,8 @@ class Recorder:
         self._written: tuple[int, int, str] = (0, 0, "")  # ticks, last log time, last state hash (writer)
         self._scene_pointers: dict[str, list[float] | None] = {"l": None, "r": None}
         self._encoder = StateEncoder(session)
+        # the session's ticks before the first recorded one (``first`` has run already)
+        self._encoder.tick = round(session.time / session.controller.cfg.dt) - (first is not None)
         self._bytes = 0
         self._t_wall0 = clock()
         self._close_lock = threading.Lock()
@@ -164,6 +176,8 @@ class Recorder:
         except OSError as exc:
             self._file.close()
             raise _cannot_record(self.path, exc) from None
+        if history:  # written first (by the writer thread): the file replays from the session start
+            self._queue.append(("history", 0, list(history)))
         self._thread = threading.Thread(target=self._run, name="biped-recorder", daemon=True)
         _OPEN.add(self)
         self._thread.start()
@@ -241,8 +255,7 @@ class Recorder:
                 v = p.tolist()
                 if (v, yaw) != self._last_pointer[side]:
                     self._last_pointer[side] = (v, yaw)
-                    text = f'{{"position":[{v[0]!r},{v[1]!r},{v[2]!r}]' + ("}" if yaw is None else f',"yaw":{yaw!r}}}')
-                    q.append(("pointer", ns, (side, text, v)))
+                    q.append(("pointer", ns, (side, _pointer_text(v, yaw), v)))
             q.append(("state", ns, self._encoder.snapshot(session, out)))
             if out.event is not None:
                 q.append(("log", ns, (2, f"{out.event}: {out.status}")))
@@ -299,6 +312,13 @@ class Recorder:
                 w.add_message(self._ch_pointer[side], log_time=ns, data=text.encode(), publish_time=ns)
             elif kind == "log":
                 self._log(ns, *item)
+            elif kind == "history":
+                for x in item:
+                    v, ns = list(x.position), round(x.t * 1e9)
+                    self._scene_pointers[x.side] = v
+                    w.add_message(
+                        self._ch_pointer[x.side], log_time=ns, data=_pointer_text(v, x.yaw).encode(), publish_time=ns
+                    )
             else:
                 self._write_raw(ns, *item)
 

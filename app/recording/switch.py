@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import contextlib
 import pathlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from app.recording.metadata import default_path
 from app.recording.recorder import Recorder, RecordingError
 from app.session.loop import Session
+from app.session.sources import PointerSample
 from controller.output import ControlOutput
 
 
@@ -48,11 +49,12 @@ class Recording:
         self.error = None
         self.armed = True
 
-    def start(self, session: Session) -> Recorder:
-        """Record ``session`` (not ticked yet) now; raises :class:`RecordingError` if the
-        folder is not writable."""
+    def start(self, session: Session, history: Sequence[PointerSample] | None = None, note: str = "") -> Recorder:
+        """Record ``session`` now: one that has not ticked yet, or one that has, given the
+        ``history`` of the pointers it applied (:mod:`app.recording.history`). Raises
+        :class:`RecordingError` if the folder is not writable."""
         self.arm()
-        return self._open(session, None)
+        return self._open(session, None, history=history, note=note)
 
     def stop(self, wait: bool = True) -> pathlib.Path | None:
         """Stop recording; the finished file's path (None if nothing was recorded)."""
@@ -75,7 +77,7 @@ class Recording:
         err = None if self.error is None else str(self.error)
         return {"recording": False, "armed": self.armed, "path": None, "name": None, "bytes": 0, "error": err}
 
-    def _open(self, session: Session, first: ControlOutput | None) -> Recorder:
+    def _open(self, session: Session, first: ControlOutput | None, **kw: Any) -> Recorder:
         def failed(e: RecordingError) -> None:
             self.error = e
             self.armed = False
@@ -83,7 +85,7 @@ class Recording:
                 self.on_error(e)
 
         try:
-            rec = Recorder(session, default_path(self.folder), on_error=failed, first=first, **self.recorder_kw)
+            rec = Recorder(session, default_path(self.folder), on_error=failed, first=first, **self.recorder_kw, **kw)
         except RecordingError as e:
             failed(e)
             raise

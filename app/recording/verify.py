@@ -38,13 +38,16 @@ class Verifier:
     compared: int = 0
     checkpoints: int = 0
     divergence: dict | None = None
+    first_tick: int = 0  # the session tick of the first recorded state
 
     def __call__(self, session: Session, out) -> None:
         if self.encoder is None:
             self.encoder = StateEncoder(session)
+            # a recording of a session taken over from a replay has its state from a later tick on
+            self.first_tick = json.loads(self.recorded[0][1])["tick"] if self.recorded else 0
         data = self.encoder.encode(session, out)
-        i = self.encoder.tick - 1
-        if self.divergence is not None or i >= len(self.recorded):
+        i = self.encoder.tick - 1 - self.first_tick
+        if self.divergence is not None or not 0 <= i < len(self.recorded):
             return
         ns, rec = self.recorded[i]
         self.compared += 1
@@ -55,7 +58,7 @@ class Verifier:
         for key in a:
             if key in b and a[key] != b[key]:
                 self.divergence = {
-                    "tick": i,
+                    "tick": i + self.first_tick,
                     "t": round(ns * 1e-9, 4),
                     "quantity": key,
                     "recorded": a[key],

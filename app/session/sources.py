@@ -52,15 +52,25 @@ class SampleSource:
     ``poll_yaw(t)`` the yaw of that same sample (None when it carries none)."""
 
     def __init__(self, samples: Sequence[PointerSample]) -> None:
-        self.times = {s: [x.t for x in samples if x.side == s] for s in SIDES}
-        self.pos = {s: [np.array(x.position) for x in samples if x.side == s] for s in SIDES}
-        self.yaw = {s: [x.yaw for x in samples if x.side == s] for s in SIDES}
+        self.samples = {s: [x for x in samples if x.side == s] for s in SIDES}
+        self.times = {s: [x.t for x in self.samples[s]] for s in SIDES}
+        self.pos = {s: [np.array(x.position) for x in self.samples[s]] for s in SIDES}
+        self.yaw = {s: [x.yaw for x in self.samples[s]] for s in SIDES}
         self.duration = max((x.t for x in samples), default=0.0)
+        self.polled: float | None = None  # the time of the last poll [s]
 
     def _latest(self, side: str, t: float) -> int:
         return bisect.bisect_right(self.times[side], t + TIME_TOLERANCE_S) - 1
 
+    def applied(self) -> list[PointerSample]:
+        """The samples that have taken effect: up to the last :meth:`poll`, in time order."""
+        if self.polled is None:
+            return []
+        done = [x for s in SIDES for x in self.samples[s][: self._latest(s, self.polled) + 1]]
+        return sorted(done, key=lambda x: x.t)
+
     def poll(self, t: float) -> dict[str, np.ndarray]:
+        self.polled = t
         out = {}
         for side in SIDES:
             i = self._latest(side, t)

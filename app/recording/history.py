@@ -1,0 +1,56 @@
+"""The pointers a session has applied, kept so that a session taken over from a replay can be
+recorded from its start.
+
+A recording starts at a session start, so that it replays exactly. A session taken over
+from a replay did start at t = 0, from the replay's file: its whole input is the replayed
+samples up to the take-over (:meth:`~app.session.sources.SampleSource.applied`) and the
+pointers the controller applied since. :class:`AppliedPointers` keeps the second part, as the
+recorder would have written it, and the recorder writes both first (``Recorder(history=)``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from app.session.loop import Session
+from app.session.sources import SIDES, PointerSample
+from controller.output import ControlOutput
+
+
+class HistoryTooLong(Exception):
+    """More pointer changes than :attr:`AppliedPointers.limit`: the history is no longer kept."""
+
+
+class AppliedPointers:
+    """An observer of one session (``(session, out)`` each tick) that keeps, after ``before``,
+    a sample whenever a side's applied pointer (position or yaw) changes, stamped with the
+    tick's time, like the recorder's ``/pointer`` channels. Past ``limit`` samples (about 20
+    minutes of both feet dragged without a pause) it stops keeping them: :attr:`samples`
+    then raises :class:`HistoryTooLong`."""
+
+    def __init__(self, session: Session, before: Sequence[PointerSample] = (), limit: int = 500_000) -> None:
+        self.session = session
+        self.limit = limit
+        self._samples: list[PointerSample] | None = list(before)
+        self._last: dict[str, tuple | None] = {s: None for s in SIDES}
+
+    @property
+    def samples(self) -> list[PointerSample]:
+        if self._samples is None:
+            raise HistoryTooLong(f"more than {self.limit} pointer changes since the session started")
+        return list(self._samples)
+
+    def __call__(self, session: Session, out: ControlOutput) -> None:
+        if session is not self.session or self._samples is None:
+            return
+        ctl = session.controller
+        for side in SIDES:
+            p, yaw = ctl.pointer[side], ctl.pointer_yaw[side]
+            if p is None:
+                continue
+            v = tuple(p.tolist())
+            if (v, yaw) != self._last[side]:
+                self._last[side] = (v, yaw)
+                self._samples.append(PointerSample(out.t, side, v, yaw))
+        if len(self._samples) > self.limit:
+            self._samples = None
