@@ -51,6 +51,7 @@ def test_record_after_take_over_records_from_the_replays_start_and_replays_bit_f
 
     contents = read_mcap(path)
     meta = contents.metadata["recording"]
+    assert contents.metadata["end"]["ticks"] == str(len(contents.messages[STATE_TOPIC]))  # the file's own
     assert "taken over from a replay of walk_forward_6 at t = 3.0" in meta["note"]
     first_state = json.loads(contents.messages[STATE_TOPIC][0][1])
     assert abs(first_state["t"] - t_record) < 0.006  # the state from Record on ...
@@ -72,3 +73,24 @@ def test_record_in_a_plain_live_session_still_restarts_it(tmp_path) -> None:
     assert app.loop.session is not session and abs(app.loop.session.time - 0.2) < 1e-6
     path = app.recording.stop(wait=True)
     assert json.loads(read_mcap(path).messages[STATE_TOPIC][0][1])["tick"] == 0
+
+
+def test_record_clicked_twice_or_record_then_stop_before_the_loop_runs(tmp_path) -> None:
+    """The page's button toggles: a second click before the loop ran the first is a Stop, and
+    a second Record of a session already recorded does nothing; each file ends whole."""
+    app = LiveApp(LiveSettings(), record_dir=tmp_path)
+    app.start_replay("walk_forward_6")
+    _run(app, 1.0)
+    app.take_over()
+    _run(app, 0.1)
+    app.record()
+    app.record()
+    _run(app, 0.5)
+    assert len(app.recording.files) == 1 and app.recording.recorder.recording
+    app.recording.stop(wait=True)
+    app.record()
+    app.stop_recording()
+    _run(app, 0.1)
+    assert len(app.recording.files) == 1 and app.recording.recorder is None
+    s = replay_file(app.recording.files[0], verify=True)
+    assert s["verified"] is True and s["final_state_matches"] is True

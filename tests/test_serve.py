@@ -151,7 +151,11 @@ def test_each_browsers_camera_follows_the_robot_as_it_walks(live):
             deadline = time.monotonic() + 60
             while not (live.app.loop.snapshot.mode == "D" and midpoint()[0] > 0.25) and time.monotonic() < deadline:
                 await asyncio.sleep(0.05)
-            await asyncio.sleep(0.3)  # a scene update or more after the robot got there
+            deadline = time.monotonic() + 5  # the next scene updates move the camera after the robot
+            while np.linalg.norm(np.array(client.camera.position) - start - (midpoint() - mid0)) > 0.05:
+                if time.monotonic() > deadline:
+                    break
+                await asyncio.sleep(0.05)
             moved, walked = np.array(client.camera.position) - start, midpoint() - mid0
             drain.cancel()
             return moved, walked, mid0

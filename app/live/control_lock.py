@@ -53,6 +53,8 @@ class ControlLock:
         return wrapped
 
     def _on_connect(self, client: viser.ClientHandle) -> None:
+        if client.client_id not in self.server.get_clients():
+            return  # gone already (see below): no widgets for a closed connection
         panel = ClientPanel(client.gui.add_markdown("", order=-2), client.gui.add_button("Take control", order=-1))
         panel.button.on_click(lambda _e, c=client: self._take_or_release(c))
         with self._lock:
@@ -94,15 +96,17 @@ class ControlLock:
         with self._refresh_lock:  # one at a time: two at once (a connect, a disconnect) could leave stale text
             with self._lock:
                 items, operator = list(self.panels.items()), self.operator
+            connected = self.server.get_clients()
             for cid, panel in items:
+                if cid not in connected:
+                    continue  # leaving: its disconnect callback comes, and it would not get the update
                 if cid == operator:
                     text = "**You are driving.** The other browsers watch."
                     label, disabled = "Release control", len(items) == 1
                 else:
                     text = "**Watching:** another browser drives. You get control when it leaves."
                     label, disabled = "Take control", operator is not None
-                # Only what changed: every browser that comes or goes refreshes every panel, and a
-                # panel of a browser leaving at that moment would get an update it never receives.
+                # Only what changed: every browser that comes or goes refreshes every panel.
                 if panel.text.content != text:
                     panel.text.content = text
                 if panel.button.label != label:

@@ -88,7 +88,9 @@ class RecordPanel:
             files = self.app.recording.files
             h.record_status.content = f"Saved {files[-1].name}." if files else "Not recording."
         recording = st["recording"] or st["armed"]
-        idle = "Record (restarts the robot)" if self.app.history is None else "Record from the replay's start"
+        history = self.app.history  # a taken-over session is recorded from the replay's start
+        restarts = history is None or history.too_long
+        idle = "Record (restarts the robot)" if restarts else "Record from the replay's start"
         h.record.label = "Stop recording" if recording else idle
         h.record.icon = viser.Icon.PLAYER_STOP if recording else viser.Icon.PLAYER_RECORD
         choices = recording_choices(self.app.recording.folder)

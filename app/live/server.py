@@ -141,19 +141,21 @@ class LiveApp:
         is recorded from that replay's start (its pointers until now, then on), and goes on."""
 
         def command(loop: LiveLoop) -> None:
-            history = self.history
-            if history is not None and history.session is loop.session:
+            rec = self.recording.recorder
+            if not self.recording.armed or (rec is not None and rec.recording and rec.session is loop.session):
+                return  # stopped again before this ran, or recording this session already
+            if self.history is not None:
                 try:
-                    samples = history.samples
+                    samples = self.history.samples
                 except HistoryTooLong as exc:
                     self.log(f"cannot record this session from its start ({exc}): the robot restarts")
                 else:
                     with contextlib.suppress(RecordingError):  # said through the status and the log
                         self.recording.start(loop.session, samples, note=self.taken_over_note)
                     return
-            self.recording.arm()
             self._reset(loop)
 
+        self.recording.arm()  # at once: a second click on the page's button is a Stop
         self.loop.submit(command)
 
     def stop_recording(self) -> pathlib.Path | None:

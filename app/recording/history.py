@@ -35,10 +35,15 @@ class AppliedPointers:
         self._last: dict[str, tuple | None] = {s: None for s in SIDES}
 
     @property
+    def too_long(self) -> bool:
+        return self._samples is None
+
+    @property
     def samples(self) -> list[PointerSample]:
+        """The samples so far (the list this keeps growing: copy it to keep it)."""
         if self._samples is None:
             raise HistoryTooLong(f"more than {self.limit} pointer changes since the session started")
-        return list(self._samples)
+        return self._samples
 
     def __call__(self, session: Session, out: ControlOutput) -> None:
         if session is not self.session or self._samples is None:

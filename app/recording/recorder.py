@@ -138,8 +138,8 @@ class Recorder:
         self._last_obj: dict[str, object] = {"l": None, "r": None}
         self._last_yaw: dict[str, float | None] = {"l": None, "r": None}
         self._last_pointer: dict[str, tuple | None] = {"l": None, "r": None}  # (position, yaw) last written
-        self._last_ns = 0
-        self._written: tuple[int, int, str] = (0, 0, "")  # ticks, last log time, last state hash (writer)
+        self._last_ns = round(session.time * 1e9)  # the time raw input and logs get before the first tick
+        self._written: tuple[int, int, str] = (0, 0, "")  # states, last log time, last state hash (writer)
         self._scene_pointers: dict[str, list[float] | None] = {"l": None, "r": None}
         self._encoder = StateEncoder(session)
         # the session's ticks before the first recorded one (``first`` has run already)
@@ -177,7 +177,7 @@ class Recorder:
             self._file.close()
             raise _cannot_record(self.path, exc) from None
         if history:  # written first (by the writer thread): the file replays from the session start
-            self._queue.append(("history", 0, list(history)))
+            self._queue.append(("history", 0, list(history)))  # (a copy: the caller's list may grow)
         self._thread = threading.Thread(target=self._run, name="biped-recorder", daemon=True)
         _OPEN.add(self)
         self._thread.start()
@@ -301,7 +301,7 @@ class Recorder:
             kind, ns, item = q.popleft()
             if kind == "state":
                 w.add_message(self._ch_state, log_time=ns, data=enc.format(item), publish_time=ns)
-                self._written = (item[0] + 1, ns, item[-1])
+                self._written = (self._written[0] + 1, ns, item[-1])
                 if item[0] % SCENE_EVERY == 0:
                     w.add_message(
                         self._ch_scene, log_time=ns, data=enc.scene(item, self._scene_pointers), publish_time=ns

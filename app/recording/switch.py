@@ -21,11 +21,11 @@ class Recording:
 
     :meth:`arm` (the Record button, or ``serve --record DIR`` before the loop starts): the
     next session start (a tick at t = 0: right after a reset, or the very first tick) opens
-    ``folder/session-YYYYmmdd-HHMMSS.mcap``; :meth:`start` records a session that has not
-    ticked yet, at once. While on, every new session (reset, new settings) closes the file
-    and opens the next. :meth:`stop` (the Stop button) closes it. :meth:`raw` forwards the
-    sources' messages. Nothing here raises into the loop: an error ends up in
-    :meth:`status` and ``on_error``.
+    ``folder/session-YYYYmmdd-HHMMSS.mcap``; :meth:`start` records a session at once (one that
+    has not ticked yet, or one with the history of its pointers). While on, every new session
+    (reset, new settings) closes the file and opens the next. :meth:`stop` (the Stop button)
+    closes it. :meth:`raw` forwards the sources' messages. Nothing here raises into the loop:
+    an error ends up in :meth:`status` and ``on_error``.
     """
 
     def __init__(
@@ -54,6 +54,8 @@ class Recording:
         ``history`` of the pointers it applied (:mod:`app.recording.history`). Raises
         :class:`RecordingError` if the folder is not writable."""
         self.arm()
+        if self.recorder is not None:  # one file at a time
+            self.recorder.close(reason="a new recording started", wait=False)
         return self._open(session, None, history=history, note=note)
 
     def stop(self, wait: bool = True) -> pathlib.Path | None:
