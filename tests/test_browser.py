@@ -142,9 +142,9 @@ def test_the_page_shows_the_robot_and_the_controls(chromium, live):
 
 
 def test_a_whole_turning_step_with_the_mouse_recorded_then_reset(chromium, tmp_path):
-    live = LiveServer(LiveSettings(), port=free_port(), record_dir=tmp_path)
-    live.app.recording.arm()  # as `serve --record DIR`
-    live.start()
+    """Record, one step with the mouse, Stop, the list shows the file, Replay, Reset: the page's
+    buttons all the way, and the file replays exactly."""
+    live = LiveServer(LiveSettings(), port=free_port(), record_dir=tmp_path).start()
     try:
         _whole_step(chromium, live)
     finally:
@@ -156,8 +156,10 @@ def test_a_whole_turning_step_with_the_mouse_recorded_then_reset(chromium, tmp_p
 
 
 def _whole_step(chromium, live):
-    modes = modes_of(live)
     page, client = open_page(chromium, live)
+    page.get_by_role("button", name="Record (restarts the robot)").click(timeout=30_000)
+    wait_for(lambda: live.app.recording.recorder is not None, 30, "the recording to start")
+    modes = modes_of(live)
     start = {s: live.app.loop.snapshot.feet[s].copy() for s in ("l", "r")}
     mouse = Mouse(page, client, live, "r")
     mouse.lift()
@@ -180,7 +182,13 @@ def _whole_step(chromium, live):
     gizmo = live.ui.gizmos.feet["r"].move
     wait_for(lambda: np.abs(np.asarray(gizmo.position) - snap.feet["r"]).max() < 0.01, 10, "the gizmo on the sole")
 
-    live.app.stop_recording()
+    page.get_by_role("button", name="Stop recording").click(timeout=30_000)
+    (saved,) = live.app.recording.files
+    page.get_by_text(f"Saved {saved.name}.").wait_for(timeout=30_000)
+    wait_for(lambda: live.ui.record_panel.h.files.value == saved.name, 10, "the list to show the saved file")
+    page.get_by_role("button", name="Replay from the start").click(timeout=30_000)
+    page.get_by_text(f"Replaying {saved.stem}").wait_for(timeout=30_000)
+    assert live.app.replay is not None and live.app.replay["path"] == str(saved)
     page.get_by_role("button", name="Reset").click(timeout=30_000)
     wait_for(lambda: live.app.loop.snapshot.steps == 0 and live.app.loop.snapshot.t < 1.0, 30, "the reset")
     wait_for(lambda: live.app.loop.snapshot.t > 0.5, 30, "the new session to run")

@@ -11,7 +11,7 @@ import viser
 
 from app.errors import AppError
 from app.live.server import LiveApp
-from app.paths import RECORDINGS
+from app.paths import RECORDINGS, resolve_track
 
 
 @dataclass
@@ -52,10 +52,17 @@ class RecordPanel:
                 replay_status=gui.add_markdown("Live: the browser and the devices drive."),
             )
         self.h = h
+        self._replayed: str | None = None  # the replay the list last followed
+        self._saved = 0  # the files saved when the list last followed one
         h.record.on_click(guard(lambda _e: self._toggle_record()))
         h.play.on_click(guard(lambda e: self._play(e.client)))
         h.speed.on_update(guard(lambda _e: app.set_speed(h.speed.value)))
         h.take_over.on_click(guard(lambda _e: app.take_over()))
+
+    def _select(self, path: pathlib.Path) -> None:
+        name = next((n for n, p in self.choices.items() if p.resolve() == path.resolve()), None)
+        if name is not None and self.h.files.value != name:
+            self.h.files.value = name
 
     def _toggle_record(self) -> None:
         if self.app.recording.armed or self.app.recording.recorder is not None:
@@ -97,7 +104,15 @@ class RecordPanel:
         if choices.keys() != self.choices.keys():
             self.choices = choices
             h.files.options = tuple(choices) or ("(none)",)
-        replay = self.app.replay
+        # The list follows what happens: a replay that starts, a file just saved.
+        replay, files = self.app.replay, self.app.recording.files
+        replayed = replay["path"] if replay else None
+        if replayed is not None and replayed != self._replayed:
+            self._select(resolve_track(replayed))
+        self._replayed = replayed
+        if not recording and len(files) != self._saved:
+            self._saved = len(files)
+            self._select(files[-1])
         h.take_over.disabled = replay is None
         h.replay_status.content = (
             "Live: the browser and the devices drive."
