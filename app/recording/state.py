@@ -40,8 +40,13 @@ STATE_VECTORS: tuple[tuple[str, tuple[str, ...], str], ...] = (
     ("torso_pos", ("x", "y", "z"), "true torso (floating base) position [m]"),
     ("torso", ("x", "y", "z", "w"), "true torso attitude, quaternion"),
     ("support", ("x_min", "x_max", "y_min", "y_max"), "extents of the support polygon (cells of the loaded soles) [m]"),
-    ("cells_l", CELL_NAMES, "left load cells, noise-free (front-left, front-right, rear-left, rear-right) [N]"),
-    ("cells_r", CELL_NAMES, "right load cells, noise-free [N]"),
+    (
+        "cells_l",
+        CELL_NAMES,
+        "left load cells as the controller read them, noise and full scale included "
+        "(front-left, front-right, rear-left, rear-right) [N]",
+    ),
+    ("cells_r", CELL_NAMES, "right load cells as the controller read them [N]"),
     ("joints", JOINT_NAMES, "joint angles [rad]"),
 )
 
@@ -199,17 +204,13 @@ class StateEncoder:
         self._sites = np.array([sim.sole_site["l"], sim.sole_site["r"]])
         self._q_adr = sim.q_adr
         self._torso = 1  # the floating base body
-        a, b = sim.sole_half  # the rigid sole plate on four equal cells (app.sim.simulation)
-        self._cell_x = (1 / (4 * a), 1 / (4 * a), -1 / (4 * a), -1 / (4 * a))
-        self._cell_y = (1 / (4 * b), -1 / (4 * b), 1 / (4 * b), -1 / (4 * b))
-        self._full_scale = sim.cfg.cell_full_scale
         self._sole_half = sim.sole_half
         self._offsets: dict[str, int] = {}
         k = 0
         for name, comps, _ in STATE_VECTORS[: [n for n, _, _ in STATE_VECTORS].index("support")]:
             self._offsets[name] = k
             k += len(comps)
-        self._offsets["_wrench"] = k  # after the quaternion: wrenches (6), cell positions (16), joints
+        self._offsets["_wrench"] = k  # after the quaternion: wrenches (6), cell positions (16), cells read (8), joints
         self._offsets["_cells"] = k + 6
         self._template = _state_template()
         self._status: tuple[str, str] = ("", '""')
@@ -235,6 +236,8 @@ class StateEncoder:
                 wl,
                 wr,
                 sim.cell_xy(("l", "r")).ravel(),
+                session.reading.cells_left,
+                session.reading.cells_right,
                 d.qpos[self._q_adr],
             )
         )
@@ -248,19 +251,17 @@ class StateEncoder:
         v = vals.tolist()
         if not np.isfinite(vals).all():
             v = np.nan_to_num(vals, nan=0.0, posinf=1e300, neginf=-1e300).tolist()
-        h = _HEAD  # zmp ... foot_r, then the quaternion (w, x, y, z), wrenches, cell positions, joints
+        h = _HEAD  # zmp ... foot_r, then the quaternion (w, x, y, z), wrenches, cell positions, cells read, joints
         head = v[:h]
         w, x, y, z = v[h : h + 4]
-        fl, ml, myl, fr, mr, myr = v[h + 4 : h + 10]
+        fl, fr = v[h + 4], v[h + 7]
         cells = v[h + 10 : h + 26]
-        q = v[h + 26 :]
+        read = v[h + 26 : h + 34]
+        q = v[h + 34 :]
         loaded_l, loaded_r = fl > SOLE_CONTACT_N, fr > SOLE_CONTACT_N
         pts = cells if loaded_l == loaded_r else cells[:8] if loaded_l else cells[8:]
         xs, ys = pts[0::2], pts[1::2]
-        fs, cx, cy = self._full_scale, self._cell_x, self._cell_y
-        c_l = [min(fs, max(-fs, 0.25 * fl - myl * cx[i] + ml * cy[i])) for i in range(4)]
-        c_r = [min(fs, max(-fs, 0.25 * fr - myr * cx[i] + mr * cy[i])) for i in range(4)]
-        body = self._template % (*head, x, y, z, w, min(xs), max(xs), min(ys), max(ys), *c_l, *c_r, *q)
+        body = self._template % (*head, x, y, z, w, min(xs), max(xs), min(ys), max(ys), *read, *q)
         last, status_json = self._status
         if status != last:
             status_json = json.dumps(status)

@@ -54,6 +54,7 @@ class Session:
         self.source = source
         self.metrics = RunMetrics()
         self.listeners: list[Callable[[Session, ControlOutput], None]] = []
+        self.reading: SensorReading | None = None  # what the controller read at the last tick
         self._block_names = {b.name for b in self.sim.blocks}
         self._swing_yaw_ref = 0.0  # the controller's last swing heading reference [rad]
         self._block_top = {self.sim.model.geom(b.name).id: 2.0 * b.half[2] for b in self.sim.blocks}
@@ -69,7 +70,7 @@ class Session:
         for side, p in self.source.poll(sim.time).items():
             ctl.set_pointer(side, p, yaws.get(side))
         prev_mode = ctl.mode
-        reading = sim.sensors()
+        reading = self.reading = sim.sensors()
         loaded = {side: sim.mean_wrench(side)[0] > SOLE_CONTACT_N for side in ("l", "r")}
         support = self._support(reading, loaded)  # at the instant the controller senses
         out = ctl.step(reading)

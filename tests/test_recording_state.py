@@ -1,0 +1,31 @@
+"""What ``/state`` says of a tick: the load cells as the controller read them."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from app.recording.mcap_reader import read_mcap
+from app.recording.recorder import Recorder
+from app.recording.state import STATE_TOPIC
+from app.recording.trackgen import TrackBuilder
+from app.session.loop import Session, SessionConfig
+from app.session.sources import SampleSource
+from controller import ControllerConfig
+from controller.model import CELL_NAMES
+
+
+def test_the_recorded_load_cells_are_the_readings_the_controller_got_noise_included(tmp_path) -> None:
+    track = TrackBuilder().hold(0.3).step("r", 0.1, -0.16, wait=0.6, pause=0.3).samples
+    session = Session(SampleSource(track), SessionConfig.seeded(ControllerConfig.default(), 3, "flat"))
+    read: list[np.ndarray] = []
+    session.listeners.append(lambda s, _out: read.append(np.r_[s.reading.cells_left, s.reading.cells_right]))
+    rec = Recorder(session, tmp_path / "s.mcap")
+    session.listeners.append(rec)
+    session.run_until(track[-1].t + 0.3)
+    rec.close()
+    states = [json.loads(m) for _, m in read_mcap(tmp_path / "s.mcap").messages[STATE_TOPIC]]
+    recorded = np.array([[st[f"cells_{s}"][c] for s in "lr" for c in CELL_NAMES] for st in states])
+    assert recorded.shape == (len(read), 8) and session.metrics.steps == 1
+    np.testing.assert_allclose(recorded, np.array(read), atol=1e-6)  # "%.6f"; the noise is some newtons
