@@ -94,3 +94,25 @@ def test_record_clicked_twice_or_record_then_stop_before_the_loop_runs(tmp_path)
     assert len(app.recording.files) == 1 and app.recording.recorder is None
     s = replay_file(app.recording.files[0], verify=True)
     assert s["verified"] is True and s["final_state_matches"] is True
+
+
+def test_a_history_grown_too_long_records_from_a_restart_and_says_why(tmp_path) -> None:
+    said: list[str] = []
+    app = LiveApp(LiveSettings(), log_fn=said.append, record_dir=tmp_path)
+    app.start_replay("walk_forward_6")
+    _run(app, 1.0)
+    app.take_over()
+    _run(app, 0.1)
+    app.history.limit = len(app.history.samples) + 3  # (500 000 in use: some 20 min of dragging)
+    sole = app.loop.session.sim.sole_position("r")
+    for k in range(10):  # the right gizmo dragged up, a new target every tick
+        app.mailbox.offer("r", PointerMessage(sole + np.array([0, 0, 0.002 * k])), "browser")
+        _run(app, 0.005)
+    assert app.history.too_long
+    session = app.loop.session
+    app.record()
+    _run(app, 0.2)
+    assert app.loop.session is not session and abs(app.loop.session.time - 0.2) < 1e-6  # restarted
+    assert any("cannot record this session from its start" in m for m in said), said
+    path = app.recording.stop(wait=True)
+    assert json.loads(read_mcap(path).messages[STATE_TOPIC][0][1])["tick"] == 0

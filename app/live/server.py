@@ -148,7 +148,7 @@ class LiveApp:
                 try:
                     samples = self.history.samples
                 except HistoryTooLong as exc:
-                    self.log(f"cannot record this session from its start ({exc}): the robot restarts")
+                    self.log(f"cannot record this session from its start: {exc}")
                 else:
                     with contextlib.suppress(RecordingError):  # said through the status and the log
                         self.recording.start(loop.session, samples, note=self.taken_over_note)

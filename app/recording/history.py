@@ -12,13 +12,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from app.errors import AppError
 from app.session.loop import Session
 from app.session.sources import SIDES, PointerSample
 from controller.output import ControlOutput
 
 
-class HistoryTooLong(Exception):
-    """More pointer changes than :attr:`AppliedPointers.limit`: the history is no longer kept."""
+class HistoryTooLong(AppError):
+    """More pointer changes than :attr:`AppliedPointers.limit`: the history is no longer kept,
+    and the session can only be recorded from a restart."""
 
 
 class AppliedPointers:
@@ -42,7 +44,9 @@ class AppliedPointers:
     def samples(self) -> list[PointerSample]:
         """The samples so far (the list this keeps growing: copy it to keep it)."""
         if self._samples is None:
-            raise HistoryTooLong(f"more than {self.limit} pointer changes since the session started")
+            raise HistoryTooLong(
+                f"more than {self.limit} pointer changes since the session started; Record restarts the robot"
+            )
         return self._samples
 
     def __call__(self, session: Session, out: ControlOutput) -> None:
