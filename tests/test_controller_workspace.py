@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from app.recording.trackgen import TrackBuilder
+from app.recording.trackgen import pointer_held_and_brought_back
 from app.session.loop import Session
 from app.session.sources import SampleSource
 from controller.deviations import Deviations
@@ -68,12 +68,7 @@ def test_the_workspace_clamp_is_continuous_and_idempotent(target: list[float], n
 
 
 def _hold_and_return(target: tuple[float, float, float], side: str) -> Session:
-    nominal = (0.0, 0.16 if side == "l" else -0.16)
-    b = TrackBuilder().hold(1.0)
-    b.move(side, (*nominal, 0.07), 0.25).hold(0.65)
-    b.move(side, target, 1.0).hold(3.0)
-    b.move(side, (*nominal, 0.07), 1.0).move(side, (*nominal, -0.03), 0.4).hold(1.0)
-    session = Session(SampleSource(b.samples))
+    session = Session(SampleSource(pointer_held_and_brought_back(side, target).samples))
     session.run_until(session.source.duration)
     return session
 

@@ -277,6 +277,18 @@ def careless_high_pointer() -> TrackBuilder:
     return b.hold(1.0)
 
 
+def pointer_held_and_brought_back(side: str, target: tuple[float, float, float]) -> TrackBuilder:
+    """A careless pointer (the any-pointer property test, ``scripts/pointer_sweep.py``): lift
+    ``side`` 7 cm, carry its pointer to ``target`` [m] in 1 s, hold it there 3 s, bring it
+    back over the foot's place and lower it below the ground."""
+    nominal = NOMINAL[side][:2]
+    b = TrackBuilder().hold(1.0)
+    b.move(side, (*nominal, 0.07), 0.25).hold(0.65)
+    b.move(side, target, 1.0).hold(3.0)
+    b.move(side, (*nominal, 0.07), 1.0).move(side, (*nominal, -0.03), 0.4)
+    return b.hold(1.0)
+
+
 def scenario1_obstacle() -> TrackBuilder:
     """Fig. 7 (terrain ``scenario1``): the right foot stepped right-forward, around the
     blocks' end; the left foot raised, brought up to full height on its way forward, carried
