@@ -45,23 +45,11 @@ from typing import Any
 from mcap.writer import CompressionType, Writer
 
 from app.errors import AppError
+from app.recording.channels import pointer_text, register_channels
 from app.recording.metadata import _version, default_path, recording_metadata
 from app.recording.raw import RawLimit, raw_record
-from app.recording.state import (
-    _TF,
-    LOG_SCHEMA,
-    LOG_TOPIC,
-    RAW_SCHEMA,
-    RAW_TOPIC,
-    SCENE_EVERY,
-    SCENE_SCHEMA,
-    SCENE_TOPIC,
-    STATE_TOPIC,
-    StateEncoder,
-    state_schema,
-)
+from app.recording.state import _TF, SCENE_EVERY, StateEncoder
 from app.session.loop import Session
-from app.session.pointers import CHANNEL, POINTER_SCHEMA, SIDE_NAME
 from app.session.sources import PointerSample
 from controller.output import ControlOutput
 
@@ -73,11 +61,6 @@ class RecordingError(AppError):
 
 
 # ---------------------------------------------------------------------------- the recorder
-def _pointer_text(v: Sequence[float], yaw: float | None) -> str:
-    """A ``/pointer`` message, full precision (``repr``), so that a replay applies the same bits."""
-    return f'{{"position":[{v[0]!r},{v[1]!r},{v[2]!r}]' + ("}" if yaw is None else f',"yaw":{yaw!r}}}')
-
-
 def _cannot_record(path: pathlib.Path, exc: OSError) -> RecordingError:
     return RecordingError(f"cannot record to {path}: {exc.strerror or exc}; choose a writable folder")
 
@@ -155,19 +138,7 @@ class Recorder:
         try:
             w = self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
             w.start(profile="", library=f"biped-teleop {_version('biped-teleop')}")
-            pointer = w.register_schema("biped_teleop.Pointer", "jsonschema", json.dumps(POINTER_SCHEMA).encode())
-            self._ch_pointer = {
-                side: w.register_channel(topic, "json", pointer, {"side": SIDE_NAME[side], "applied": "true"})
-                for side, topic in CHANNEL.items()
-            }
-            state = w.register_schema("biped_teleop.State", "jsonschema", json.dumps(state_schema()).encode())
-            self._ch_state = w.register_channel(STATE_TOPIC, "json", state)
-            raw = w.register_schema("biped_teleop.RawPointer", "jsonschema", json.dumps(RAW_SCHEMA).encode())
-            self._ch_raw = w.register_channel(RAW_TOPIC, "json", raw)
-            lg = w.register_schema("foxglove.Log", "jsonschema", json.dumps(LOG_SCHEMA).encode())
-            self._ch_log = w.register_channel(LOG_TOPIC, "json", lg)
-            sc = w.register_schema("foxglove.SceneUpdate", "jsonschema", json.dumps(SCENE_SCHEMA).encode())
-            self._ch_scene = w.register_channel(SCENE_TOPIC, "json", sc)
+            self._ch = register_channels(w)
             self.metadata = recording_metadata(session, note)
             w.add_metadata("recording", self.metadata)
             w.add_metadata("track", {"generator": "biped-teleop recorder", "terrain": self.metadata["terrain"]})
@@ -255,7 +226,7 @@ class Recorder:
                 v = p.tolist()
                 if (v, yaw) != self._last_pointer[side]:
                     self._last_pointer[side] = (v, yaw)
-                    q.append(("pointer", ns, (side, _pointer_text(v, yaw), v)))
+                    q.append(("pointer", ns, (side, pointer_text(v, yaw), v)))
             q.append(("state", ns, self._encoder.snapshot(session, out)))
             if out.event is not None:
                 q.append(("log", ns, (2, f"{out.event}: {out.status}")))
@@ -300,16 +271,16 @@ class Recorder:
         while q:
             kind, ns, item = q.popleft()
             if kind == "state":
-                w.add_message(self._ch_state, log_time=ns, data=enc.format(item), publish_time=ns)
+                w.add_message(self._ch.state, log_time=ns, data=enc.format(item), publish_time=ns)
                 self._written = (self._written[0] + 1, ns, item[-1])
                 if item[0] % SCENE_EVERY == 0:
                     w.add_message(
-                        self._ch_scene, log_time=ns, data=enc.scene(item, self._scene_pointers), publish_time=ns
+                        self._ch.scene, log_time=ns, data=enc.scene(item, self._scene_pointers), publish_time=ns
                     )
             elif kind == "pointer":
                 side, text, v = item
                 self._scene_pointers[side] = v
-                w.add_message(self._ch_pointer[side], log_time=ns, data=text.encode(), publish_time=ns)
+                w.add_message(self._ch.pointer[side], log_time=ns, data=text.encode(), publish_time=ns)
             elif kind == "log":
                 self._log(ns, *item)
             elif kind == "history":
@@ -317,7 +288,7 @@ class Recorder:
                     v, ns = list(x.position), round(x.t * 1e9)
                     self._scene_pointers[x.side] = v
                     w.add_message(
-                        self._ch_pointer[x.side], log_time=ns, data=_pointer_text(v, x.yaw).encode(), publish_time=ns
+                        self._ch.pointer[x.side], log_time=ns, data=pointer_text(v, x.yaw).encode(), publish_time=ns
                     )
             else:
                 self._write_raw(ns, *item)
@@ -326,7 +297,7 @@ class Recorder:
         self, ns: int, side: str, source: str, message: Any, accepted: bool, reason: Any, wall: float
     ) -> None:
         body = raw_record(side, source, message, accepted, reason, wall - self._t_wall0)
-        self._writer.add_message(self._ch_raw, log_time=ns, data=json.dumps(body).encode(), publish_time=ns)
+        self._writer.add_message(self._ch.raw, log_time=ns, data=json.dumps(body).encode(), publish_time=ns)
         if not accepted or reason:
             verb = "refused" if not accepted else "clamped"
             self._log(ns, 3, f"{body['side']} pointer from {body['source']} {verb}: {body['reason']}")
@@ -340,7 +311,7 @@ class Recorder:
             "file": "",
             "line": 0,
         }
-        self._writer.add_message(self._ch_log, log_time=ns, data=json.dumps(body).encode(), publish_time=ns)
+        self._writer.add_message(self._ch.log, log_time=ns, data=json.dumps(body).encode(), publish_time=ns)
 
     def _finish(self) -> None:
         dt = self.session.controller.cfg.dt

@@ -1,0 +1,55 @@
+"""The channels of a recording file, registered on an MCAP writer with their JSON Schemas
+(docs/recording.md lists them), and the text of a ``/pointer`` message."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from mcap.writer import Writer
+
+from app.recording.state import (
+    LOG_SCHEMA,
+    LOG_TOPIC,
+    RAW_SCHEMA,
+    RAW_TOPIC,
+    SCENE_SCHEMA,
+    SCENE_TOPIC,
+    STATE_TOPIC,
+    state_schema,
+)
+from app.session.pointers import CHANNEL, POINTER_SCHEMA, SIDE_NAME
+
+
+@dataclass(frozen=True)
+class Channels:
+    """The MCAP channel ids of one file."""
+
+    pointer: dict[str, int]  # per side ("l", "r"): the applied pointers
+    state: int
+    raw: int
+    log: int
+    scene: int
+
+
+def register_channels(w: Writer) -> Channels:
+    def schema(name: str, body: dict) -> int:
+        return w.register_schema(name, "jsonschema", json.dumps(body).encode())
+
+    pointer = schema("biped_teleop.Pointer", POINTER_SCHEMA)
+    return Channels(
+        pointer={
+            side: w.register_channel(topic, "json", pointer, {"side": SIDE_NAME[side], "applied": "true"})
+            for side, topic in CHANNEL.items()
+        },
+        state=w.register_channel(STATE_TOPIC, "json", schema("biped_teleop.State", state_schema())),
+        raw=w.register_channel(RAW_TOPIC, "json", schema("biped_teleop.RawPointer", RAW_SCHEMA)),
+        log=w.register_channel(LOG_TOPIC, "json", schema("foxglove.Log", LOG_SCHEMA)),
+        scene=w.register_channel(SCENE_TOPIC, "json", schema("foxglove.SceneUpdate", SCENE_SCHEMA)),
+    )
+
+
+def pointer_text(v: Sequence[float], yaw: float | None) -> str:
+    """A ``/pointer`` message, full precision (``repr``), so that a replay applies the same bits."""
+    return f'{{"position":[{v[0]!r},{v[1]!r},{v[2]!r}]' + ("}" if yaw is None else f',"yaw":{yaw!r}}}')
