@@ -9,10 +9,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from controller.rotator_deviations import RotatorDeviations
+from controller.workspace_deviations import WorkspaceDeviations
+
 
 @dataclass(frozen=True)
-class Deviations:
+class Deviations(RotatorDeviations, WorkspaceDeviations):
     """The project's departures from the paper, each with its reason (all off = the paper).
+    The body rotator's are in :class:`~controller.rotator_deviations.RotatorDeviations`, the
+    swing workspace's in :class:`~controller.workspace_deviations.WorkspaceDeviations`.
 
     ``grounded_foot_hard``: in D/TL/TR the grounded "S" foot is a contact: its velocity and
     angular velocity are held at zero in the high-priority task, instead of the low-priority
@@ -95,143 +100,6 @@ class Deviations:
     The paper's rule is that r is inside the support foot at lift; its 0.12 m equals both
     L_W/2 and 0.57 d at its 0.42 m stance, and at a narrower stance a fixed 0.12 m fires
     while the COM has barely moved.
-
-    ``rotator_zmp``: which ZMP error drives (39a): "ct" (the paper's CT-ZMP, which is only
-    the COM shifter's own transient and vanishes once it settles) or "measured" (the
-    load-cell ZMP, so the rotator acts on the real errors caused by the swing leg).
-    ``rotator_gain`` scales (39a); ``rotator_ldot_max`` [N m] and ``rotator_l_max``
-    [kg m^2/s] bound the rate and the integrated momentum (before the swing foot yielded,
-    0.5 gave 0.55 of the "off" error along x in scenario 4, 1.0 gave 0.50, 1.5 no more;
-    before the landing fixes 1.0 made quick steps fall on 1-2 of 5 seeds, now on none);
-    ``rotator_leak_tau`` [s] lets L_Gd decay toward zero (39c only zeroes the rate, so an
-    accumulated L_Gd stays forever);
-    ``rotator_delay`` [s] after e_TS before it integrates (the shifter's own transient);
-    ``rotator_unsaturated_only``: no integration while the COM shifter's output is at
-    a_lim: right after a transfer from the far foot the saturated shifter's CT-ZMP error
-    made (39a) drive L_Gd to its bound in 0.1 s and the support foot rose off the floor
-    (careless_quick_steps: 3 of 5 seeds fell with it, 0 of 5 without any rate).
-
-    ``rotator_w_l_floor``: while the enabled rotator integrates (SL/SR after
-    ``rotator_delay``), ``W_A,1-2`` of (39b) is at least this (roll L_x, pitch L_y) (paper:
-    the (39b) weight alone, ``w_L e^2/L^2``, about 0.3-2 for the 1-2 cm errors of a fast
-    swing, against 100 for the torso: the L task of PDIK (19b) was hardly realised, so the
-    swing leg's own momentum went straight into the ZMP through the L_dot term of (2) and
-    the rotator on or off made no difference). With a floor the PDIK holds L_G near L_Gd
-    and the torso counter-rotates against the swing leg. Larger floors lose: above about
-    10 the L task competes with the swing foot (foot trajectories differ) and the torso
-    rotation pushes the leg joints onto their Chan-Dubey thresholds (23).
-    ``rotator_torso_pitch_weight``: ``W_A,4`` (torso pitch) while the rotator integrates,
-    instead of ``torso_weight_single`` (paper: eps, (39b)): the pitch is left free as in the
-    paper so the torso can counter-rotate against a fore-aft swing. Roll and yaw keep
-    ``torso_weight_single``: a free roll drifted by 0.2-0.3 rad after the lift transient
-    and put the hip-roll joints on their thresholds, which made a sideways swing worse.
-    ``rotator_swing_weight``: ``W_A,6-7`` (the swing foot's x and y rows) while the rotator
-    integrates, from ``rotator_swing_delay`` [s] after e_TS, instead of ``w_s1`` (paper: its
-    w_S1 = 30 throughout). At 300 the swing foot took all the free motion of PDIK and the
-    momentum task that the rotator drives was hardly realised (scenario 4, 5 seeds: 0.50 /
-    0.84 of the "off" error along x / y). Along x the free torso pitch realises L_y, so the
-    fore-aft rows need to yield less than the sideways ones, where the torso's roll is held:
-    (150, 70) gives 0.45 / 0.44 with the feet within 1.7 / 0.8 cm RMS of the "off" run;
-    (100, 100) 0.42 / 0.55; (150, 50) 0.45 / 0.39 but landings up to 1.9 cm off; below 100
-    the fore-aft swing differs by more than 2 cm. Not in the first 0.5 s: the COM is still
-    arriving, and a foot lifted behind the body drifted 5.7 cm instead of 2.6.
-    ``rotator_swing_hold_height`` [m]: within this height above the ground under the swing
-    target (``ground_map``; over unknown ground, the support sole's level) the swing foot
-    stops yielding, its x, y weights returning linearly to ``w_S1`` as it comes down (None:
-    it yields until touchdown). Over unknown ground the sole comes down its last 7 cm at
-    ``unknown_ground_speed``, 0.27 s longer in single support, and a yielding sole drifted
-    up to 1.3 cm sideways meanwhile: landings 1.67 cm off (walk_forward_6, seed 4) and
-    1.81 cm (careless_quick_steps, seed 1). Held, the worst landing of seeds 0-4 over the
-    shipped tracks other than stairs, walk_square and careless_out_of_reach (short by design)
-    is 1.11 cm (walk_forward_6: the rest is leg odometry, 1.1 cm over six steps).
-    0.05 m also holds the landings, but walk_square seed 4 fell (e_TS at once after e_DTR
-    on step 28, as 0.03 m and 0.06 m did); 0.04 m walks it on seeds 0-4.
-    ``rotator_pitch_free_tilt`` [rad]: from this tilt of the torso on, the free pitch of
-    ``rotator_torso_pitch_weight`` returns to ``torso_weight_single``, linearly over
-    ``rotator_pitch_free_band`` [rad] (paper: W_A,4 = eps whatever the tilt). A sole held
-    behind and up (careless_high_pointer: 0.2 m behind, 0.11 m up, then brought forward)
-    puts the swing ankle on its dorsiflexion threshold (-0.91 rad) and PDIK used the free
-    pitch instead: the torso folded forward to 0.63-0.71 rad on seeds 0-4 (fall limit 0.7;
-    seed 4 fell, and reached 0.70 before issue 11's rules too); with 0.5 it peaks at 0.51 on
-    each seed. Pointers far ahead and up ((100, 0, 12) m and the like) and one held 0.46 m
-    out and 0.15 m up fell the same way and stand now. Scenario 4's counter-rotation peaks at
-    0.36-0.46 rad and is untouched.
-    None of these options applies with the rotator disabled ("off" of scenario 4: (39b)
-    always).
-
-    ``reach_clamp``: the swing-foot target is clamped to ``reach_max`` [m] from the swing
-    hip (``reach_lateral`` [m] sideways, the hip's abduction), kept out of the support
-    sole's footprint, and never crosses to the support foot's side; while beyond reach with
-    the pointer below the foot the COM height target is lowered at
-    ``reach_lower_rate`` [m/s] by at most ``reach_lower_max`` [m] so that the foot can
-    still land, and restored in double support (paper: no rule; the foot hovers with a
-    straight knee and the robot can be pulled over). Reach is judged where the pointer
-    meets the support sole's level: judged at the pointer itself, 3 cm under the floor,
-    every 0.2 m step lowered the COM by 4 cm before touchdown; raising it again in D lifted
-    the landed foot 5-8 mm off the floor for 0.4 s, the robot stood on one sole that rocked
-    and slid 4 mm a step, and leg odometry carried that into the next landing (walk: 2.3 cm
-    off after six steps; 1.0 cm now, seed 0). ``reach_lateral`` 0.36 m: at 0.32 the
-    side steps of 0.1 m (a 0.42 m stance) landed 2.4 cm inside their pointers; the hip-roll
-    thresholds of (23) still bound the abduction. The feet now follow the pointers to the
-    side, which also makes the sideways swing of scenario 4 a larger disturbance (RMS
-    error with the rotator off 12.7 mm at 0.32 and w_s1 100, 23.5 mm now, seed 0).
-
-    ``swing_height_max`` [m], ``swing_height_back_slope`` [m/m], ``swing_height_min`` [m]:
-    the swing workspace's height. In single support the swing target is at most
-    ``swing_height_max`` above the support sole when it is level with or ahead of it (along
-    the support sole's heading), and behind it that bound falls by ``swing_height_back_slope``
-    per metre, to no less than ``swing_height_min`` (paper: no rule; the reach clamp alone let
-    the foot go up to the hip's height plus the reach). Measured (seed 0, right pointer moved
-    there in 1 s and held 3 s): ahead, a sole held 0.30 m up stands (at 0, 0.30 and 0.45 m
-    ahead) and 0.37 m up at 0.3 m ahead falls in 2 s, as do 0.57 m at 0.4 m ahead and a
-    pointer 1.5 m up; behind, the flat sole needs more ankle dorsiflexion than the leg has
-    and the torso pitches over: 0.19 m up at 0.2 m behind and 0.27 m at 0.15 m behind fall,
-    0.11 m at 0.3 m behind stands; the bound 0.30 + 1.0 x (0.15 at 0.15 m behind, 0.10 at
-    0.2 m) keeps the 0.07 m lift of a trailing foot 0.2 m behind (walk_forward_6) and the
-    0.15 m of scenario 1's trailing foot 0.14 m behind. ``swing_reach_ahead`` and
-    ``swing_reach_behind`` [m] bound the target's offset along the support sole's heading:
-    the reach clamp is judged from the swing hip, which moves with the torso, so a pointer
-    far ahead and up ((2, 0, 0.5) m) pulled the foot from 0.56 to 0.65 m ahead as the torso
-    pitched back, which let it go further, and the robot fell after 3 s; 0.53 m ahead at
-    0.3 m up holds (torso tilt at most 0.30 rad over 5 s). Landing spots within reach are
-    never that far. Behind: 0.30 m, but never ahead of where the sole lifted off
-    (``swing_reach_behind_liftoff``: the stairs' trailing sole lifts 0.35 m behind, and a
-    bound ahead of it dragged its toe into the riser, 127 contact-steps over seeds 0-4). At
-    0.50 m, pointers swept far behind ((-37.5, 0, 0), (-100, 0, 0), (-37.5, -37.5, 0) m)
-    put the sole 0.37-0.5 m behind, the torso pitched to 0.45-0.47 rad by touchdown and the
-    robot fell from that stance in D or on the way back (property-test sweep, seed 0).
-    ``feet_min_apart`` [m]: ahead of or behind the support sole the swing
-    target still keeps this far to its own side (the keep-apart rule of ``reach_clamp``
-    alone let it go onto the support sole's line: a left pointer sent far behind and to the
-    right, (-37.5, -100, 0) m, landed the foot straight behind the right one and the robot
-    fell from that stance on the way back). 0.20 m (was 0.12): pointers sent far ahead and
-    across ((1.0, 0.5, 0) m right, (12, -37.5, -37.5) m left) landed the sole 0.4 m ahead and
-    0.12 m beside the other one, and the robot fell on the way back (7.0-7.4 s, seed 0;
-    (1.0, 0.5, 0) also before issue 11). 0.20 m is below every shipped track's stance.
-    ``swing_reach_out`` [m]: the target's offset across the support sole toward its own side
-    is at most this (the reach clamp's 0.36 m from the hip let a left sole be held 0.46 m out
-    from the right one, 0.10-0.15 m up: the hip and ankle roll joints sat on their
-    Chan-Dubey thresholds (0.5 / -0.5 rad), the foot stayed 7 cm short and PDIK rolled the
-    torso over by 40 degrees in 3 s, seed 0; found by the property test once the code's new
-    constants changed what hypothesis draws; at 0.42 m a pointer held at 0.26 m stood at 0.05-0.25 m
-    up, one dragged from 0.30 m onto that bound did not). ``swing_reach_out_raised`` [m]: the
-    same bound from 2 ``swing_height_min`` (0.10 m) above the support sole up, linearly
-    between: 0.36 m held every case above; 0.42 m near the ground keeps the side_steps
-    stance. Both None (off) by default: with (0.42, 0.36) the sideways swing of scenario 4
-    (0.44 m out, 0.08 m up) is clamped, its "rotator off" RMS error drops from 24 to 13 mm
-    and the rotator's ratio from 0.46 to 0.64 (seeds 0-2), so the scenario no longer shows
-    the paper's effect; a bound that keeps both is not found yet. Only with ``reach_clamp``.
-
-    ``keep_apart_after_workspace``: the keep-apart rule (``feet_min_apart``) is applied again
-    after the swing workspace has clamped the target (paper: no rule; before it, keep-apart
-    ran first only). Keep-apart allows ``feet_min_apart`` beside the support sole only far
-    ahead or behind it, and the workspace then moved the target along the support sole's
-    heading back into the band beside it, where the soles need ``width + gap`` (0.26 m): a
-    left pointer far behind and across ((-1.13, -1.27, 0.01) m, seed 0) was clamped to
-    0.30 m behind and 0.20 m beside the right sole, the soles' boxes overlapped by 3 cm each
-    way, the left sole landed on the right one's heel (0.03 m up, measured in the
-    simulation) and tipped it over 13 degrees in D; the robot fell at 5.1 s. Only when the
-    workspace acted, so every track whose targets stay inside it is unchanged.
 
     ``turning``: the references of (17b) and (17d) turn about z (paper: R_B_ref = R_S_ref = I,
     so every step keeps the heading the robot started with and it can never round a
@@ -333,35 +201,6 @@ class Deviations:
     landing_approach_gain: float | None = 10.0
     r_lift_from_stance: bool = True
     r_lift_fraction: float = 0.45
-    rotator_zmp: str = "ct"
-    rotator_gain: float = 1.0
-    rotator_ldot_max: float | None = 5.0
-    rotator_l_max: float | None = 1.0
-    rotator_leak_tau: float | None = 0.5
-    rotator_delay: float = 0.2
-    rotator_unsaturated_only: bool = True
-    rotator_w_l_floor: tuple[float, float] | None = (5.0, 3.0)
-    rotator_torso_pitch_weight: float | None = 0.001
-    rotator_swing_weight: tuple[float, float] | None = (150.0, 70.0)
-    rotator_pitch_free_tilt: float | None = 0.5
-    rotator_pitch_free_band: float = 0.1
-    rotator_swing_delay: float = 0.5
-    rotator_swing_hold_height: float | None = 0.04
-    reach_clamp: bool = True
-    reach_max: float = 0.74
-    reach_lateral: float = 0.36
-    reach_lower_rate: float = 0.2
-    reach_lower_max: float = 0.10
-    swing_height_max: float | None = 0.25
-    swing_height_back_slope: float = 0.7
-    swing_height_min: float = 0.05
-    swing_reach_ahead: float = 0.40
-    swing_reach_behind: float = 0.30
-    swing_reach_behind_liftoff: bool = True
-    swing_reach_out: float | None = None
-    swing_reach_out_raised: float | None = None
-    feet_min_apart: float = 0.20
-    keep_apart_after_workspace: bool = True
     turning: bool = True
     swing_yaw_max: float = 0.6
     ground_map: bool = True
