@@ -74,7 +74,7 @@ def clamp_to_reach(
     d = target_sole + lift - hip
     if yaw != 0.0:
         d = rot_z_shared(-yaw) @ d
-    sideways = abs(d[1]) > lateral
+    sideways = bool(abs(d[1]) > lateral)
     d[1] = min(max(float(d[1]), -lateral), lateral)
     on_floor = max(float(d[2]), floor_z + ANKLE_HEIGHT - float(hip[2]))
     horizontal = math.hypot(d[0], d[1])
