@@ -30,8 +30,6 @@ from controller.rotations import log_rotation, low_pass_alpha, rot_z_shared, sat
 from controller.sensors import SensorReading
 from controller.swing import SwingShaper
 
-_LANDED = {"e_SDL": "r", "e_SDR": "l"}  # event -> the side that has just touched down
-
 
 class Controller:
     """The paper's step-by-step teleoperation controller on simulation (or hardware) time.
@@ -149,9 +147,9 @@ class Controller:
             raised["l"], raised["r"], zmp_error, r_lift, touchdown["l"], touchdown["r"], capture_error, grounded
         )
         tr = next_mode(self.mode, inputs, dev.abort_transfer, dev.abort_before_liftoff)
-        landed = _LANDED.get(tr.event or "")  # the sole that has just touched down, if any
-        if tr.event == "abort" and self.mode.single:  # back to D before lift-off: it stands where it is now
-            landed = self.mode.other
+        # Every way out of single support (e_SDL, e_SDR, an abort before lift-off) ends with the
+        # swing sole down where it is now: it has just landed.
+        landed = self.mode.other if self.mode.single and tr.mode is not self.mode else None
         if tr.mode is not self.mode:
             self.mode = tr.mode
             self.swing.mode_changed()

@@ -20,17 +20,15 @@ import random
 import time
 from pathlib import Path
 
-from app.recording.trackgen import pointer_held_and_brought_back
+from app.recording.trackgen import CARELESS_COORDINATES, pointer_held_and_brought_back
 from app.session.loop import Session, SessionConfig
 from app.session.sources import SampleSource
 from controller import ControllerConfig
 
-LIMITS = (-100.0, -37.5, 0.0, 12.0, 100.0)  # the property test's "garbage" values [m]
-
 
 def pointers(which: str) -> list[tuple[tuple[float, float, float], str]]:
     if which == "limits":
-        return [(t, s) for t in itertools.product(LIMITS, repeat=3) for s in "lr"]
+        return [(t, s) for t in itertools.product(CARELESS_COORDINATES, repeat=3) for s in "lr"]
     r = random.Random(7)  # the same 120 pointers on every seed
     return [((r.uniform(-2, 2), r.uniform(-2, 2), r.uniform(-1, 2)), r.choice("lr")) for _ in range(120)]
 

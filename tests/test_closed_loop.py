@@ -157,15 +157,11 @@ def _turning_run(track: str, seed: int = 0) -> tuple[dict, list[tuple[str, float
     landings: list[tuple[str, float, float]] = []
     touching = [0]
 
-    def heading(session: Session, site: int) -> float:
-        r = session.sim.data.site_xmat[site]
-        return math.atan2(r[3], r[0])
-
     def watch(session: Session, out) -> None:
         sim = session.sim
         if out.event in ("e_SDL", "e_SDR"):
             side = "r" if out.event == "e_SDL" else "l"  # e_SDL: the right sole came down in SL
-            landings.append((side, heading(session, sim.sole_site[side]), heading(session, sim.imu_site)))
+            landings.append((side, sim.heading(sim.sole_site[side]), sim.heading(sim.imu_site)))
         sole_geoms = {sim.sole_geom["l"], sim.sole_geom["r"]}
         n = sim.data.ncon
         pairs = zip(sim.data.contact.geom1[:n].tolist(), sim.data.contact.geom2[:n].tolist(), strict=True)

@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from app.recording.trackgen import pointer_held_and_brought_back
+from app.recording.trackgen import CARELESS_COORDINATES, pointer_held_and_brought_back
 from app.session.loop import Session
 from app.session.sources import SampleSource
 from controller.deviations import Deviations
@@ -74,7 +74,7 @@ def _hold_and_return(target: tuple[float, float, float], side: str) -> Session:
 
 
 box = st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0), st.floats(-1.0, 2.0))
-garbage = st.tuples(*[st.sampled_from([-100.0, -37.5, 0.0, 12.0, 100.0])] * 3)
+garbage = st.tuples(*[st.sampled_from(CARELESS_COORDINATES)] * 3)
 
 
 # Pointers that made the robot fall or never land on this branch, found by sweeping the

@@ -106,10 +106,7 @@ class ControlLock:
                 else:
                     text = "**Watching:** another browser drives. You get control when it leaves."
                     label, disabled = "Take control", operator is not None
-                # Only what changed: every browser that comes or goes refreshes every panel.
-                if panel.text.content != text:
-                    panel.text.content = text
-                if panel.button.label != label:
-                    panel.button.label = label
-                if panel.button.disabled != disabled:
-                    panel.button.disabled = disabled
+                # (viser sends a property only when it changed: a refresh of every panel at each
+                # connect or disconnect costs a message only where the text or button changes.)
+                panel.text.content = text
+                panel.button.label, panel.button.disabled = label, disabled

@@ -18,7 +18,6 @@ class DeviceInfo:
     """What the bridge knows of one device name."""
 
     token: bool = False  # its liveliness token is declared
-    token_since: float | None = None
     gone_at: float | None = None
     last_sample: float | None = None
     sides: set[str] = field(default_factory=set)  # sides it has sent accepted samples for
@@ -57,7 +56,7 @@ class DeviceRegistry:
             if info is None:
                 return
             if present:
-                info.token, info.token_since, info.gone_at = True, now, None
+                info.token, info.gone_at = True, None
             else:
                 info.token, info.gone_at = False, now
 

@@ -1,5 +1,5 @@
 """The channels of a recording file, registered on an MCAP writer with their JSON Schemas
-(docs/recording.md lists them), and the text of a ``/pointer`` message."""
+(docs/recording.md lists them), the text of a ``/pointer`` message, and when one is due."""
 
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ from app.recording.state import (
     state_schema,
 )
 from app.session.pointers import CHANNEL, POINTER_SCHEMA, SIDE_NAME
+from controller import Controller
 
 
 @dataclass(frozen=True)
@@ -53,3 +54,27 @@ def register_channels(w: Writer) -> Channels:
 def pointer_text(v: Sequence[float], yaw: float | None) -> str:
     """A ``/pointer`` message, full precision (``repr``), so that a replay applies the same bits."""
     return f'{{"position":[{v[0]!r},{v[1]!r},{v[2]!r}]' + ("}" if yaw is None else f',"yaw":{yaw!r}}}')
+
+
+class PointerChanges:
+    """The sides whose applied pointer (position or yaw) changed since the last call: what the
+    ``/pointer`` channels carry. Cheap while nothing changes: the controller keeps the array a
+    source gave it (a new one per sample), so the same object means the same position."""
+
+    def __init__(self) -> None:
+        self._obj: dict[str, object] = {"l": None, "r": None}
+        self._yaw: dict[str, float | None] = {"l": None, "r": None}
+        self._last: dict[str, tuple | None] = {"l": None, "r": None}  # (position, yaw) last given
+
+    def __call__(self, ctl: Controller) -> list[tuple[str, list[float], float | None]]:
+        out = []
+        for side in ("l", "r"):
+            p, yaw = ctl.pointer[side], ctl.pointer_yaw[side]
+            if p is None or (p is self._obj[side] and yaw == self._yaw[side]):
+                continue
+            self._obj[side], self._yaw[side] = p, yaw
+            v = p.tolist()
+            if (v, yaw) != self._last[side]:
+                self._last[side] = (v, yaw)
+                out.append((side, v, yaw))
+        return out

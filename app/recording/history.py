@@ -13,8 +13,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from app.errors import AppError
+from app.recording.channels import PointerChanges
 from app.session.loop import Session
-from app.session.sources import SIDES, PointerSample
+from app.session.sources import PointerSample
 from controller.output import ControlOutput
 
 
@@ -34,7 +35,7 @@ class AppliedPointers:
         self.session = session
         self.limit = limit
         self._samples: list[PointerSample] | None = list(before)
-        self._last: dict[str, tuple | None] = {s: None for s in SIDES}
+        self._changes = PointerChanges()
 
     @property
     def too_long(self) -> bool:
@@ -52,14 +53,7 @@ class AppliedPointers:
     def __call__(self, session: Session, out: ControlOutput) -> None:
         if session is not self.session or self._samples is None:
             return
-        ctl = session.controller
-        for side in SIDES:
-            p, yaw = ctl.pointer[side], ctl.pointer_yaw[side]
-            if p is None:
-                continue
-            v = tuple(p.tolist())
-            if (v, yaw) != self._last[side]:
-                self._last[side] = (v, yaw)
-                self._samples.append(PointerSample(out.t, side, v, yaw))
+        for side, v, yaw in self._changes(session.controller):
+            self._samples.append(PointerSample(out.t, side, tuple(v), yaw))
         if len(self._samples) > self.limit:
             self._samples = None

@@ -45,7 +45,7 @@ from typing import Any
 from mcap.writer import CompressionType, Writer
 
 from app.errors import AppError
-from app.recording.channels import pointer_text, register_channels
+from app.recording.channels import PointerChanges, pointer_text, register_channels
 from app.recording.metadata import _version, default_path, recording_metadata
 from app.recording.raw import RawLimit, raw_record
 from app.recording.state import _TF, SCENE_EVERY, StateEncoder
@@ -118,9 +118,7 @@ class Recorder:
         self._raw_limit = RawLimit()
         self._wake = threading.Event()
         self._stop = threading.Event()
-        self._last_obj: dict[str, object] = {"l": None, "r": None}
-        self._last_yaw: dict[str, float | None] = {"l": None, "r": None}
-        self._last_pointer: dict[str, tuple | None] = {"l": None, "r": None}  # (position, yaw) last written
+        self._changes = PointerChanges()
         self._last_ns = round(session.time * 1e9)  # the time raw input and logs get before the first tick
         self._written: tuple[int, int, str] = (0, 0, "")  # states, last log time, last state hash (writer)
         self._scene_pointers: dict[str, list[float] | None] = {"l": None, "r": None}
@@ -217,16 +215,8 @@ class Recorder:
             q = self._queue
             ns = round(out.t * 1e9)
             self._last_ns = ns
-            ctl = session.controller
-            for side in ("l", "r"):
-                p, yaw = ctl.pointer[side], ctl.pointer_yaw[side]
-                if p is None or (p is self._last_obj[side] and yaw == self._last_yaw[side]):
-                    continue
-                self._last_obj[side], self._last_yaw[side] = p, yaw
-                v = p.tolist()
-                if (v, yaw) != self._last_pointer[side]:
-                    self._last_pointer[side] = (v, yaw)
-                    q.append(("pointer", ns, (side, pointer_text(v, yaw), v)))
+            for change in self._changes(session.controller):
+                q.append(("pointer", ns, change))
             q.append(("state", ns, self._encoder.snapshot(session, out)))
             if out.event is not None:
                 q.append(("log", ns, (2, f"{out.event}: {out.status}")))
@@ -278,20 +268,19 @@ class Recorder:
                         self._ch.scene, log_time=ns, data=enc.scene(item, self._scene_pointers), publish_time=ns
                     )
             elif kind == "pointer":
-                side, text, v = item
-                self._scene_pointers[side] = v
-                w.add_message(self._ch.pointer[side], log_time=ns, data=text.encode(), publish_time=ns)
+                self._write_pointer(ns, *item)
             elif kind == "log":
                 self._log(ns, *item)
             elif kind == "history":
                 for x in item:
-                    v, ns = list(x.position), round(x.t * 1e9)
-                    self._scene_pointers[x.side] = v
-                    w.add_message(
-                        self._ch.pointer[x.side], log_time=ns, data=pointer_text(v, x.yaw).encode(), publish_time=ns
-                    )
+                    self._write_pointer(round(x.t * 1e9), x.side, list(x.position), x.yaw)
             else:
                 self._write_raw(ns, *item)
+
+    def _write_pointer(self, ns: int, side: str, v: list[float], yaw: float | None) -> None:
+        self._scene_pointers[side] = v
+        data = pointer_text(v, yaw).encode()
+        self._writer.add_message(self._ch.pointer[side], log_time=ns, data=data, publish_time=ns)
 
     def _write_raw(
         self, ns: int, side: str, source: str, message: Any, accepted: bool, reason: Any, wall: float

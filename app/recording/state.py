@@ -210,8 +210,8 @@ class StateEncoder:
         for name, comps, _ in STATE_VECTORS[: [n for n, _, _ in STATE_VECTORS].index("support")]:
             self._offsets[name] = k
             k += len(comps)
-        self._offsets["_wrench"] = k  # after the quaternion: wrenches (6), cell positions (16), cells read (8), joints
-        self._offsets["_cells"] = k + 6
+        self._offsets["_wrench"] = k  # after the quaternion: normal forces (2), cell positions (16), cells read, joints
+        self._offsets["_cells"] = k + 2
         self._template = _state_template()
         self._status: tuple[str, str] = ("", '""')
         self.tick = 0
@@ -233,8 +233,8 @@ class StateEncoder:
                 d.site_xpos[self._sites].ravel(),
                 d.xpos[self._torso],
                 d.xquat[self._torso],
-                wl,
-                wr,
+                wl[:1],
+                wr[:1],
                 sim.cell_xy(("l", "r")).ravel(),
                 session.reading.cells_left,
                 session.reading.cells_right,
@@ -251,13 +251,13 @@ class StateEncoder:
         v = vals.tolist()
         if not np.isfinite(vals).all():
             v = np.nan_to_num(vals, nan=0.0, posinf=1e300, neginf=-1e300).tolist()
-        h = _HEAD  # zmp ... foot_r, then the quaternion (w, x, y, z), wrenches, cell positions, cells read, joints
+        h = _HEAD  # zmp ... foot_r, then the quaternion (w, x, y, z), normal forces, cell positions, cells read, joints
         head = v[:h]
         w, x, y, z = v[h : h + 4]
-        fl, fr = v[h + 4], v[h + 7]
-        cells = v[h + 10 : h + 26]
-        read = v[h + 26 : h + 34]
-        q = v[h + 34 :]
+        fl, fr = v[h + 4], v[h + 5]
+        cells = v[h + 6 : h + 22]
+        read = v[h + 22 : h + 30]
+        q = v[h + 30 :]
         loaded_l, loaded_r = fl > SOLE_CONTACT_N, fr > SOLE_CONTACT_N
         pts = cells if loaded_l == loaded_r else cells[:8] if loaded_l else cells[8:]
         xs, ys = pts[0::2], pts[1::2]
@@ -321,7 +321,7 @@ class StateEncoder:
             p = pointers.get(side)
             if p is not None:
                 spheres.append(sphere(tuple(p), 0.04, colour))
-        fl, fr = v[o["_wrench"]], v[o["_wrench"] + 3]
+        fl, fr = v[o["_wrench"]], v[o["_wrench"] + 1]
         cells = v[o["_cells"] : o["_cells"] + 16]
         pts = cells if (fl > SOLE_CONTACT_N) == (fr > SOLE_CONTACT_N) else cells[:8] if fl > fr else cells[8:]
         hull = convex_hull(np.array(pts).reshape(-1, 2)).tolist()

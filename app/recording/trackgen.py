@@ -277,6 +277,9 @@ def careless_high_pointer() -> TrackBuilder:
     return b.hold(1.0)
 
 
+CARELESS_COORDINATES = (-100.0, -37.5, 0.0, 12.0, 100.0)  # [m] from the message limits inwards
+
+
 def pointer_held_and_brought_back(side: str, target: tuple[float, float, float]) -> TrackBuilder:
     """A careless pointer (the any-pointer property test, ``scripts/pointer_sweep.py``): lift
     ``side`` 7 cm, carry its pointer to ``target`` [m] in 1 s, hold it there 3 s, bring it
