@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from app.paths import RECORDINGS
-from app.recording.replay import session_from_track
+from app.replay.replay import session_from_track
 
 
 def _stats(us: list[float]) -> dict[str, float]:

@@ -20,13 +20,13 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from app.recording.cli import replay_command
+    from app.replay.cli import replay_command
 
     return replay_command(args)
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    from app.recording.cli import plot_command
+    from app.replay.cli import plot_command
 
     return plot_command(args)
 
@@ -178,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_info)
     p = sub.add_parser("replay", help="re-simulate a recording or pointer track (MCAP) headless and summarise")
-    from app.recording.cli import add_plot_args, add_replay_args
+    from app.replay.cli import add_plot_args, add_replay_args
 
     add_replay_args(p)
     p.set_defaults(func=cmd_replay)

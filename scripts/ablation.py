@@ -9,7 +9,7 @@ import argparse
 import numpy as np
 
 from app.paths import RECORDINGS
-from app.recording.replay import replay
+from app.replay.replay import replay
 from app.session.loop import SessionConfig
 from controller import ControllerConfig
 from controller.deviations import Deviations

@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from app.paths import RECORDINGS, ROOT
-from app.recording.replay import SETTLE_S, session_from_track
+from app.replay.replay import SETTLE_S, session_from_track
 from app.session.loop import Session, SessionConfig
 from app.sim.terrain import TERRAINS
 from controller import ControllerConfig

@@ -12,7 +12,7 @@ from PIL import Image
 from app.paper.plots import render_frames
 from app.paper.scenarios import run_scenario
 from app.paths import RECORDINGS, ROOT
-from app.recording.replay import session_from_track
+from app.replay.replay import session_from_track
 from app.session.loop import SessionConfig
 from controller import ControllerConfig
 

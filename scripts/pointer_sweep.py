@@ -20,9 +20,9 @@ import random
 import time
 from pathlib import Path
 
-from app.recording.trackgen import CARELESS_COORDINATES, pointer_held_and_brought_back
 from app.session.loop import Session, SessionConfig
 from app.session.sources import SampleSource
+from app.tracks.generator import CARELESS_COORDINATES, pointer_held_and_brought_back
 from controller import ControllerConfig
 
 

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from app.paths import RECORDINGS
-from app.recording.replay import replay
+from app.replay.replay import replay
 
 
 @pytest.fixture(scope="module")
@@ -111,9 +111,9 @@ def test_a_pointer_held_high_ahead_then_behind_does_not_topple_the_robot(runs) -
 
 def test_a_foot_sent_onto_the_other_lands_beside_it() -> None:
     """keep_feet_apart closed loop: without it the right sole lands on top of the left one."""
-    from app.recording.trackgen import TrackBuilder
     from app.session.loop import Session
     from app.session.sources import SampleSource
+    from app.tracks.generator import TrackBuilder
 
     b = TrackBuilder().hold(1.0).step("r", 0.05, 0.16)  # the right pointer onto the left sole
     session = Session(SampleSource(b.samples))
@@ -127,7 +127,7 @@ def test_a_foot_sent_onto_the_other_lands_beside_it() -> None:
 def test_a_foot_lands_softly() -> None:
     """The landing sole's load until e_SD (its first 20 ms on the ground) stays far below
     the ~1200 N impact of a sole driven at the pointer 3 cm under the floor."""
-    from app.recording.replay import session_from_track
+    from app.replay.replay import session_from_track
     from app.session.loop import Session
 
     peak = {"load": 0.0}
@@ -215,7 +215,7 @@ def test_climbs_the_stairs_up_and_down() -> None:
     """Terrain ``stairs`` (three 8 cm steps up to a landing and three down): every sole lands
     on the tread it was sent to, without striking a riser, and the COM height follows the
     level of the support sole (Deviations.ground_map, com_height_follows_ground)."""
-    from app.recording.replay import session_from_track
+    from app.replay.replay import session_from_track
     from app.session.loop import Session
 
     levels, com_z = [], []

@@ -12,9 +12,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from app.recording.trackgen import CARELESS_COORDINATES, pointer_held_and_brought_back
 from app.session.loop import Session
 from app.session.sources import SampleSource
+from app.tracks.generator import CARELESS_COORDINATES, pointer_held_and_brought_back
 from controller.deviations import Deviations
 from controller.references import clamp_to_workspace, swing_height_bound
 

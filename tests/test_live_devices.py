@@ -13,8 +13,8 @@ from browser import replay_verify, wait_for
 from app.live.gizmos import yaw_of_wxyz
 from app.live.server import LiveServer, LiveSettings, free_port
 from app.live.zenoh_config import add_zenoh_arguments
-from app.recording.trackgen import TrackBuilder
-from app.recording.tracks import write_track
+from app.tracks.format import write_track
+from app.tracks.generator import TrackBuilder
 
 TURN = -0.3  # [rad] the device turns the lifted right foot's toe out
 

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 
 from app.paths import resolve_track
-from app.recording.recording import load_recording
-from app.recording.trackgen import TrackBuilder
-from app.recording.tracks import read_track
+from app.replay.loading import load_recording
 from app.session.loop import Session, SessionConfig
 from app.session.sources import SampleSource
+from app.tracks.format import read_track
+from app.tracks.generator import TrackBuilder
 
 
 def _run(samples, cfg: SessionConfig, until: float) -> Session:

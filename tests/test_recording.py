@@ -14,16 +14,16 @@ from mcap.writer import Writer
 
 from app.cli import main
 from app.paths import RECORDINGS, ROOT
-from app.recording.mcap_reader import read_mcap
-from app.recording.recorder import Recorder, RecordingError
-from app.recording.recording import load_recording
-from app.recording.settings import SettingError, apply_settings, config_from_json, config_to_json, valid_keys
-from app.recording.state import STATE_TOPIC, state_schema
-from app.recording.trackgen import TrackBuilder
-from app.recording.verify import replay_file
+from app.recorder.recorder import Recorder, RecordingError
+from app.recorder.state import STATE_TOPIC, state_schema
+from app.replay.loading import load_recording
+from app.replay.settings import SettingError, apply_settings, config_from_json, config_to_json, valid_keys
+from app.replay.verify import replay_file
 from app.session.loop import Session, SessionConfig
 from app.session.pointers import InvalidPointer, parse_pointer
 from app.session.sources import PointerMailbox
+from app.tracks.generator import TrackBuilder
+from app.tracks.mcap_reader import read_mcap
 from controller import ControllerConfig
 
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -137,8 +137,8 @@ def test_set_body_rotator_off_changes_the_run_and_plot_overlays_both(live, tmp_p
 CHILD = """
 import sys, json
 from app.paths import RECORDINGS
-from app.recording.recorder import Recorder
-from app.recording.replay import session_from_track
+from app.recorder.recorder import Recorder
+from app.replay.replay import session_from_track
 session = session_from_track(RECORDINGS / "walk_forward_6.mcap")
 rec = Recorder(session, sys.argv[1], flush_s=0.05)
 session.listeners.append(rec)
@@ -180,8 +180,8 @@ def test_a_recording_killed_with_sigkill_replays_up_to_the_cut(tmp_path) -> None
 DISK_FULL_CHILD = """
 import resource, signal, sys, json
 from app.paths import RECORDINGS
-from app.recording.recorder import Recorder
-from app.recording.replay import session_from_track
+from app.recorder.recorder import Recorder
+from app.replay.replay import session_from_track
 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
 session = session_from_track(RECORDINGS / "steps_in_place_4.mcap")
 rec = Recorder(session, sys.argv[1], flush_s=0.05)
@@ -215,7 +215,7 @@ def test_an_unwritable_folder_or_a_running_session_is_a_clear_error(tmp_path) ->
     session.tick()
     with pytest.raises(RecordingError, match="starts at a session start"):
         Recorder(session, tmp_path / "late.mcap")
-    from app.recording.switch import Recording
+    from app.recorder.switch import Recording
 
     errors = []
     switch = Recording(blocker / "recordings", on_error=errors.append)
@@ -308,7 +308,7 @@ def test_the_live_loop_records_one_file_per_session_across_a_reset(tmp_path) -> 
     import threading
 
     from app.live.runner import LiveLoop
-    from app.recording.switch import Recording
+    from app.recorder.switch import Recording
 
     def new_session() -> Session:
         mailbox = PointerMailbox(clock=time.monotonic)
@@ -351,7 +351,7 @@ def test_the_live_loop_records_one_file_per_session_across_a_reset(tmp_path) -> 
 
 
 def test_the_raw_limit_says_what_it_left_out_when_too_many_sources_make_it_start_over() -> None:
-    from app.recording.raw import RawLimit
+    from app.recorder.raw import RawLimit
 
     limit = RawLimit(per_s=1, sources_max=2)
     assert [limit.admit("a", 0.0)[0] for _ in range(3)] == [True, False, False]  # a's second: 1 recorded
@@ -363,7 +363,7 @@ def test_the_raw_limit_says_what_it_left_out_when_too_many_sources_make_it_start
 def test_a_flood_of_raw_messages_is_recorded_up_to_a_rate_and_counted(tmp_path) -> None:
     """A device sending 10 000 bad samples a second must not fill the disk or the writer's
     queue: each source's first RAW_PER_SOURCE_PER_S a second are recorded, the rest counted in /log."""
-    from app.recording.raw import RAW_PER_SOURCE_PER_S
+    from app.recorder.raw import RAW_PER_SOURCE_PER_S
 
     wall = [0.0]
     session = Session(PointerMailbox(clock=lambda: 0.0))

@@ -7,13 +7,13 @@ import json
 import numpy as np
 
 from app.paths import RECORDINGS
-from app.recording.mcap_reader import read_mcap
-from app.recording.recorder import Recorder
-from app.recording.state import STATE_TOPIC
-from app.recording.trackgen import TrackBuilder
-from app.recording.tracks import read_track
+from app.recorder.recorder import Recorder
+from app.recorder.state import STATE_TOPIC
 from app.session.loop import Session, SessionConfig
 from app.session.sources import SampleSource
+from app.tracks.format import read_track
+from app.tracks.generator import TrackBuilder
+from app.tracks.mcap_reader import read_mcap
 from controller import ControllerConfig
 from controller.model import CELL_NAMES
 

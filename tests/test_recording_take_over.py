@@ -8,10 +8,10 @@ import json
 import numpy as np
 
 from app.live.server import LiveApp, LiveSettings
-from app.recording.mcap_reader import read_mcap
-from app.recording.state import STATE_TOPIC
-from app.recording.verify import replay_file
+from app.recorder.state import STATE_TOPIC
+from app.replay.verify import replay_file
 from app.session.pointers import PointerMessage
+from app.tracks.mcap_reader import read_mcap
 
 
 def _run(app: LiveApp, seconds: float) -> None:

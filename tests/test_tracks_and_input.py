@@ -10,11 +10,11 @@ import pytest
 
 from app.errors import TrackError
 from app.paths import RECORDINGS
-from app.recording.replay import session_from_track
-from app.recording.trackgen import TrackBuilder
-from app.recording.tracks import read_track, read_track_metadata, write_track
+from app.replay.replay import session_from_track
 from app.session.pointers import InvalidPointer, RejectCounter, parse_position
 from app.session.sources import PointerSample, SampleSource
+from app.tracks.format import read_track, read_track_metadata, write_track
+from app.tracks.generator import TrackBuilder
 
 
 def test_a_track_round_trips_and_replays_on_simulation_time(tmp_path) -> None:

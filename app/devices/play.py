@@ -9,9 +9,9 @@ import numpy as np
 
 from app.devices.link import DeviceLink
 from app.errors import AppError
-from app.recording.tracks import read_track
 from app.session.pointers import RejectCounter
 from app.session.sources import PointerSample
+from app.tracks.format import read_track
 
 
 def load_track(path: str, until: float | None = None) -> list[PointerSample]:

@@ -26,10 +26,10 @@ import viser
 from app.errors import AppError
 from app.live.runner import LiveLoop
 from app.paths import resolve_track, user_recordings
-from app.recording.history import AppliedPointers, HistoryTooLong
-from app.recording.recorder import RecordingError
-from app.recording.recording import load_recording
-from app.recording.switch import Recording
+from app.recorder.history import AppliedPointers, HistoryTooLong
+from app.recorder.recorder import RecordingError
+from app.recorder.switch import Recording
+from app.replay.loading import load_recording
 from app.session.loop import Session, SessionConfig
 from app.session.pointers import PointerMessage, RejectCounter
 from app.session.sources import PointerMailbox

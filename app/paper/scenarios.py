@@ -17,10 +17,10 @@ import numpy as np
 
 from app.errors import UnknownChoiceError
 from app.paths import RECORDINGS
-from app.recording.replay import session_from_track
-from app.recording.trackgen import SCENARIO4_WINDOW
+from app.replay.replay import session_from_track
 from app.session.loop import Session, SessionConfig
 from app.session.telemetry import Telemetry
+from app.tracks.generator import SCENARIO4_WINDOW
 from controller import ControllerConfig
 
 CONFIGS: dict[str, Callable[[], ControllerConfig]] = {

@@ -39,7 +39,7 @@ class SessionConfig:
     @classmethod
     def seeded(cls, controller: ControllerConfig, seed: int = 0, terrain: str | None = None) -> SessionConfig:
         """One seed for both the sensor noise and the model errors; ``terrain`` None: the
-        track's own (``app.recording.replay.session_from_track``), else flat."""
+        track's own (``app.replay.replay.session_from_track``), else flat."""
         return cls(controller, SimConfig(terrain=terrain, seed=seed), ModelErrors(seed=seed))
 
 

@@ -8,10 +8,10 @@ import sys
 import time
 from collections.abc import Callable
 
-from app.recording.tracks import read_track, read_track_metadata
 from app.session.loop import Session, SessionConfig
 from app.session.pointers import RejectCounter
 from app.session.sources import SampleSource
+from app.tracks.format import read_track, read_track_metadata
 
 SETTLE_S = 0.5  # simulated after the last pointer sample, so the last step can finish
 

@@ -45,10 +45,10 @@ from typing import Any
 from mcap.writer import CompressionType, Writer
 
 from app.errors import AppError
-from app.recording.channels import PointerChanges, pointer_text, register_channels
-from app.recording.metadata import _version, default_path, recording_metadata
-from app.recording.raw import RawLimit, raw_record
-from app.recording.state import _TF, SCENE_EVERY, StateEncoder
+from app.recorder.channels import PointerChanges, pointer_text, register_channels
+from app.recorder.metadata import _version, default_path, recording_metadata
+from app.recorder.raw import RawLimit, raw_record
+from app.recorder.state import _TF, SCENE_EVERY, StateEncoder
 from app.session.loop import Session
 from app.session.sources import PointerSample
 from controller.output import ControlOutput
@@ -96,7 +96,7 @@ class Recorder:
     ) -> None:
         # A recording starts with the session: created before its first tick, or (``first``)
         # from the observer call of that first tick, which sees the same thing; or later, given
-        # the ``history`` of the pointers the session applied so far (app.recording.history).
+        # the ``history`` of the pointers the session applied so far (app.recorder.history).
         fresh = session.time == 0.0 and not session.metrics.modes
         first_tick = first is not None and first.t == 0.0 and len(session.metrics.modes) == 1
         if history is None and not (first_tick if first is not None else fresh):

@@ -8,8 +8,8 @@ import pathlib
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from app.recording.metadata import default_path
-from app.recording.recorder import Recorder, RecordingError
+from app.recorder.metadata import default_path
+from app.recorder.recorder import Recorder, RecordingError
 from app.session.loop import Session
 from app.session.sources import PointerSample
 from controller.output import ControlOutput
@@ -51,7 +51,7 @@ class Recording:
 
     def start(self, session: Session, history: Sequence[PointerSample] | None = None, note: str = "") -> Recorder:
         """Record ``session`` now: one that has not ticked yet, or one that has, given the
-        ``history`` of the pointers it applied (:mod:`app.recording.history`). Raises
+        ``history`` of the pointers it applied (:mod:`app.recorder.history`). Raises
         :class:`RecordingError` if the folder is not writable."""
         self.arm()
         if self.recorder is not None:  # one file at a time

@@ -19,8 +19,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from app.errors import TrackError
-from app.recording.recorder import RecordingError
-from app.recording.state import STATE_TOPIC
+from app.recorder.recorder import RecordingError
+from app.recorder.state import STATE_TOPIC
 from app.session.pointers import CHANNEL, SIDE_OF_CHANNEL
 
 MODE_COLOURS = {"D": "#bbbbbb", "TL": "#9ecae1", "TR": "#fdae6b", "SL": "#3182bd", "SR": "#e6550d"}
@@ -55,8 +55,8 @@ def _xy(msgs: list[dict], key: str, comps: str) -> np.ndarray:
 
 def _states_by_replay(path: pathlib.Path) -> list[bytes]:
     """A plain track has no /state: re-simulate it and encode the states as a recording would."""
-    from app.recording.recording import SETTLE_S, load_recording
-    from app.recording.state import StateEncoder
+    from app.recorder.state import StateEncoder
+    from app.replay.loading import SETTLE_S, load_recording
     from app.session.loop import Session
 
     cfg, source, _ = load_recording(path)
@@ -70,7 +70,7 @@ def _states_by_replay(path: pathlib.Path) -> list[bytes]:
 
 def load_run(path: str | pathlib.Path, label: str | None = None) -> Run:
     """The time series of a recording (or of a re-simulated track); :class:`TrackError` if bad."""
-    from app.recording.mcap_reader import read_mcap
+    from app.tracks.mcap_reader import read_mcap
 
     path = pathlib.Path(path)
     contents = read_mcap(path, topics={STATE_TOPIC, *CHANNEL.values()})

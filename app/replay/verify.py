@@ -10,12 +10,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from app.errors import TrackError
-from app.recording.mcap_reader import read_mcap
-from app.recording.recorder import Recorder
-from app.recording.recording import SETTLE_S, load_contents
-from app.recording.state import STATE_TOPIC, StateEncoder
+from app.recorder.recorder import Recorder
+from app.recorder.state import STATE_TOPIC, StateEncoder
+from app.replay.loading import SETTLE_S, load_contents
 from app.session.loop import Session, SessionConfig
 from app.session.pointers import CHANNEL, RejectCounter
+from app.tracks.mcap_reader import read_mcap
 from controller import ControllerConfig
 
 

@@ -7,7 +7,7 @@ import json
 import threading
 from typing import Any
 
-from app.recording.state import RAW_MAX_CHARS
+from app.recorder.state import RAW_MAX_CHARS
 from app.session.pointers import SIDE_NAME
 
 RAW_PER_SOURCE_PER_S = 500  # raw messages recorded a second per source; a flood beyond is counted in /log

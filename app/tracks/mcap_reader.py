@@ -17,7 +17,7 @@ from mcap.records import Channel, DataEnd, Footer, Header, Message, Metadata, Sc
 from mcap.stream_reader import StreamReader
 
 from app.errors import TrackError
-from app.recording.state import FORMAT
+from app.recorder.state import FORMAT
 from app.session.pointers import CHANNEL, SIDE_OF_CHANNEL, InvalidPointer, RejectCounter, parse_pointer
 from app.session.sources import PointerSample
 

@@ -1,7 +1,7 @@
 """What recording costs the realtime loop: the observer's time per tick, the loop's lateness
 with and without it, and the file size per simulated minute.
 
-``python -m app.recording.benchmark [SECONDS]`` runs a shipped track in the realtime
+``python -m app.recorder.benchmark [SECONDS]`` runs a shipped track in the realtime
 :class:`~app.live.runner.LiveLoop` twice (without, then with a :class:`Recorder`).
 """
 
@@ -17,8 +17,8 @@ import numpy as np
 
 from app.live.runner import LiveLoop
 from app.paths import RECORDINGS
-from app.recording.recorder import Recorder
-from app.recording.replay import session_from_track
+from app.recorder.recorder import Recorder
+from app.replay.replay import session_from_track
 
 
 def _run(seconds: float, folder: pathlib.Path | None) -> dict:

@@ -13,8 +13,8 @@ from importlib import metadata as importlib_metadata
 import numpy as np
 
 from app.paths import ROBOT_XML, ROOT
-from app.recording.settings import config_to_dict, config_to_json
-from app.recording.state import FORMAT, FORMAT_VERSION
+from app.recorder.state import FORMAT, FORMAT_VERSION
+from app.replay.settings import config_to_dict, config_to_json
 from app.session.loop import Session
 
 # ---------------------------------------------------------------------------- metadata

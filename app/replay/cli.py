@@ -36,8 +36,8 @@ def add_replay_args(p: argparse.ArgumentParser) -> None:
 
 def replay_command(args: argparse.Namespace) -> int:
     from app.paths import resolve_track
-    from app.recording.replay import print_progress
-    from app.recording.verify import format_summary, replay_file
+    from app.replay.replay import print_progress
+    from app.replay.verify import format_summary, replay_file
     from controller import ControllerConfig
 
     settings = list(getattr(args, "set", []) or [])
@@ -72,7 +72,7 @@ def add_plot_args(p: argparse.ArgumentParser) -> None:
 
 def plot_command(args: argparse.Namespace) -> int:
     from app.errors import UnknownChoiceError
-    from app.recording.figures import plot_recordings
+    from app.figures.recordings import plot_recordings
 
     if len(args.files) > 2:
         raise UnknownChoiceError(f"plot takes one or two recordings, got {len(args.files)}")

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from mcap.writer import Writer
 
-from app.recording.state import (
+from app.recorder.state import (
     LOG_SCHEMA,
     LOG_TOPIC,
     RAW_SCHEMA,

@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from app.errors import AppError
-from app.recording.channels import PointerChanges
+from app.recorder.channels import PointerChanges
 from app.session.loop import Session
 from app.session.sources import PointerSample
 from controller.output import ControlOutput

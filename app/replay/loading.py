@@ -1,6 +1,6 @@
 """A recording or a pointer track turned into what a session needs: its configuration, its
 pointer source and a description (:func:`load_recording`). Reading the file is
-:mod:`app.recording.mcap_reader`; replaying it with ``--verify`` is :mod:`app.recording.verify`.
+:mod:`app.tracks.mcap_reader`; replaying it with ``--verify`` is :mod:`app.replay.verify`.
 """
 
 from __future__ import annotations
@@ -10,13 +10,13 @@ import json
 import pathlib
 
 from app.errors import TrackError
-from app.recording.mcap_reader import McapContents, cut_info, is_recording, pointer_samples, read_mcap
-from app.recording.metadata import robot_sha256
-from app.recording.settings import apply_settings, config_from_json
-from app.recording.state import STATE_TOPIC
+from app.recorder.metadata import robot_sha256
+from app.recorder.state import STATE_TOPIC
+from app.replay.settings import apply_settings, config_from_json
 from app.session.loop import SessionConfig
 from app.session.pointers import CHANNEL, RejectCounter
 from app.session.sources import SampleSource
+from app.tracks.mcap_reader import McapContents, cut_info, is_recording, pointer_samples, read_mcap
 from controller import ControllerConfig
 
 SETTLE_S = 0.5  # simulated after the last pointer of a plain track, so the last step can finish
@@ -34,7 +34,7 @@ def load_recording(
     A recording brings its own configuration (metadata ``recording``); a plain pointer track
     takes ``cfg`` (default: the default controller) on its own terrain. ``cfg`` given for a
     recording replaces its configuration, ``controller`` only its controller; ``settings``
-    (``KEY=VALUE``, see :mod:`app.recording.settings`) change the result. ``info`` says what the file is
+    (``KEY=VALUE``, see :mod:`app.replay.settings`) change the result. ``info`` says what the file is
     (``kind``, ``duration_s``, ``truncated``/``cut_at_s``, ``state_ticks``, ``notes``...).
     Raises :class:`TrackError` for a missing, foreign or unusable file.
     """

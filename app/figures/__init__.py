@@ -1,0 +1,1 @@
+"""Figures of recordings: paper-style plots of one run or two overlaid (``biped-teleop plot``)."""

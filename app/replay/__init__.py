@@ -1,0 +1,1 @@
+"""Replay: a recording or track back into a session (:mod:`.loading`), headless replay and ``--verify``, ``--set``."""
