@@ -66,7 +66,7 @@ class Sole:
 @dataclass(frozen=True)
 class Leg:
     """One leg: its six ``joints`` in chain order (hip to ankle), its ``sole`` and its
-    ``hip`` frame (the point from which the leg's reach is measured)."""
+    ``hip`` frame (fixed in the base: the point from which the leg's reach is measured)."""
 
     joints: tuple[str, str, str, str, str, str]
     sole: Sole

@@ -7,9 +7,10 @@ hip and IMU frames, the servos of each joint group with the reason for their gai
 nominal stance, the sole contact and the controller's model errors. What the file does say
 (joint ranges, effort and velocity limits, masses) is read from the file, never copied.
 
-:func:`load_robot` reads and checks a description; :attr:`RobotDescription.robot` is the
-controller's part of it (:class:`controller.robot.RobotSpec`). Every key of the file is
-read: a key the loader does not know is an error, so no field is silently ignored.
+:func:`load_robot` reads and checks a shipped description (:func:`read_robot` any file);
+:attr:`RobotDescription.robot` is the controller's part of it (:class:`controller.robot.RobotSpec`).
+Every key of the file is read: a key the loader does not know is an error, so no field is
+silently ignored.
 """
 
 from __future__ import annotations
@@ -317,14 +318,19 @@ def available_robots() -> tuple[str, ...]:
     return tuple(sorted(p.stem for p in ROBOTS_DIR.glob("*.toml")))
 
 
-@functools.cache
-def load_robot(name: str = DEFAULT_ROBOT) -> RobotDescription:
-    """The description ``assets/robots/NAME.toml``, read and checked (cached: it is immutable)."""
-    path = ROBOTS_DIR / f"{name}.toml"
-    if not path.is_file():
-        raise UnknownChoiceError(f"unknown robot {name!r}: choose one of {list(available_robots())}")
+def read_robot(path: pathlib.Path) -> RobotDescription:
+    """The description in the TOML file ``path`` (named after the file), read and checked."""
     try:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise RobotDescriptionError(f"{path}: not valid TOML: {exc}") from exc
-    return _parse(name, path, data)
+    return _parse(path.stem, path, data)
+
+
+@functools.cache
+def load_robot(name: str = DEFAULT_ROBOT) -> RobotDescription:
+    """The shipped description ``assets/robots/NAME.toml`` (cached: it is immutable)."""
+    path = ROBOTS_DIR / f"{name}.toml"
+    if not path.is_file():
+        raise UnknownChoiceError(f"unknown robot {name!r}: choose one of {list(available_robots())}")
+    return read_robot(path)

@@ -43,7 +43,8 @@ def _mj_qpos(m: mujoco.MjModel, names: SimNames, q_pin: np.ndarray) -> np.ndarra
 
 def figures(desc: RobotDescription, m: mujoco.MjModel, names: SimNames, model: pin.Model) -> dict[str, float]:
     """The robot's key figures: masses [kg], height, COM heights, sole size, stance width,
-    leg length [m], degrees of freedom, leg torque [N m] and velocity [rad/s] limits."""
+    leg length [m], knee and ankle pitch at the stance (the fifth leg joint) and the ankle's
+    range [rad], degrees of freedom, leg torque [N m] and velocity [rad/s] limits."""
     r, d = desc.robot, mujoco.MjData(m)
     # Straight legs (all joints at 0 but the held posture), base upright, soles on the floor.
     q0 = stance_configuration(desc, model, np.zeros(12))
@@ -61,7 +62,7 @@ def figures(desc: RobotDescription, m: mujoco.MjModel, names: SimNames, model: p
     mujoco.mj_forward(m, d)
     soles = {s: d.site(names.sole_sites[s]).xpos for s in SIDES}
     lim = [desc.limits[j] for j in r.leg_joints]
-    knee = r.stance[3]
+    ankle = desc.limits[r.left.joints[4]]
     return {
         "mass_mujoco_kg": float(m.body_mass.sum()),
         "mass_pinocchio_kg": float(sum(i.mass for i in model.inertias)),
@@ -72,7 +73,10 @@ def figures(desc: RobotDescription, m: mujoco.MjModel, names: SimNames, model: p
         "sole_width_m": r.left.sole.width,
         "stance_width_m": float(np.linalg.norm(soles["l"] - soles["r"])),
         "leg_length_m": leg,
-        "knee_stance_rad": knee,
+        "knee_stance_rad": r.stance[3],
+        "ankle_pitch_stance_rad": r.stance[4],
+        "ankle_pitch_lower_rad": ankle.lower,
+        "ankle_pitch_upper_rad": ankle.upper,
         "dof_legs": 12,
         "dof_held": len(r.held),
         "dof_total": int(m.nv),
@@ -81,6 +85,19 @@ def figures(desc: RobotDescription, m: mujoco.MjModel, names: SimNames, model: p
         "leg_velocity_min_rads": min(x.velocity for x in lim),
         "leg_velocity_max_rads": max(x.velocity for x in lim),
     }
+
+
+def free_inertia(m: mujoco.MjModel, names: SimNames) -> dict[str, float]:
+    """Per actuated joint, the inertia [kg m^2] its servo drives when nothing touches the
+    robot, at the keyframe ``nominal``: ``1 / (M^-1)_ii`` of MuJoCo's mass matrix, the
+    armature included. A servo whose torque clamps chatters once ``kv dt / I > 2``."""
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key(names.keyframe).id)
+    mujoco.mj_forward(m, d)
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, M)
+    inv = np.linalg.inv(M)
+    return {j: float(1.0 / inv[m.joint(j).dofadr[0], m.joint(j).dofadr[0]]) for j in names.joints}
 
 
 @dataclass(frozen=True)

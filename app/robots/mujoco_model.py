@@ -243,8 +243,11 @@ def check_model(m: mujoco.MjModel, desc: RobotDescription) -> None:
             problems.append(f"{what}: the model has {np.round(have, 6).tolist()}, the description {want}")
 
     sites = [f for s in SIDES for f in (r.leg(s).sole.frame, *r.leg(s).sole.cells)] + [r.imu]
-    for f in sites:
+    bodies = {m.body(b).name for b in range(m.nbody)}
+    for f in sites:  # a frame on a link that MuJoCo fused into its parent is placed there instead
         site = m.site(f.name)
+        if f.parent not in bodies:
+            continue
         differ(f"site {f.name} parent", float(site.bodyid[0]), float(m.body(f.parent).id))
         differ(f"site {f.name} position", site.pos, f.xyz)
         differ(f"site {f.name} orientation", site.quat, _quat(f.rpy))
