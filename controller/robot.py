@@ -28,6 +28,7 @@ from controller.errors import ModelError
 Vec3 = tuple[float, float, float]
 SIDES = ("l", "r")
 CELL_CORNERS = ("fl", "fr", "rl", "rr")  # front-left, front-right, rear-left, rear-right
+KNEE, ANKLE_PITCH, ANKLE_ROLL = 3, 4, 5  # a leg's joints after its three hip joints
 
 
 @dataclass(frozen=True)
@@ -65,8 +66,10 @@ class Sole:
 
 @dataclass(frozen=True)
 class Leg:
-    """One leg: its six ``joints`` in chain order (hip to ankle), its ``sole`` and its
-    ``hip`` frame (fixed in the base: the point from which the leg's reach is measured)."""
+    """One leg: its six ``joints`` in chain order, three hip joints (about x, y and z in any
+    order), the knee, the ankle pitch and the ankle roll (indices :data:`KNEE`,
+    :data:`ANKLE_PITCH`, :data:`ANKLE_ROLL`); its ``sole``; its ``hip`` frame (fixed in the
+    base: the point from which the leg's reach is measured)."""
 
     joints: tuple[str, str, str, str, str, str]
     sole: Sole
@@ -150,6 +153,13 @@ def _check_joints(model: pin.Model, spec: RobotSpec) -> None:
         )
     if any(model.joints[j].nq != 1 or model.joints[j].nv != 1 for j in range(2, model.njoints)):
         raise ModelError(f"{spec.model_file}: every joint but the root must have one degree of freedom")
+    for leg in (spec.left, spec.right):
+        kinds = [model.joints[model.getJointId(j)].shortname().removeprefix("JointModel") for j in leg.joints]
+        if sorted(kinds[:3]) != ["RX", "RY", "RZ"] or kinds[3:] != ["RY", "RY", "RX"]:
+            raise ModelError(
+                f"{spec.model_file}: a leg is three hip joints (about x, y, z), the knee and the ankle pitch "
+                f"(about y) and the ankle roll (about x); {list(leg.joints)} turn about {kinds}"
+            )
 
 
 def _add_frame(model: pin.Model, f: Frame) -> None:

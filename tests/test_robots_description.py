@@ -27,7 +27,7 @@ from app.robots.mujoco_model import COLLISION_GROUP
 from app.robots.stance import solve_stance, stance_configuration
 from controller.errors import ModelError
 from controller.model import ModelErrors
-from controller.robot import CELL_CORNERS, SIDES, Frame, build_model
+from controller.robot import CELL_CORNERS, SIDES, Frame, Leg, RobotSpec, Sole, build_model
 
 ROBOTS = ("biped", "g1", "talos")
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -202,3 +202,43 @@ def test_controller_code_names_no_robot(path: pathlib.Path) -> None:
     text = path.read_text()
     found = sorted(w for w in _robot_words() if re.search(rf"(?<![\w.]){re.escape(w)}(?![\w])", text))
     assert not found, f"{path.name} names {found}: put them in the robot's description"
+
+
+def _two_leg_urdf(knee_axis: str) -> str:
+    """A minimal URDF: a base and two legs of six joints about z, x, y, ``knee_axis``, y, x."""
+    axes = ("0 0 1", "1 0 0", "0 1 0", knee_axis, "0 1 0", "1 0 0")
+    inertia = '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/>'
+    inertial = f'<inertial><mass value="1"/>{inertia}</inertial>'
+    out = [f'<robot name="two_legs"><link name="base">{inertial}</link>']
+    for side, y in (("l", 0.1), ("r", -0.1)):
+        parent = "base"
+        for k, axis in enumerate(axes):
+            link = f"{side}_link{k}"
+            z = -0.2 if k in (3, 4) else 0.0
+            out.append(f'<link name="{link}">{inertial}</link>')
+            out.append(
+                f'<joint name="{side}_j{k}" type="revolute"><parent link="{parent}"/><child link="{link}"/>'
+                f'<origin xyz="0 {y if k == 0 else 0} {z}"/><axis xyz="{axis}"/>'
+                '<limit lower="-1" upper="1" effort="10" velocity="1"/></joint>'
+            )
+            parent, y = link, 0.0
+    return "".join(out) + "</robot>"
+
+
+@pytest.mark.parametrize(("knee_axis", "ok"), [("0 1 0", True), ("1 0 0", False)])
+def test_a_leg_must_be_hip_knee_ankle(tmp_path: pathlib.Path, knee_axis: str, ok: bool) -> None:
+    """Any URDF with two six-joint legs builds; a knee that does not turn about y is refused."""
+    path = tmp_path / "two_legs.urdf"
+    path.write_text(_two_leg_urdf(knee_axis))
+
+    def leg(side: str) -> Leg:
+        f = Frame(f"{side}_sole", f"{side}_link5", (0.0, 0.0, -0.05))
+        cells = tuple(Frame(f"{side}_cell_{c}", f"{side}_link5") for c in CELL_CORNERS)
+        return Leg(tuple(f"{side}_j{k}" for k in range(6)), Sole(f, 0.2, 0.1, cells), Frame(f"{side}_hip", "base"))
+
+    spec = RobotSpec(path, "urdf", (), "base", leg("l"), leg("r"), Frame("imu", "base"), (), (0.0,) * 12)
+    if ok:
+        assert build_model(spec).nv == 18
+    else:
+        with pytest.raises(ModelError, match="three hip joints"):
+            build_model(spec)

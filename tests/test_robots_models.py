@@ -22,8 +22,8 @@ import pytest
 from app.robots import build_mujoco, load_robot
 from app.robots.description import RobotDescriptionError
 from app.robots.files import resolve_uris
-from app.robots.mujoco_model import SimNames, check_model, nominal_qpos
-from controller.robot import SIDES, build_model, leg_velocity_slice
+from app.robots.mujoco_model import SimNames, check_model, nominal_qpos, quat_of_rpy
+from controller.robot import SIDES, Frame, build_model, leg_velocity_slice
 
 ROBOTS = ("biped", "g1", "talos")
 TOL = 1e-9
@@ -183,3 +183,13 @@ def test_the_g1_urdf_imported_raw_loses_its_pelvis() -> None:
     assert model.inertias[1].mass == pytest.approx(3.813 + 0.001, abs=TOL)
     spec, _ = build_mujoco(desc)
     assert spec.compile().body_mass.sum() == pytest.approx(mass, abs=TOL)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_frames_turn_the_same_way_in_both_libraries(seed: int) -> None:
+    """A frame's roll-pitch-yaw (URDF's convention) gives MuJoCo's site the rotation it gives
+    Pinocchio's frame (every shipped frame is unrotated, so the stance alone cannot tell)."""
+    rpy = tuple(np.random.default_rng(seed).uniform(-np.pi, np.pi, 3))
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, np.array(quat_of_rpy(rpy)))
+    np.testing.assert_allclose(R.reshape(3, 3), Frame("f", "base", rpy=rpy).placement.rotation, atol=1e-12)

@@ -63,7 +63,8 @@ class SimNames:
     position servo of each held joint; per side ``"l"``/``"r"``: ``sole_geoms``,
     ``sole_sites``, ``foot_bodies`` (the body holding the sole) and ``cell_sites`` (fl, fr,
     rl, rr); then the IMU site and its two sensors, the keyframe, the floor and the root
-    (free) joint. ``visual_group``: the geom group of what is drawn."""
+    (free) joint. ``drawn_groups``: the geom groups to draw (the biped's geoms, the URDF's
+    visual meshes and the soles; not the URDF's collision geoms, group 3)."""
 
     joints: tuple[str, ...]
     legs: tuple[str, ...]
@@ -80,7 +81,7 @@ class SimNames:
     keyframe: str = "nominal"
     floor: str = "floor"
     root_joint: str = "root"
-    visual_group: int = 1
+    drawn_groups: tuple[int, ...] = (0, 1)
 
 
 def sim_names(desc: RobotDescription) -> SimNames:
@@ -100,7 +101,7 @@ def sim_names(desc: RobotDescription) -> SimNames:
     )
 
 
-def _quat(rpy: tuple[float, float, float]) -> list[float]:
+def quat_of_rpy(rpy: tuple[float, float, float]) -> list[float]:
     q = np.zeros(4)
     mujoco.mju_euler2Quat(q, np.array(rpy), "XYZ")  # extrinsic x, y, z: URDF's rpy
     return q.tolist()
@@ -110,7 +111,7 @@ def _site(spec: mujoco.MjSpec, f: Frame, size: float, rgba: list[float]) -> None
     body = spec.body(f.parent)
     if body is None:
         raise RobotDescriptionError(f"frame {f.name!r}: the model has no link {f.parent!r}")
-    body.add_site(name=f.name, pos=list(f.xyz), quat=_quat(f.rpy), size=[size] * 3, rgba=rgba)
+    body.add_site(name=f.name, pos=list(f.xyz), quat=quat_of_rpy(f.rpy), size=[size] * 3, rgba=rgba)
 
 
 def _urdf_spec(desc: RobotDescription) -> mujoco.MjSpec:
@@ -149,7 +150,7 @@ def _contacts(spec: mujoco.MjSpec, desc: RobotDescription) -> None:
             type=mujoco.mjtGeom.mjGEOM_BOX,
             size=[sole.length / 2, sole.width / 2, c.thickness / 2],
             pos=(np.array(f.xyz) + R @ np.array([0.0, 0.0, c.thickness / 2])).tolist(),
-            quat=_quat(f.rpy),
+            quat=quat_of_rpy(f.rpy),
             contype=SOLE[0],
             conaffinity=SOLE[1],
             solref=list(c.solref),
@@ -250,7 +251,7 @@ def check_model(m: mujoco.MjModel, desc: RobotDescription) -> None:
             continue
         differ(f"site {f.name} parent", float(site.bodyid[0]), float(m.body(f.parent).id))
         differ(f"site {f.name} position", site.pos, f.xyz)
-        differ(f"site {f.name} orientation", site.quat, _quat(f.rpy))
+        differ(f"site {f.name} orientation", site.quat, quat_of_rpy(f.rpy))
     for s in SIDES:
         sole, half = r.leg(s).sole, desc.contact.thickness / 2
         differ(f"{s}_sole size", m.geom(names.sole_geoms[s]).size, [sole.length / 2, sole.width / 2, half])
