@@ -163,9 +163,10 @@ def _check_joints(model: pin.Model, spec: RobotSpec) -> None:
 
 
 def _add_frame(model: pin.Model, f: Frame) -> None:
-    if not model.existFrame(f.parent):
+    if not model.existFrame(f.parent, pin.BODY):
         raise ModelError(f"frame {f.name!r}: the model has no link {f.parent!r}")
-    parent = model.frames[model.getFrameId(f.parent)]
+    parent_id = model.getFrameId(f.parent, pin.BODY)
+    parent = model.frames[parent_id]
     placement = parent.placement * f.placement  # in the parent joint's frame
     if model.existFrame(f.name):
         have = model.frames[model.getFrameId(f.name)]
@@ -175,7 +176,7 @@ def _add_frame(model: pin.Model, f: Frame) -> None:
                 f"({f.parent!r}, xyz {f.xyz}, rpy {f.rpy}): make the two agree"
             )
         return
-    model.addFrame(pin.Frame(f.name, parent.parentJoint, model.getFrameId(f.parent), placement, pin.OP_FRAME))
+    model.addFrame(pin.Frame(f.name, parent.parentJoint, parent_id, placement, pin.OP_FRAME))
 
 
 def build_model(spec: RobotSpec) -> pin.Model:
@@ -184,7 +185,8 @@ def build_model(spec: RobotSpec) -> pin.Model:
     with what to change when the file and the spec disagree."""
     model = load_model_file(spec.model_file, spec.model_format)
     _check_joints(model, spec)
-    if not model.existFrame(spec.base) or model.frames[model.getFrameId(spec.base)].parentJoint != 1:
+    base = model.getFrameId(spec.base, pin.BODY) if model.existFrame(spec.base, pin.BODY) else None
+    if base is None or model.frames[base].parentJoint != 1:
         raise ModelError(f"{spec.model_file}: the floating base must be the link {spec.base!r} of the root joint")
     for f in spec.frames:
         _add_frame(model, f)

@@ -217,10 +217,76 @@ def _positive(t: _Table, key: str) -> float:
     return v
 
 
+def _limits(raw: Any) -> dict[str, JointLimits]:
+    """Every joint's limits as Pinocchio read them from the file (URDF ``<limit>``, MJCF
+    ``range`` and ``actuatorfrcrange``)."""
+    out = {}
+    for j in range(2, raw.njoints):
+        iq, iv = raw.joints[j].idx_q, raw.joints[j].idx_v
+        out[raw.names[j]] = JointLimits(
+            float(raw.lowerPositionLimit[iq]),
+            float(raw.upperPositionLimit[iq]),
+            float(raw.effortLimit[iv]),
+            float(raw.velocityLimit[iv]),
+        )
+    return out
+
+
+def _joints(top: _Table, where: str, joints: tuple[str, ...]) -> tuple[dict[str, tuple[str, ...]], list[Servo]]:
+    """The legs (per side) and the servos of every joint group, the legs' first."""
+    legs = top.table("legs")
+    leg_joints = {side: legs.names(key) for side, key in (("l", "left"), ("r", "right"))}
+    if any(len(names) != 6 for names in leg_joints.values()):
+        raise RobotDescriptionError(f"{where}: legs.left and legs.right: six joints per leg, hip to ankle")
+    if joints[:12] != leg_joints["l"] + leg_joints["r"]:
+        raise RobotDescriptionError(
+            f"{where}: the model file does not list the leg joints first (left, then right, hip to ankle): "
+            f"its joints are {list(joints)}"
+        )
+    servos = [_servo(legs.table("servo"), "legs", joints[:12], "velocity", 6, repeat=2)]
+    legs.done()
+    held = top.table("held")
+    for group in list(held.data):
+        t = held.table(group)
+        group_joints = t.names("joints")
+        servos.append(_servo(t, group, group_joints, "position", len(group_joints)))
+    held.done()
+    grouped = [j for s in servos[1:] for j in s.joints]
+    if sorted(grouped) != sorted(joints[12:]):
+        raise RobotDescriptionError(
+            f"{where}: every joint outside the legs must be in exactly one [held.*] group; "
+            f"the file's are {list(joints[12:])}, the groups list {grouped}"
+        )
+    return leg_joints, servos
+
+
+def _soles(top: _Table) -> tuple[dict[str, Sole], SoleContact]:
+    soles = top.table("soles")
+    length, width = _positive(soles, "length"), _positive(soles, "width")
+    sole = {side: _sole(soles.table(key), side, length, width) for side, key in (("l", "left"), ("r", "right"))}
+    c = soles.table("contact")
+    contact = SoleContact(
+        _positive(c, "thickness"), c.floats("solref", 2), c.floats("solimp", 3), c.floats("friction", 3),
+        c.take("reason", str),
+    )  # fmt: skip
+    c.done()
+    soles.done()
+    return sole, contact
+
+
+def _stance(top: _Table, legs: tuple[str, ...]) -> tuple[Stance, tuple[float, ...]]:
+    st = top.table("stance")
+    stance = Stance(_positive(st, "com_height"), _positive(st, "width"), st.take("method", str))
+    angles_t = st.table("joints")
+    angles = tuple(angles_t.take(j, float) for j in legs)
+    angles_t.done()
+    st.done()
+    return stance, angles
+
+
 def _parse(name: str, path: pathlib.Path, data: dict[str, Any]) -> RobotDescription:
     top = _Table(data, path.name)
     title = top.take("title", str)
-
     model = top.table("model")
     model_format = model.take("format", str)
     model_file, package_dirs = resolve_model_file(model.take("file", str), model.take("distribution", str, None))
@@ -228,72 +294,17 @@ def _parse(name: str, path: pathlib.Path, data: dict[str, Any]) -> RobotDescript
     model.done()
     raw = load_model_file(model_file, model_format)
     joints = tuple(raw.names[2:])
-    limits = {
-        n: JointLimits(
-            float(raw.lowerPositionLimit[raw.joints[j].idx_q]),
-            float(raw.upperPositionLimit[raw.joints[j].idx_q]),
-            float(raw.effortLimit[raw.joints[j].idx_v]),
-            float(raw.velocityLimit[raw.joints[j].idx_v]),
-        )
-        for j, n in enumerate(raw.names)
-        if j >= 2
-    }
 
-    legs = top.table("legs")
-    leg_joints = {side: legs.names(key) for side, key in (("l", "left"), ("r", "right"))}
-    for side, names in leg_joints.items():
-        if len(names) != 6:
-            raise RobotDescriptionError(f"{path.name}: legs.{side}: six joints per leg, hip to ankle")
-    if joints[:12] != leg_joints["l"] + leg_joints["r"]:
-        raise RobotDescriptionError(
-            f"{path.name}: {model_file.name} does not list the leg joints first (left, then right, hip to ankle): "
-            f"its joints are {list(joints)}"
-        )
-    servos = [_servo(legs.table("servo"), "legs", joints[:12], "velocity", 6, repeat=2)]
-    legs.done()
-
-    held_tables = top.table("held")
-    for group in list(held_tables.data):
-        t = held_tables.table(group)
-        group_joints = t.names("joints")
-        servos.append(_servo(t, group, group_joints, "position", len(group_joints)))
-    held_tables.done()
-    grouped = [j for s in servos[1:] for j in s.joints]
-    if sorted(grouped) != sorted(joints[12:]):
-        raise RobotDescriptionError(
-            f"{path.name}: every joint outside the legs must be in exactly one [held.*] group; "
-            f"the file's are {list(joints[12:])}, the groups list {grouped}"
-        )
+    leg_joints, servos = _joints(top, path.name, joints)
     posture_t = top.table("posture")
     posture = {j: posture_t.take(j, float, 0.0) for j in joints[12:]}
     posture_t.done()
-
-    soles = top.table("soles")
-    length, width = _positive(soles, "length"), _positive(soles, "width")
-    sole = {side: _sole(soles.table(key), side, length, width) for side, key in (("l", "left"), ("r", "right"))}
-    c = soles.table("contact")
-    contact = SoleContact(
-        _positive(c, "thickness"),
-        c.floats("solref", 2),
-        c.floats("solimp", 3),
-        c.floats("friction", 3),
-        c.take("reason", str),
-    )
-    c.done()
-    soles.done()
-
+    sole, contact = _soles(top)
     hips = top.table("hips")
     hip = {side: _frame(hips.table(key), f"{side}_hip") for side, key in (("l", "left"), ("r", "right"))}
     hips.done()
     imu = _frame(top.table("imu"), "imu")
-
-    st = top.table("stance")
-    stance = Stance(_positive(st, "com_height"), _positive(st, "width"), st.take("method", str))
-    angles_t = st.table("joints")
-    angles = tuple(angles_t.take(j, float) for j in joints[:12])
-    angles_t.done()
-    st.done()
-
+    stance, angles = _stance(top, joints[:12])
     me = top.table("model_errors")
     errors = ModelErrors(me.take("seed", int), me.take("mass", float), me.take("com", float))
     me.done()
@@ -301,16 +312,16 @@ def _parse(name: str, path: pathlib.Path, data: dict[str, Any]) -> RobotDescript
 
     robot = RobotSpec(
         model_file=model_file,
-        model_format=model_format,  # type: ignore[arg-type]
+        model_format=model_format,  # type: ignore[arg-type]  # load_model_file refused any other
         package_dirs=package_dirs,
         base=base,
-        left=Leg(leg_joints["l"], sole["l"], hip["l"]),  # type: ignore[arg-type]
+        left=Leg(leg_joints["l"], sole["l"], hip["l"]),  # type: ignore[arg-type]  # six, checked
         right=Leg(leg_joints["r"], sole["r"], hip["r"]),  # type: ignore[arg-type]
         imu=imu,
         held=tuple((j, posture[j]) for j in joints[12:]),
         stance=angles,
     )
-    return RobotDescription(name, title, path, robot, tuple(servos), limits, contact, stance, errors)
+    return RobotDescription(name, title, path, robot, tuple(servos), _limits(raw), contact, stance, errors)
 
 
 def available_robots() -> tuple[str, ...]:

@@ -14,9 +14,9 @@ import numpy as np
 import pinocchio as pin
 
 from app.robots.description import RobotDescription
-from app.robots.mujoco_model import COLLISION_GROUP, SimNames
+from app.robots.mujoco_model import SimNames
 from app.robots.stance import stance_configuration
-from controller.robot import SIDES
+from controller.robot import ANKLE_PITCH, KNEE, SIDES
 
 
 def _geom_top(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> float:
@@ -43,7 +43,7 @@ def _mj_qpos(m: mujoco.MjModel, names: SimNames, q_pin: np.ndarray) -> np.ndarra
 
 def figures(desc: RobotDescription, m: mujoco.MjModel, names: SimNames, model: pin.Model) -> dict[str, float]:
     """The robot's key figures: masses [kg], height, COM heights, sole size, stance width,
-    leg length [m], knee and ankle pitch at the stance (the fifth leg joint) and the ankle's
+    leg length [m], the knee and the ankle pitch at the stance and the ankle pitch's
     range [rad], degrees of freedom, leg torque [N m] and velocity [rad/s] limits."""
     r, d = desc.robot, mujoco.MjData(m)
     # Straight legs (all joints at 0 but the held posture), base upright, soles on the floor.
@@ -51,7 +51,7 @@ def figures(desc: RobotDescription, m: mujoco.MjModel, names: SimNames, model: p
     d.qpos[:] = _mj_qpos(m, names, q0)
     mujoco.mj_kinematics(m, d)
     mujoco.mj_comPos(m, d)
-    drawn = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0 and m.geom_group[g] != COLLISION_GROUP]
+    drawn = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0 and m.geom_group[g] in names.drawn_groups]
     height = max(_geom_top(m, d, g) for g in drawn)
     com_straight = float(d.subtree_com[1][2])
     data = model.createData()
@@ -62,7 +62,7 @@ def figures(desc: RobotDescription, m: mujoco.MjModel, names: SimNames, model: p
     mujoco.mj_forward(m, d)
     soles = {s: d.site(names.sole_sites[s]).xpos for s in SIDES}
     lim = [desc.limits[j] for j in r.leg_joints]
-    ankle = desc.limits[r.left.joints[4]]
+    ankle = desc.limits[r.left.joints[ANKLE_PITCH]]
     return {
         "mass_mujoco_kg": float(m.body_mass.sum()),
         "mass_pinocchio_kg": float(sum(i.mass for i in model.inertias)),
@@ -73,8 +73,8 @@ def figures(desc: RobotDescription, m: mujoco.MjModel, names: SimNames, model: p
         "sole_width_m": r.left.sole.width,
         "stance_width_m": float(np.linalg.norm(soles["l"] - soles["r"])),
         "leg_length_m": leg,
-        "knee_stance_rad": r.stance[3],
-        "ankle_pitch_stance_rad": r.stance[4],
+        "knee_stance_rad": r.stance[KNEE],
+        "ankle_pitch_stance_rad": r.stance[ANKLE_PITCH],
         "ankle_pitch_lower_rad": ankle.lower,
         "ankle_pitch_upper_rad": ankle.upper,
         "dof_legs": 12,

@@ -18,9 +18,10 @@ element added in memory; the file itself is never edited), then:
 - a sole box per foot (the described rectangle, rising ``thickness`` from the sole plane):
   the only robot geoms that touch the floor at their bottom face. The URDF's own collision
   geoms of the foot links touch nothing (the G1's four heel and toe spheres, the Talos'
-  foot hull); the other collision geoms touch the world only, never each other (the Talos
-  hulls overlap in a crouch: leg_1-leg_3, leg_4-leg_6, arms-legs, base-torso). The soles
-  also touch each other, so the feet cannot pass through one another, as the biped's;
+  foot hull); the other collision geoms touch the world only, never each other (at its
+  stance, with MuJoCo's parent-child filter, the Talos hulls of leg_1 and leg_3 overlap by
+  9 cm, of leg_4 and leg_6 by 8 cm, of arm_5 and arm_7 by 4.5 cm). The soles also touch
+  each other, so the feet cannot pass through one another, as the biped's;
 - the URDF's visual meshes stay for drawing (group 1, no contact); collision geoms move to
   group 3 (hidden by default);
 - on each leg joint the biped's velocity servo: an ``intvelocity`` actuator (the commanded
