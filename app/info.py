@@ -64,14 +64,21 @@ def _robot_extent(m: mujoco.MjModel, d: mujoco.MjData) -> tuple[float, float]:
     return lo, hi
 
 
-def _mixed_solref(m: mujoco.MjModel, g1: int, g2: int) -> np.ndarray:
-    """The solref MuJoCo uses for a contact between geoms g1 and g2: the higher priority's,
-    else the average weighted by ``solmix``."""
-    if m.geom_priority[g1] != m.geom_priority[g2]:
-        return m.geom_solref[g1 if m.geom_priority[g1] > m.geom_priority[g2] else g2].copy()
-    w1, w2 = m.geom_solmix[g1], m.geom_solmix[g2]
-    mix = 0.5 if w1 + w2 < mujoco.mjMINVAL else w1 / (w1 + w2)
-    return mix * m.geom_solref[g1] + (1.0 - mix) * m.geom_solref[g2]
+def _contact_solref(m: mujoco.MjModel, g1: int, g2: int) -> list[float] | None:
+    """The solref MuJoCo itself gives a contact between geoms g1 and g2, read from the
+    contacts (``mjData.contact``, public) after the robot has settled for 20 ms on its
+    nominal keyframe; None if they do not touch then. How MuJoCo mixes the two geoms'
+    solref (priority, ``solmix``) is its own business and has changed between releases (4.1
+    dropped ``MjModel.geom_solmix``): this asks the engine instead of re-deriving its rule."""
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("nominal").id)
+    for _ in range(20):
+        mujoco.mj_step(m, d)
+    pair = {g1, g2}
+    for i in range(d.ncon):
+        if {int(d.contact.geom1[i]), int(d.contact.geom2[i])} == pair:
+            return _v(d.contact.solref[i])
+    return None
 
 
 def _servo(m: mujoco.MjModel, joint_id: int) -> dict[str, Any]:
@@ -227,7 +234,8 @@ def robot_info(seed: int | None = 0) -> dict[str, Any]:
         "contact": {
             "sole_solref": _v(m.geom_solref[sole_geom]),
             "floor_solref": _v(m.geom_solref[floor]),
-            "sole_floor_solref": _v(_mixed_solref(m, sole_geom, floor)),
+            "sole_floor_solref": _contact_solref(m, sole_geom, floor),
+            "sole_floor_solref_from": f"MuJoCo {mujoco.__version__}'s contacts (its mixing rule is version-dependent)",
             "sole_solimp": _v(m.geom_solimp[sole_geom][:3]),
             "friction": _v(m.geom_friction[sole_geom]),
         },

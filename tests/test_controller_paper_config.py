@@ -19,9 +19,28 @@ def test_scenario2_paper_configuration_lifts_within_0_55_s_then_falls_on_one_leg
     assert m.fell and m.fall_time_s > t_sl  # it falls in single support, after the lift
 
 
+def _stays_in_sr(tel) -> list[tuple[float, float]]:
+    """Each stay in SR: its duration [s] and how far the swing (left) sole rose meanwhile [m]."""
+    stays, start = [], None
+    for i, mode in enumerate(tel.mode):
+        if mode == "SR" and start is None:
+            start = i
+        elif mode != "SR" and start is not None:
+            z = [tel.soles[k]["l"][2] for k in range(start, i + 1)]
+            stays.append((tel.t[i] - tel.t[start], max(z) - z[0]))
+            start = None
+    return stays
+
+
 @pytest.mark.parametrize("timing", ["1.2s", "1.7s", "2.2s"])
 def test_scenario3_paper_configuration_falls_after_a_chattering_touchdown(timing: str) -> None:
+    """The paper's touchdown rule (a force threshold, no hysteresis) reads the load the lifting
+    sole still carries at e_TS (100-185 N) as a landing: every stay in SR ends in e_SDR within
+    a few control steps, before the sole has left the floor, and the robot falls. What the
+    rule does, not how often one contact solver lets it fire before the fall."""
     session, tel = run_track(f"scenario3_switch_{timing}", ControllerConfig.paper())
-    m = session.metrics
-    assert "SR" in tel.mode and m.fell
-    assert sum(mode == "SR" for _, mode in m.modes) >= 3  # e_SDR fires on one sample, again and again
+    stays = _stays_in_sr(tel)
+    assert stays, "the paper's configuration never reached SR"
+    for duration, rise in stays:
+        assert duration < 0.1 and rise < 0.005, (duration, rise)  # "landed" without having lifted
+    assert session.metrics.fell

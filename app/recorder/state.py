@@ -14,7 +14,7 @@ from controller.model import ARM_JOINT_NAMES, CELL_NAMES, LEG_JOINT_NAMES
 from controller.output import ControlOutput
 
 FORMAT = "biped-teleop recording"
-FORMAT_VERSION = "1"
+FORMAT_VERSION = "2"  # 2: sole_yaw added (version 1 files replay and verify as before)
 STATE_TOPIC = "/state"
 RAW_TOPIC = "/pointer/raw"
 LOG_TOPIC = "/log"
@@ -48,6 +48,7 @@ STATE_VECTORS: tuple[tuple[str, tuple[str, ...], str], ...] = (
     ),
     ("cells_r", CELL_NAMES, "right load cells as the controller read them [N]"),
     ("joints", JOINT_NAMES, "joint angles [rad]"),
+    ("sole_yaw", ("l", "r"), "true heading of each sole about the world's z axis [rad]"),
 )
 
 
@@ -239,6 +240,7 @@ class StateEncoder:
                 session.reading.cells_left,
                 session.reading.cells_right,
                 d.qpos[self._q_adr],
+                (sim.heading(self._sites[0]), sim.heading(self._sites[1])),
             )
         )
         sha = sim.state_sha256()  # printed once a second; the last one ends the file
@@ -257,11 +259,12 @@ class StateEncoder:
         fl, fr = v[h + 4], v[h + 5]
         cells = v[h + 6 : h + 22]
         read = v[h + 22 : h + 30]
-        q = v[h + 30 :]
+        q = v[h + 30 : -2]
+        yaws = v[-2:]
         loaded_l, loaded_r = fl > SOLE_CONTACT_N, fr > SOLE_CONTACT_N
         pts = cells if loaded_l == loaded_r else cells[:8] if loaded_l else cells[8:]
         xs, ys = pts[0::2], pts[1::2]
-        body = self._template % (*head, x, y, z, w, min(xs), max(xs), min(ys), max(ys), *read, *q)
+        body = self._template % (*head, x, y, z, w, min(xs), max(xs), min(ys), max(ys), *read, *q, *yaws)
         last, status_json = self._status
         if status != last:
             status_json = json.dumps(status)

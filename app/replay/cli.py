@@ -12,7 +12,12 @@ import json
 def add_replay_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("track", help="a recording (recordings/session-*.mcap) or a pointer track (.mcap)")
     p.add_argument("--headless", action="store_true", help="no UI (the only mode here; the browser: serve --replay)")
-    p.add_argument("--verify", action="store_true", help="compare with the recorded /state tick by tick")
+    p.add_argument(
+        "--verify",
+        action="store_true",
+        help="compare with the recorded /state tick by tick; with other versions than the recording's, its "
+        "behaviour (exit 0: bit-exact, 3: behaviour matches, 1: diverged)",
+    )
     p.add_argument(
         "--set",
         action="append",
@@ -37,7 +42,7 @@ def add_replay_args(p: argparse.ArgumentParser) -> None:
 def replay_command(args: argparse.Namespace) -> int:
     from app.paths import resolve_track
     from app.replay.replay import print_progress
-    from app.replay.verify import format_summary, replay_file
+    from app.replay.verify import EXIT_CODES, format_summary, replay_file
     from controller import ControllerConfig
 
     settings = list(getattr(args, "set", []) or [])
@@ -60,7 +65,7 @@ def replay_command(args: argparse.Namespace) -> int:
         progress=None if args.json else print_progress,
     )
     print(json.dumps(summary) if args.json else format_summary(summary))
-    return 0 if summary.get("verified", True) else 1
+    return EXIT_CODES[summary["verdict"]] if "verdict" in summary else 0
 
 
 def add_plot_args(p: argparse.ArgumentParser) -> None:

@@ -7,11 +7,13 @@ import json
 import pathlib
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from app.errors import TrackError
+from app.recorder.metadata import versions
 from app.recorder.recorder import Recorder
 from app.recorder.state import STATE_TOPIC, StateEncoder
+from app.replay.behaviour import Behaviour, compare, describe, version_differences
 from app.replay.loading import SETTLE_S, load_contents
 from app.session.loop import Session, SessionConfig
 from app.session.pointers import CHANNEL, RejectCounter
@@ -39,6 +41,7 @@ class Verifier:
     checkpoints: int = 0
     divergence: dict | None = None
     first_tick: int = 0  # the session tick of the first recorded state
+    behaviour: Behaviour = field(default_factory=Behaviour)  # of the replayed ticks the file has
 
     def __call__(self, session: Session, out) -> None:
         if self.encoder is None:
@@ -47,7 +50,10 @@ class Verifier:
             self.first_tick = json.loads(self.recorded[0][1])["tick"] if self.recorded else 0
         data = self.encoder.encode(session, out)
         i = self.encoder.tick - 1 - self.first_tick
-        if self.divergence is not None or not 0 <= i < len(self.recorded):
+        if not 0 <= i < len(self.recorded):
+            return
+        self.behaviour.add_bytes(data)
+        if self.divergence is not None:
             return
         ns, rec = self.recorded[i]
         self.compared += 1
@@ -133,6 +139,13 @@ def replay_file(
         summary["settings"] = info["settings"]
     if info["notes"]:
         summary["notes"] = info["notes"]
+    differences = version_differences(info.get("versions") or {}, versions()) if info["kind"] == "recording" else []
+    if differences:
+        summary["versions_differ"] = differences
+        if verifier is None:
+            summary.setdefault("notes", []).append(
+                "recorded with other versions (" + "; ".join(differences) + "): not a bit-exact replay"
+            )
     if verifier is not None:
         summary.update(verifier.result())
         end = info.get("end") or {}
@@ -140,6 +153,13 @@ def replay_file(
         if recorded_final and verifier.compared == len(states):
             summary["final_state_matches"] = recorded_final == summary["final_state_sha256"]
             summary["verified"] = summary["verified"] and summary["final_state_matches"]
+        summary["behaviour"] = compare(Behaviour.of(states), verifier.behaviour)
+        if summary["verified"]:
+            summary["verdict"] = "bit-exact"
+        elif differences and summary["behaviour"]["matches"]:
+            summary["verdict"] = "behaviour-matches"
+        else:
+            summary["verdict"] = "diverged"
     if recorder is not None:
         summary["out"] = str(recorder.path)
         summary["out_error"] = None if recorder.error is None else str(recorder.error)
@@ -148,7 +168,8 @@ def replay_file(
 
 def format_summary(s: dict) -> str:
     fell = f"yes, at {s['fall_time_s']:.2f} s ({s['fall_reason']})" if s["fell"] else "no"
-    lines = [
+    lines = [f"versions differ   {'; '.join(s['versions_differ'])}"] if s.get("versions_differ") else []
+    lines += [
         f"{s.get('kind', 'track'):<16} {s['track']}",
         f"simulated        {s['duration_s']:.2f} s at {s['realtime_factor']}x realtime",
     ]
@@ -168,22 +189,29 @@ def format_summary(s: dict) -> str:
         f"final state      {s['final_state_sha256'][:16]}...",
     ]
     if "verified" in s:
-        if s["verified"]:
-            extra = ", final state identical" if s.get("final_state_matches") else ""
-            lines.append(
-                f"verified         yes: {s['compared_ticks']} ticks identical "
-                f"({s['state_hash_checkpoints']} full-state hash checkpoints{extra})"
-            )
-        elif s["first_divergence"]:
-            d = s["first_divergence"]
-            lines.append(
-                f"verified         NO: first divergence at tick {d['tick']} (t = {d['t']} s), {d['quantity']}: "
-                f"recorded {d['recorded']}, replayed {d['replayed']}"
-            )
-        else:
-            lines.append(f"verified         NO: compared {s['compared_ticks']} of {s['recorded_ticks']} recorded ticks")
+        lines.append(f"verified         {_verdict_line(s)}")
     for n in s.get("notes", []):
         lines.append(f"note             {n}")
     if s.get("out"):
         lines.append(f"written          {s['out']}" + (f" ({s['out_error']})" if s.get("out_error") else ""))
     return "\n".join(lines)
+
+
+def _verdict_line(s: dict) -> str:
+    """The ``verified`` line: bit-exact, or not and what the behaviour says."""
+    behaviour = describe(s["behaviour"])
+    if s["verified"]:
+        extra = ", final state identical" if s.get("final_state_matches") else ""
+        checkpoints = f"{s['state_hash_checkpoints']} full-state hash checkpoints{extra}"
+        return f"yes: {s['compared_ticks']} ticks identical ({checkpoints})"
+    if s.get("versions_differ"):
+        head = "not bit-exact (" + "; ".join(s["versions_differ"]) + "); "
+        return head + behaviour if s["verdict"] == "behaviour-matches" else "NO: " + head + behaviour
+    d = s["first_divergence"]
+    if d:
+        where = f"first divergence at tick {d['tick']} (t = {d['t']} s), {d['quantity']}: "
+        return f"NO: {where}recorded {d['recorded']}, replayed {d['replayed']}; {behaviour}"
+    return f"NO: compared {s['compared_ticks']} of {s['recorded_ticks']} recorded ticks; {behaviour}"
+
+
+EXIT_CODES = {"bit-exact": 0, "diverged": 1, "behaviour-matches": 3}  # 2: a bad file or argument
