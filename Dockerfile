@@ -3,26 +3,29 @@
 #   docker run --rm -p 127.0.0.1:8080:8080 -p 127.0.0.1:7447:7447 biped-teleop
 # Inside, serve listens on every interface of the container; publish the ports on the host's
 # loopback as above unless other machines should reach them.
+# The image installs exactly the pins of uv.lock (no test extra), as `make run` does.
 FROM python:3.11.11-slim-bookworm AS build
 WORKDIR /src
-COPY pyproject.toml README.md ./
+ENV UV_PROJECT_ENVIRONMENT=/opt/venv UV_PYTHON_DOWNLOADS=never UV_COMPILE_BYTECODE=1 UV_LINK_MODE=copy
+COPY scripts/uv-bootstrap.txt scripts/
+RUN pip install --no-cache-dir --require-hashes --no-deps -r scripts/uv-bootstrap.txt
+COPY pyproject.toml uv.lock README.md ./
+RUN uv sync --frozen --no-install-project --no-dev --python /usr/local/bin/python3.11
 COPY app ./app
 COPY controller ./controller
 COPY assets ./assets
 COPY recordings ./recordings
-RUN pip wheel --no-cache-dir --no-deps --wheel-dir /wheels .
+RUN uv sync --frozen --no-dev --no-editable --python /usr/local/bin/python3.11
 
 FROM python:3.11.11-slim-bookworm
 # OSMesa lets MuJoCo render offscreen (the scenario snapshots); the base image fixes its version.
 # hadolint ignore=DL3008
 RUN apt-get update \
     && apt-get install -y --no-install-recommends libosmesa6 \
-    && rm -rf /var/lib/apt/lists/*
-ENV MUJOCO_GL=osmesa PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 PIP_NO_CACHE_DIR=1
-COPY --from=build /wheels /wheels
-RUN pip install --no-cache-dir /wheels/*.whl \
-    && rm -rf /wheels \
+    && rm -rf /var/lib/apt/lists/* \
     && useradd --uid 10001 --create-home teleop
+COPY --from=build /opt/venv /opt/venv
+ENV PATH=/opt/venv/bin:$PATH MUJOCO_GL=osmesa PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1
 USER 10001
 WORKDIR /home/teleop
 EXPOSE 8080 7447
