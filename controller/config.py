@@ -5,6 +5,12 @@ paper) and :meth:`ControllerConfig.default` (the project's default). Every way i
 default departs from the paper is a named field of :class:`Deviations`, with its reason
 (``controller/deviations.py``), so that each one can be switched off alone (the README's
 ablation does exactly that).
+
+The field defaults are the values for the paper's 65 kg, 1.62 m robot (the paper's own, and
+the deviations' as measured on it). For any robot, :meth:`ControllerConfig.for_robot` sets
+every parameter that depends on the robot's size from its :class:`BodyDimensions`, by the
+rules of :func:`size_rules`, each with its reason; on the paper's robot they give the field
+defaults back.
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ import numpy as np
 
 from controller.deviations import Deviations
 from controller.errors import ConfigError
+from controller.robot import BodyDimensions
 
 G = 9.81  # gravitational acceleration [m/s^2]
 
@@ -124,7 +131,8 @@ class ControllerConfig:
     ``dt`` [s]: control period T (paper: 5 ms). ``com_generator``: "com_shifter" (the
     paper's) or "preview" (Kajita's preview control, for the comparison of scenario 2).
     ``fall_tilt`` [rad] and ``fall_com_height`` [m]: beyond these the controller declares
-    a fall and stops commanding motion.
+    a fall and stops commanding motion. ``robot``: the robot the size-tied parameters were
+    set for by :meth:`sized_for` ("": not yet, the field defaults, the paper's robot's).
     """
 
     dt: float = 0.005
@@ -138,6 +146,7 @@ class ControllerConfig:
     preview_n: int = 240
     fall_tilt: float = 0.7
     fall_com_height: float = 0.45
+    robot: str = ""
 
     def __post_init__(self) -> None:
         choices = {
@@ -157,13 +166,34 @@ class ControllerConfig:
 
     @classmethod
     def paper(cls) -> ControllerConfig:
-        """The equations and values as printed in the paper."""
+        """The equations and values as printed in the paper (its size-tied values are its
+        robot's until :meth:`sized_for` sets them for another: the paper ties H_G, L_H,
+        L_W, r_lift, the gains and limits of (17)-(18) and (37) to the robot's size)."""
         return cls(dev=Deviations.none())
 
     @classmethod
     def default(cls) -> ControllerConfig:
         """The project's default: the paper plus the documented deviations."""
         return cls(modes=ModeMachine(lift_height=0.02))
+
+    def sized_for(self, body: BodyDimensions, robot: str) -> ControllerConfig:
+        """This configuration with every size-tied parameter set for ``body``, the dimensions
+        of ``robot``, by :func:`size_rules` (the deviations' only where they are on: a rule
+        switched off, None, stays off). A configuration already sized stays as it is (a
+        recording's, with its ``--set`` changes); one sized for another robot is refused."""
+        if self.robot:
+            if self.robot != robot:
+                raise ConfigError(
+                    f"this controller configuration was sized for the robot {self.robot!r}, not {robot!r}: "
+                    "make one for this robot (ControllerConfig.default() or paper()) and run with it"
+                )
+            return self
+        rules = size_rules(body)
+        if self.modes.lift_height == 0.0:  # the paper's e_DT: "z becomes positive", whatever the size
+            del rules["parts"]["modes"]["lift_height"]
+        dev = {k: v for k, v in rules.pop("dev").items() if getattr(self.dev, k) is not None}
+        parts = {name: replace(getattr(self, name), **values) for name, values in rules.pop("parts").items()}
+        return replace(self, dev=replace(self.dev, **dev), **parts, **rules, robot=robot)
 
     def with_(self, **changes: object) -> ControllerConfig:
         """A copy with top-level fields replaced (``cfg.with_(com_generator="preview")``)."""
@@ -180,3 +210,91 @@ class ControllerConfig:
     @property
     def q_max(self) -> np.ndarray:
         return np.asarray(self.pdik.q_max)
+
+
+# ------------------------------------------------------------------------ size rules
+def _thresholds(lower: tuple[float, ...], upper: tuple[float, ...], knee: tuple[int, ...]) -> tuple[tuple, tuple]:
+    """Chan-Dubey thresholds of (23) inside each leg joint's range: 0.10 rad inside each end
+    (at most a fifth of the half range, for a narrow joint such as a small robot's ankle
+    roll), and the knees never below 0.30 rad: the straight knee is the leg Jacobian's
+    singularity. On the paper's robot these are the thresholds it was tuned with but for
+    the hip pitch (-1.80/0.60 instead of -1.75/0.55) and the knee's top (2.30 instead of
+    2.25), ends its walks never reach."""
+    q_min, q_max = [], []
+    for i, (lo, hi) in enumerate(zip(lower, upper, strict=True)):
+        inset = min(0.10, 0.1 * (hi - lo))
+        q_min.append(max(lo + inset, 0.30) if i in knee else lo + inset)
+        q_max.append(hi - inset)
+    return tuple(q_min), tuple(q_max)
+
+
+def size_rules(b: BodyDimensions) -> dict:
+    """The size-tied parameters for the robot of ``b``, as replacements per part.
+
+    The project's values were measured on the paper's robot (COM 0.765 m above the soles,
+    legs 0.80 m from hip to ankle, soles 0.30 x 0.24 m, 0.32 m apart, 65 kg). Another robot
+    takes each from its own size, by what the parameter is about:
+    - lengths of the swing workspace and the reach follow the leg (``b.leg_length``), the
+      keep-apart distance the stance, the rotator's weights the sole;
+    - the dynamics follow the COM height: ``omega^2 = g / H_G``, time scale
+      ``tau = sqrt(H_G / g)``, velocity scale ``sqrt(g H_G)`` (a Froude scaling: a robot of
+      another size walking alike takes its times in proportion to ``tau``); so the gains of
+      (17)-(18) are the same multiples of ``1/tau``, ``k_p`` of (37) the same multiple of
+      ``omega^2`` (the shape of the CT-ZMP response), and ``a_lim`` saturates the CT-ZMP
+      offset ``a_lim / omega^2`` (0.062 m on the paper's robot) at the same fraction of the
+      half stance (39 %: the ZMP's first move away from the target, in D, stays inside the
+      other sole) and of the sole's half width (52 %: the ZMP that brakes the COM as it
+      arrives over the support sole stays inside it), whichever is smaller (the paper:
+      "based on ... the robot foot size to ensure that ZMP will not exceed the support
+      polygon"; with the stance's alone the G1's 0.05 m wide sole saw the braking ZMP at
+      its edge, 0.046 m out, and the robot toppled over it sideways after e_TS);
+    - the body rotator's momentum bounds follow ``m g H_G`` (a rate) and
+      ``m H_G sqrt(g H_G)`` (a momentum);
+    - what follows the joints: the Chan-Dubey thresholds (:func:`_thresholds`) and the
+      swing sole's heading bound (the hip yaw's range, at most 0.6 rad: the turns measured
+      on the paper's robot were at most that per step);
+    - forces (touchdown, landing) stay as they are: they are set by the load cells' noise
+      and full scale, which every robot here shares; filter time constants likewise.
+    """
+    g, h, leg, width = G, b.com_height, b.leg_length, b.stance_width
+    w2, tau, speed = g / h, math.sqrt(h / g), math.sqrt(g * h)
+    weight = b.mass * g
+    knees = (3, 9)  # the knee is each leg's fourth joint (controller.robot.KNEE)
+    q_min, q_max = _thresholds(b.q_lower, b.q_upper, knees)
+    return {
+        "fall_com_height": 0.588 * h,
+        "parts": {
+            "p": {"v_lim": 0.3651 * speed, "omega_lim": 0.2234 / tau, "k_v": 2.793 / tau, "k_omega": 2.793 / tau},
+            "com": {"h_g": h, "k_p": 3.1193 * w2, "a_lim": min(0.39 * width / 2, 0.52 * b.sole_width / 2) * w2},
+            "rotator": {"foot_length": b.sole_length, "foot_width": b.sole_width},
+            "modes": {"lift_height": 0.025 * leg, "r_lift": b.sole_width / 2},
+            "pdik": {"q_min": q_min, "q_max": q_max},
+        },
+        "dev": {
+            "ankle_height": b.ankle_height,
+            "reach_max": 0.925 * leg,
+            "reach_lateral": 0.45 * leg,
+            "reach_lower_max": 0.125 * leg,
+            "reach_lower_rate": 0.07301 * speed,
+            "swing_height_max": 0.3125 * leg,
+            "swing_height_min": 0.0625 * leg,
+            "swing_reach_ahead": 0.5 * leg,
+            "swing_reach_behind": 0.375 * leg,
+            "feet_min_apart": 0.625 * width,
+            "swing_yaw_max": min(b.hip_yaw, 0.6),
+            "liftoff_clearance": 0.0375 * leg,
+            "landing_unlatch_height": 0.0375 * leg,
+            "landing_speed": 0.018256 * speed,
+            "landing_approach_gain": 2.793 / tau,
+            "unknown_ground_speed": 0.054767 * speed,
+            "unknown_ground_rise": 0.125 * leg,
+            "ground_level_rate": 0.07301 * speed,
+            "torso_acc_max": 0.15596 / tau**2,
+            "rotator_ldot_max": 0.010250 * weight * h,
+            "rotator_l_max": 0.0073421 * b.mass * h * speed,
+            "rotator_swing_hold_height": 0.05 * leg,
+            "rotator_delay": 0.7161 * tau,
+            "rotator_swing_delay": 1.7902 * tau,
+            "rotator_leak_tau": 1.7902 * tau,
+        },
+    }

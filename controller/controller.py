@@ -318,7 +318,7 @@ class Controller:
                 self.ground_target = self._ground(p_s_ref)
                 floor = floor if self.ground_target is None else self.ground_target
             p_s_ref, sideways, beyond = clamp_to_reach(
-                p_s_ref, hip, cfg.dev.reach_max, cfg.dev.reach_lateral, drop, floor, yaw_sup
+                p_s_ref, hip, cfg.dev.reach_max, cfg.dev.reach_lateral, drop, floor, yaw_sup, cfg.dev.ankle_height
             )
             clamped = sideways or beyond or high
             if beyond and pointer_below:  # lowering the COM lengthens the reach, not the abduction

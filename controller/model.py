@@ -1,31 +1,23 @@
-"""The controller's robot model: Pinocchio, built from the same MJCF file as the simulator.
+"""The controller's robot model: Pinocchio, built from the robot's file and description.
 
 The model carries the paper's model errors (section V-A): each link's mass is off by up to
 ``mass_error`` (1 %) and each link's COM by up to ``com_error`` (5 %) of the link's size
 along each axis, drawn once from ``seed``. A link's size is that of the uniform box with the
-link's inertia (every body of the file has an explicit ``<inertial>``).
+link's inertia.
 """
 
 from __future__ import annotations
 
 import math
-import pathlib
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from controller.errors import ModelError
+from controller.robot import CELL_CORNERS, SIDES, RobotSpec, body_dimensions, build_model, leg_velocity_slice
 
-LEG_JOINT_NAMES = tuple(
-    f"{side}_{name}"
-    for side in ("l", "r")
-    for name in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
-)
-ARM_JOINT_NAMES = tuple(
-    f"{side}_{name}" for side in ("l", "r") for name in ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow")
-)
-CELL_NAMES = ("fl", "fr", "rl", "rr")
+CELL_NAMES = CELL_CORNERS  # front-left, front-right, rear-left, rear-right
 
 
 @dataclass(frozen=True)
@@ -49,41 +41,40 @@ def inertia_box_size(mass: float, inertia: np.ndarray) -> np.ndarray:
 
 
 class RobotModel:
-    """Pinocchio model of the biped plus the names and indices the controller uses."""
+    """Pinocchio model of a robot (:class:`~controller.robot.RobotSpec`) with the model
+    errors, and the frames and indices the controller uses.
 
-    def __init__(self, mjcf: str | pathlib.Path, errors: ModelErrors | None = None) -> None:
-        path = pathlib.Path(mjcf)
-        if not path.is_file():
-            raise ModelError(f"robot file {path} not found: pass the path of assets/biped.xml")
-        try:
-            self.model: pin.Model = pin.buildModelFromMJCF(str(path))
-        except Exception as exc:  # Pinocchio raises plain RuntimeErrors
-            raise ModelError(f"Pinocchio cannot read {path}: {exc}") from exc
-        names = list(self.model.names)
-        missing = [n for n in LEG_JOINT_NAMES + ARM_JOINT_NAMES if n not in names]
-        if missing:
-            raise ModelError(f"{path} lacks the joints {missing}: use the project's biped.xml")
+    Frames are looked up by role, whatever the robot names them: ``"l_sole"``, ``"r_sole"``,
+    ``"{side}_cell_{fl,fr,rl,rr}"``, ``"l_hip"``, ``"r_hip"``, ``"imu"`` and ``"torso"`` (the
+    floating base). ``dimensions`` are measured before the model errors are applied.
+    """
+
+    def __init__(self, spec: RobotSpec, errors: ModelErrors | None = None) -> None:
+        self.spec = spec
+        self.model: pin.Model = build_model(spec)
+        self.dimensions = body_dimensions(self.model, spec)
         self.true_mass = float(sum(i.mass for i in self.model.inertias))
         self.errors = errors if errors is not None else ModelErrors()
         self.mass_scale, self.com_offset = self._apply_errors(self.errors)
         self.data = self.model.createData()
         self.mass = float(sum(i.mass for i in self.model.inertias))
-        jid = {n: self.model.getJointId(n) for n in LEG_JOINT_NAMES + ARM_JOINT_NAMES}
-        self.leg_v = np.array([self.model.joints[jid[n]].idx_v for n in LEG_JOINT_NAMES])
-        self.arm_v = np.array([self.model.joints[jid[n]].idx_v for n in ARM_JOINT_NAMES])
-        if not (np.all(np.diff(self.leg_v) == 1) and self.leg_v[0] == 6):
-            raise ModelError("leg joints must come first and in order (left, then right leg)")
-        self.frame = {n: self._frame(n) for n in ("l_sole", "r_sole", "imu")}
-        self.frame["torso"] = self._frame("torso")
-        self.frame["l_hip"] = self._frame("l_thigh")
-        self.frame["r_hip"] = self._frame("r_thigh")
-        for side in ("l", "r"):
-            for c in CELL_NAMES:
-                self.frame[f"{side}_cell_{c}"] = self._frame(f"{side}_cell_{c}")
+        jid = [self.model.getJointId(n) for n in spec.joint_names]
+        v = np.array([self.model.joints[j].idx_v for j in jid])
+        self.leg_v, self.held_v = v[:12], v[12:]
+        legs = leg_velocity_slice(self.model, spec)  # raises unless the legs come first, in order
+        assert self.leg_v[0] == legs.start
+        frames = {"torso": spec.base, "imu": spec.imu.name}
+        for side in SIDES:
+            leg = spec.leg(side)
+            frames[f"{side}_sole"] = leg.sole.frame.name
+            frames[f"{side}_hip"] = leg.hip.name
+            for corner, cell in zip(CELL_NAMES, leg.sole.cells, strict=True):
+                frames[f"{side}_cell_{corner}"] = cell.name
+        self.frame = {role: self._frame(name) for role, name in frames.items()}
 
     def _frame(self, name: str) -> int:
         if not self.model.existFrame(name):
-            raise ModelError(f"the robot file has no frame {name!r}: use the project's biped.xml")
+            raise ModelError(f"the robot model has no frame {name!r}: check the robot description")
         return self.model.getFrameId(name)
 
     def _apply_errors(self, e: ModelErrors) -> tuple[np.ndarray, np.ndarray]:

@@ -10,8 +10,6 @@ import numpy as np
 from controller.modes import Mode
 from controller.rotations import rot_z_shared
 
-ANKLE_HEIGHT = 0.08  # ankle axes above the sole [m] (assets/biped.xml)
-
 
 @dataclass(frozen=True)
 class References:
@@ -54,6 +52,7 @@ def clamp_to_reach(
     drop: float = 0.0,
     floor_z: float = -np.inf,
     yaw: float = 0.0,
+    ankle_height: float = 0.0,
 ) -> tuple[np.ndarray, bool, bool]:
     """Clamp a sole target so that its ankle lies within ``lateral`` [m] of the hip joint
     sideways (the hip's abduction range) and within ``reach`` [m] of it; returns the target
@@ -69,14 +68,15 @@ def clamp_to_reach(
 
     ``lateral`` is measured across ``yaw`` [rad], the heading of the support sole (the frame
     the hip's abduction turns with); the reach itself does not depend on the heading.
+    ``ankle_height`` [m]: the ankle axes above the sole (the reach is the hip's to the ankle).
     """
-    lift = np.array([0.0, 0.0, ANKLE_HEIGHT])
+    lift = np.array([0.0, 0.0, ankle_height])
     d = target_sole + lift - hip
     if yaw != 0.0:
         d = rot_z_shared(-yaw) @ d
     sideways = bool(abs(d[1]) > lateral)
     d[1] = min(max(float(d[1]), -lateral), lateral)
-    on_floor = max(float(d[2]), floor_z + ANKLE_HEIGHT - float(hip[2]))
+    on_floor = max(float(d[2]), floor_z + ankle_height - float(hip[2]))
     horizontal = math.hypot(d[0], d[1])
     back = rot_z_shared(yaw) if yaw != 0.0 else None
     if horizontal * horizontal + on_floor * on_floor <= reach * reach:

@@ -206,3 +206,65 @@ def leg_velocity_slice(model: pin.Model, spec: RobotSpec) -> slice:
     if idx != list(range(6, 18)):
         raise ModelError(f"the leg joints must come first in the velocity vector: they are at {idx}")
     return slice(6, 18)
+
+
+@dataclass(frozen=True)
+class BodyDimensions:
+    """The sizes of a robot that the controller's size-tied parameters follow
+    (:func:`controller.config.for_robot`), measured on its Pinocchio model.
+
+    ``mass`` [kg]; ``com_height`` [m]: the COM above the soles at the stance; ``leg_length``
+    [m]: hip frame to ankle pitch axis with the leg straight; ``ankle_height`` [m]: the ankle
+    pitch axis above the sole; ``sole_length``, ``sole_width`` [m]: the sole rectangle;
+    ``stance_width`` [m]: between the sole centres at the stance; ``q_lower``, ``q_upper``
+    [rad]: the 12 leg joints' ranges (left, then right, hip to ankle); ``hip_yaw`` [rad]: the
+    smaller side of the hip yaw joints' range; ``leg_velocity`` [rad/s]: the 12 leg joints'
+    velocity limits (``inf`` where the file gives none).
+    """
+
+    mass: float
+    com_height: float
+    leg_length: float
+    ankle_height: float
+    sole_length: float
+    sole_width: float
+    stance_width: float
+    q_lower: tuple[float, ...]
+    q_upper: tuple[float, ...]
+    hip_yaw: float
+    leg_velocity: tuple[float, ...]
+
+
+def body_dimensions(model: pin.Model, spec: RobotSpec) -> BodyDimensions:
+    """The :class:`BodyDimensions` of ``model`` (built by :func:`build_model` from ``spec``,
+    with its true inertias: measure before adding model errors)."""
+    data = model.createData()
+    q = pin.neutral(model)
+    q[7:] = spec.q_nominal()
+    pin.framesForwardKinematics(model, data, q)
+    com = pin.centerOfMass(model, data, q)
+    sole = {s: data.oMf[model.getFrameId(spec.leg(s).sole.frame.name)].translation.copy() for s in SIDES}
+    straight = pin.neutral(model)
+    straight[7:19] = 0.0
+    pin.framesForwardKinematics(model, data, straight)
+    hip = data.oMf[model.getFrameId(spec.left.hip.name)].translation
+    ankle_joint = model.getJointId(spec.left.joints[ANKLE_PITCH])
+    ankle = data.oMi[ankle_joint].translation
+    sole_straight = data.oMf[model.getFrameId(spec.left.sole.frame.name)].translation
+    legs = [model.getJointId(n) for n in spec.leg_joints]
+    lower = tuple(float(model.lowerPositionLimit[model.joints[j].idx_q]) for j in legs)
+    upper = tuple(float(model.upperPositionLimit[model.joints[j].idx_q]) for j in legs)
+    yaw = [i for i, j in enumerate(legs) if model.joints[j].shortname() == "JointModelRZ"]
+    return BodyDimensions(
+        mass=float(sum(i.mass for i in model.inertias)),
+        com_height=float(com[2] - 0.5 * (sole["l"][2] + sole["r"][2])),
+        leg_length=float(np.linalg.norm(ankle - hip)),
+        ankle_height=float(ankle[2] - sole_straight[2]),
+        sole_length=spec.left.sole.length,
+        sole_width=spec.left.sole.width,
+        stance_width=float(np.linalg.norm(sole["l"][:2] - sole["r"][:2])),
+        q_lower=lower,
+        q_upper=upper,
+        hip_yaw=float(min(min(-lower[i], upper[i]) for i in yaw)),
+        leg_velocity=tuple(float(model.velocityLimit[model.joints[j].idx_v]) for j in legs),
+    )

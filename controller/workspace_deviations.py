@@ -13,6 +13,9 @@ from dataclasses import dataclass
 class WorkspaceDeviations:
     """The swing workspace's departures from the paper: reach, height, extent and the other foot, each with its reason.
 
+    ``ankle_height`` [m]: the ankle pitch axis above the sole, the robot's (from its model,
+    :func:`controller.config.size_rules`): the reach is judged from the hip to the ankle.
+
     ``reach_clamp``: the swing-foot target is clamped to ``reach_max`` [m] from the swing
     hip (``reach_lateral`` [m] sideways, the hip's abduction), kept out of the support
     sole's footprint, and never crosses to the support foot's side; while beyond reach with
@@ -89,6 +92,7 @@ class WorkspaceDeviations:
     """
 
     reach_clamp: bool = True
+    ankle_height: float = 0.08
     reach_max: float = 0.74
     reach_lateral: float = 0.36
     reach_lower_rate: float = 0.2

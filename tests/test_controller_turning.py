@@ -89,10 +89,12 @@ def test_keep_apart_of_a_turned_sole_uses_its_turned_footprint() -> None:
 def test_the_sideways_reach_is_measured_across_the_support_sole() -> None:
     hip = np.array([0.0, -0.10, 0.85])
     target = np.array([0.1, -0.6, 0.3])  # 0.5 m out from the hip: beyond reach_lateral 0.36
-    flat, sideways, beyond = clamp_to_reach(target, hip, 0.74, 0.36, floor_z=0.0)
+    flat, sideways, beyond = clamp_to_reach(target, hip, 0.74, 0.36, floor_z=0.0, ankle_height=0.08)
     assert sideways and not beyond and flat[1] == pytest.approx(hip[1] - 0.36)
     for yaw in (0.7, -2.0):
-        turned, s2, b2 = clamp_to_reach(_turned(target, yaw, hip), hip, 0.74, 0.36, floor_z=0.0, yaw=yaw)
+        turned, s2, b2 = clamp_to_reach(
+            _turned(target, yaw, hip), hip, 0.74, 0.36, floor_z=0.0, yaw=yaw, ankle_height=0.08
+        )
         assert (s2, b2) == (sideways, beyond) and np.allclose(turned, _turned(flat, yaw, hip), atol=1e-12)
 
 

@@ -140,7 +140,7 @@ HIP = np.array([0.0, -0.08, 0.72])
 
 
 def _clamp(target: np.ndarray, drop: float = 0.0) -> tuple[np.ndarray, bool, bool]:
-    return clamp_to_reach(target, HIP, 0.74, 0.36, drop, floor_z=0.0)
+    return clamp_to_reach(target, HIP, 0.74, 0.36, drop, floor_z=0.0, ankle_height=0.08)
 
 
 def _floor_distance(sole: np.ndarray) -> float:

@@ -8,12 +8,14 @@ no transport, and never reads the wall clock; a realtime server only decides *wh
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from app.paths import ROBOT_XML
+from app.robots import DEFAULT_ROBOT, load_robot
 from app.session.metrics import RunMetrics, convex_hull
 from app.session.sources import PointerSource
 from app.sim.simulation import SimConfig, Simulation
@@ -21,6 +23,7 @@ from controller import Controller, ControllerConfig
 from controller.model import ModelErrors, RobotModel
 from controller.modes import Mode
 from controller.output import ControlOutput
+from controller.robot import BodyDimensions, body_dimensions, build_model
 from controller.rotations import wrap_angle
 from controller.sensors import SensorReading
 
@@ -30,26 +33,47 @@ ZMP_MIN_LOAD_N = 100.0  # below this total load (a bounce) the cells' ZMP is noi
 
 @dataclass(frozen=True)
 class SessionConfig:
-    """Everything that defines a run: controller, simulation and model-error settings."""
+    """Everything that defines a run: the robot (a description's name, ``assets/robots/``),
+    controller, simulation and model-error settings. The controller's size-tied parameters
+    are set for the robot by :meth:`sized` (a :class:`Session` does it when they are not)."""
 
     controller: ControllerConfig = field(default_factory=ControllerConfig.default)
     sim: SimConfig = field(default_factory=SimConfig)
     model_errors: ModelErrors = field(default_factory=ModelErrors)
+    robot: str = DEFAULT_ROBOT
 
     @classmethod
-    def seeded(cls, controller: ControllerConfig, seed: int = 0, terrain: str | None = None) -> SessionConfig:
+    def seeded(
+        cls, controller: ControllerConfig, seed: int = 0, terrain: str | None = None, robot: str = DEFAULT_ROBOT
+    ) -> SessionConfig:
         """One seed for both the sensor noise and the model errors; ``terrain`` None: the
         track's own (``app.replay.replay.session_from_track``), else flat."""
-        return cls(controller, SimConfig(terrain=terrain, seed=seed), ModelErrors(seed=seed))
+        return cls(controller, SimConfig(terrain=terrain, seed=seed), ModelErrors(seed=seed), robot).sized()
+
+    def sized(self) -> SessionConfig:
+        """This configuration with the controller sized for the robot
+        (:meth:`ControllerConfig.sized_for`; unchanged when it already is)."""
+        if self.controller.robot == self.robot:
+            return self
+        body = robot_dimensions(self.robot)
+        return dataclasses.replace(self, controller=self.controller.sized_for(body, self.robot))
+
+
+@functools.cache
+def robot_dimensions(name: str) -> BodyDimensions:
+    """The :class:`BodyDimensions` of the shipped robot ``name`` (measured once)."""
+    spec = load_robot(name).robot
+    return body_dimensions(build_model(spec), spec)
 
 
 class Session:
     """Simulation + controller + pointer source, advanced one control period per ``tick``."""
 
     def __init__(self, source: PointerSource, cfg: SessionConfig | None = None) -> None:
-        self.cfg = cfg or SessionConfig()
-        self.sim = Simulation(self.cfg.sim)
-        self.robot = RobotModel(ROBOT_XML, self.cfg.model_errors)
+        self.cfg = (cfg or SessionConfig()).sized()
+        self.description = load_robot(self.cfg.robot)
+        self.sim = Simulation(self.cfg.sim, self.description)
+        self.robot = RobotModel(self.description.robot, self.cfg.model_errors)
         self.controller = Controller(self.robot, self.cfg.controller)
         self.source = source
         self.metrics = RunMetrics()

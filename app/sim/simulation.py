@@ -1,4 +1,4 @@
-"""MuJoCo simulation of the biped: 1 ms physics, velocity servos, the paper's sensors.
+"""MuJoCo simulation of a described robot: 1 ms physics, velocity servos, the paper's sensors.
 
 Sensors (section V-A), which are all the controller sees:
 - joint encoders: exact joint angles;
@@ -24,9 +24,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from app.paths import ROBOT_XML
+from app.robots import RobotDescription, build_mujoco, load_robot
 from app.sim.terrain import Block, add_terrain
-from controller.model import ARM_JOINT_NAMES, CELL_NAMES, LEG_JOINT_NAMES
 from controller.rotations import clip, yaw_of
 from controller.sensors import SensorReading
 
@@ -63,28 +62,34 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 class Simulation:
-    """The simulated robot; ``step(u)`` holds the leg velocity command for one control period."""
+    """The simulated robot; ``step(u)`` holds the leg velocity command for one control period.
 
-    def __init__(self, cfg: SimConfig | None = None) -> None:
+    ``robot``: its description (default: the paper's biped), built by
+    :func:`app.robots.build_mujoco`; ``names`` says what the model calls what is read here.
+    """
+
+    def __init__(self, cfg: SimConfig | None = None, robot: RobotDescription | None = None) -> None:
         self.cfg = cfg or SimConfig()
-        spec = mujoco.MjSpec.from_file(str(ROBOT_XML))
+        self.robot = robot if robot is not None else load_robot()
+        spec, self.names = build_mujoco(self.robot)
+        names = self.names
         self.blocks: tuple[Block, ...] = add_terrain(spec, self.cfg.terrain or "flat")
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.dt = m.opt.timestep * self.cfg.substeps
-        jnt = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in LEG_JOINT_NAMES + ARM_JOINT_NAMES]
+        jnt = [m.joint(n).id for n in names.joints]
         self.q_adr = np.array([m.jnt_qposadr[j] for j in jnt])
         self.v_adr = np.array([m.jnt_dofadr[j] for j in jnt])
-        act = {m.actuator(i).name: i for i in range(m.nu)}
-        self.pos_act = np.array([act[f"{n}_pos"] for n in LEG_JOINT_NAMES])
-        self.vel_act = np.array([act[f"{n}_vel"] for n in LEG_JOINT_NAMES])
-        self.sole_geom = {s: m.geom(f"{s}_sole").id for s in ("l", "r")}
-        self.sole_site = {s: m.site(f"{s}_sole").id for s in ("l", "r")}
-        self.foot_body = {s: m.body(f"{s}_foot").id for s in ("l", "r")}
+        self.pos_act = np.array([m.actuator(a).id for a in names.leg_position_actuators])
+        self.vel_act = np.array([m.actuator(a).id for a in names.leg_velocity_actuators])
+        self.sole_geom = {s: m.geom(names.sole_geoms[s]).id for s in ("l", "r")}
+        self.sole_site = {s: m.site(names.sole_sites[s]).id for s in ("l", "r")}
+        self.foot_body = {s: m.body(names.foot_bodies[s]).id for s in ("l", "r")}
         self._sole_ids = set(self.sole_geom.values())
         self._root = m.body_rootid[self.foot_body["l"]]
-        self.cell_site = {s: [m.site(f"{s}_cell_{c}").id for c in CELL_NAMES] for s in ("l", "r")}
+        self.base_body = int(m.jnt_bodyid[m.joint(names.root_joint).id])
+        self.cell_site = {s: [m.site(c).id for c in names.cell_sites[s]] for s in ("l", "r")}
         self._cell_sites_of = {
             sides: np.array([i for s in sides for i in self.cell_site[s]]) for sides in (("l",), ("r",), ("l", "r"))
         }
@@ -97,14 +102,15 @@ class Simulation:
         self._att_phi, self._att_drive = phi, self.cfg.attitude_noise * math.sqrt(1.0 - phi * phi)
         self.robot_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] != 0}
         self.world_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == 0}
-        self.imu_site = m.site("imu").id
-        self._gyro_adr = m.sensor_adr[m.sensor("imu_gyro").id]
-        self._quat_adr = m.sensor_adr[m.sensor("imu_quat").id]
+        self.imu_site = m.site(names.imu_site).id
+        self._gyro_adr = m.sensor_adr[m.sensor(names.gyro_sensor).id]
+        self._quat_adr = m.sensor_adr[m.sensor(names.attitude_sensor).id]
+        self._keyframe = m.key(names.keyframe).id
         self.reset()
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
-        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("nominal").id)
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self._keyframe)
         mujoco.mj_forward(self.model, self.data)
         self._mean_wrench = self.sole_wrenches()
         self.rng = np.random.default_rng(self.cfg.seed)
@@ -208,7 +214,7 @@ class Simulation:
 
     # ------------------------------------------------------------------ ground truth
     def com(self) -> np.ndarray:
-        return self.data.subtree_com[1].copy()
+        return self.data.subtree_com[self.base_body].copy()
 
     def cell_xy(self, sides: tuple[str, ...]) -> np.ndarray:
         """True world (x, y) of the load cells of ``sides`` (``("l",)``, ``("r",)`` or both), one row each."""
