@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from app.paths import ROBOT_XML
+from app.robots import load_robot
 from app.sim.simulation import SimConfig, Simulation
 from controller import Controller, ControllerConfig, Mode, SensorReading
 from controller.body_rotator import rotator_rate
@@ -31,7 +31,7 @@ def _up(z: float) -> np.ndarray:
 
 class Harness:
     def __init__(self, cfg: ControllerConfig) -> None:
-        self.robot = RobotModel(ROBOT_XML, ModelErrors.off())
+        self.robot = RobotModel(load_robot().robot, ModelErrors.off())
         self.ctl = Controller(self.robot, cfg)
         self.t, self.q = 0.0, Q0.copy()
 

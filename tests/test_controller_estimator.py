@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.paths import ROBOT_XML
+from app.robots import load_robot
 from app.sim.simulation import SimConfig, Simulation
 from controller.estimator import ANCHOR_HYSTERESIS, Estimator
 from controller.jacobians import Kinematics
@@ -28,7 +28,7 @@ def _reading(t: float = 0.0, q: np.ndarray | None = None, left=(80.0,) * 4, righ
 
 @pytest.fixture
 def est() -> Estimator:
-    robot = RobotModel(ROBOT_XML, ModelErrors.off())
+    robot = RobotModel(load_robot().robot, ModelErrors.off())
     return Estimator(robot, Kinematics(robot), DT, zmp_tau=0.03, vel_tau=0.01)
 
 

@@ -7,15 +7,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from app.paths import ROBOT_XML
+from app.robots import load_robot
 from controller.jacobians import Kinematics
 from controller.model import ModelErrors, RobotModel
 
 
 @pytest.fixture(scope="module")
 def setup():
-    robot = RobotModel(ROBOT_XML, ModelErrors.off())
-    m = mujoco.MjModel.from_xml_path(str(ROBOT_XML))
+    robot = RobotModel(load_robot().robot, ModelErrors.off())
+    m = mujoco.MjModel.from_xml_path(str(load_robot().robot.model_file))
     return robot, Kinematics(robot), m, mujoco.MjData(m)
 
 

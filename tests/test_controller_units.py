@@ -17,7 +17,7 @@ from controller.linalg import solve
 from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.pdik import chan_dubey_weights, pdik
 from controller.preview import PreviewController
-from controller.references import ANKLE_HEIGHT, clamp_to_reach
+from controller.references import clamp_to_reach
 from controller.rotations import log_rotation, sat
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)
@@ -137,16 +137,17 @@ def _inputs(**kw) -> ModeInputs:
 
 
 HIP = np.array([0.0, -0.08, 0.72])
+ANKLE = 0.08  # the ankle axes above the sole [m] (the paper's robot)
 
 
 def _clamp(target: np.ndarray, drop: float = 0.0) -> tuple[np.ndarray, bool, bool]:
-    return clamp_to_reach(target, HIP, 0.74, 0.36, drop, floor_z=0.0, ankle_height=0.08)
+    return clamp_to_reach(target, HIP, 0.74, 0.36, drop, floor_z=0.0, ankle_height=ANKLE)
 
 
 def _floor_distance(sole: np.ndarray) -> float:
     """Hip to ankle where a sole target meets the floor (z = 0) [m]."""
-    ankle = sole + np.array([0.0, 0.0, ANKLE_HEIGHT]) - HIP
-    ankle[2] = max(ankle[2], ANKLE_HEIGHT - HIP[2])
+    ankle = sole + np.array([0.0, 0.0, ANKLE]) - HIP
+    ankle[2] = max(ankle[2], ANKLE - HIP[2])
     return float(np.linalg.norm(ankle))
 
 
@@ -183,7 +184,7 @@ def test_a_pointer_below_the_ground_is_in_reach_when_the_ground_under_it_is() ->
     assert np.allclose(out, below, atol=1e-12) and not sideways and not beyond  # keeps pressing down
     far = np.array([0.8, -0.16, -0.03])
     out, _, beyond = _clamp(far, 0.1)
-    low = ANKLE_HEIGHT - HIP[2] + 0.1  # the floor seen from the hip lowered by 0.1 m
+    low = ANKLE - HIP[2] + 0.1  # the floor seen from the hip lowered by 0.1 m
     assert beyond and np.hypot(*(out - HIP)[:2]) == pytest.approx(np.sqrt(0.74**2 - low**2))
     assert out[2] > -0.03  # the hip as it is cannot reach the floor there yet: the foot hovers
     for drop in (0.0, 0.1):  # a pointer dragged forward across the edge of reach

@@ -9,13 +9,13 @@ no transport, and never reads the wall clock; a realtime server only decides *wh
 from __future__ import annotations
 
 import dataclasses
-import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from app.robots import DEFAULT_ROBOT, load_robot
+from app.robots.sizes import robot_dimensions
 from app.session.metrics import RunMetrics, convex_hull
 from app.session.sources import PointerSource
 from app.sim.simulation import SimConfig, Simulation
@@ -23,7 +23,6 @@ from controller import Controller, ControllerConfig
 from controller.model import ModelErrors, RobotModel
 from controller.modes import Mode
 from controller.output import ControlOutput
-from controller.robot import BodyDimensions, body_dimensions, build_model
 from controller.rotations import wrap_angle
 from controller.sensors import SensorReading
 
@@ -57,13 +56,6 @@ class SessionConfig:
             return self
         body = robot_dimensions(self.robot)
         return dataclasses.replace(self, controller=self.controller.sized_for(body, self.robot))
-
-
-@functools.cache
-def robot_dimensions(name: str) -> BodyDimensions:
-    """The :class:`BodyDimensions` of the shipped robot ``name`` (measured once)."""
-    spec = load_robot(name).robot
-    return body_dimensions(build_model(spec), spec)
 
 
 class Session:

@@ -25,6 +25,7 @@ import mujoco
 import numpy as np
 
 from app.robots import RobotDescription, build_mujoco, load_robot
+from app.robots.sizes import size_scale
 from app.sim.terrain import Block, add_terrain
 from controller.rotations import clip, yaw_of
 from controller.sensors import SensorReading
@@ -73,7 +74,7 @@ class Simulation:
         self.robot = robot if robot is not None else load_robot()
         spec, self.names = build_mujoco(self.robot)
         names = self.names
-        self.blocks: tuple[Block, ...] = add_terrain(spec, self.cfg.terrain or "flat")
+        self.blocks: tuple[Block, ...] = add_terrain(spec, self.cfg.terrain or "flat", size_scale(self.robot.name))
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         m = self.model

@@ -60,11 +60,21 @@ TERRAINS: dict[str, tuple[Block, ...]] = {
 }
 
 
-def add_terrain(spec: mujoco.MjSpec, name: str) -> tuple[Block, ...]:
-    """Add the blocks of terrain ``name`` to ``spec``'s world; returns them."""
+def scaled(block: Block, scale: float) -> Block:
+    """``block`` for a robot ``scale`` times the paper's: every length times ``scale``."""
+    if scale == 1.0:
+        return block
+    half = tuple(h * scale for h in block.half)
+    return Block(block.name, block.x * scale, block.y * scale, half, block.rgba)  # type: ignore[arg-type]
+
+
+def add_terrain(spec: mujoco.MjSpec, name: str, scale: float = 1.0) -> tuple[Block, ...]:
+    """Add the blocks of terrain ``name`` to ``spec``'s world, every length times ``scale``
+    (the robot's size against the paper's, :func:`app.robots.sizes.size_scale`: the stairs of
+    a smaller robot are lower and shallower); returns them."""
     if name not in TERRAINS:
         raise UnknownChoiceError(f"unknown terrain {name!r}: choose one of {sorted(TERRAINS)}")
-    blocks = TERRAINS[name]
+    blocks = tuple(scaled(b, scale) for b in TERRAINS[name])
     for b in blocks:
         spec.worldbody.add_geom(
             name=b.name,

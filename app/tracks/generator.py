@@ -11,7 +11,36 @@ import numpy as np
 from app.session.sources import PointerSample
 
 RATE_HZ = 50.0  # a handheld device streams at about this rate
-NOMINAL = {"l": (0.0, 0.16, 0.0), "r": (0.0, -0.16, 0.0)}
+PAPER_LEG_M = 0.80  # the paper's robot's leg, hip to ankle: the tracks below are written for it (app.robots.sizes)
+
+
+@dataclass(frozen=True)
+class Stance:
+    """Where a robot's soles stand and how big its steps are: the sole centres at
+    ``(0, +-half_width)`` [m], and every length of a track (steps, lifts, reaches) times
+    ``scale`` (the robot's leg against the paper robot's :data:`PAPER_LEG_M`). Times stay: an
+    operator's pace is a person's, whatever the robot. The default is the paper's robot."""
+
+    half_width: float = 0.16
+    scale: float = 1.0
+
+    @classmethod
+    def of(cls, info: dict) -> Stance:
+        """The stance of ``biped-teleop info --json``'s output (its ``feet`` and ``leg_m``)."""
+        half = 0.5 * (info["feet"]["left"][1] - info["feet"]["right"][1])
+        return cls(half, info["leg_m"]["hip_to_ankle_straight"] / PAPER_LEG_M)
+
+    def nominal(self, side: str) -> tuple[float, float, float]:
+        """The sole centre of ``side`` at the stance (on the ground)."""
+        return (0.0, self.half_width if side == "l" else -self.half_width, 0.0)
+
+    def y(self, side: str, out: float = 0.0) -> float:
+        """The y of ``side``'s sole ``out`` [m of the paper's robot] further out than the stance."""
+        return (self.half_width + out * self.scale) * (1.0 if side == "l" else -1.0)
+
+
+PAPER = Stance()
+NOMINAL = {s: PAPER.nominal(s) for s in ("l", "r")}
 
 
 def min_jerk(s: float) -> float:
@@ -23,12 +52,18 @@ class TrackBuilder:
     """Both pointers, sampled at ``RATE_HZ``; each method advances the track's clock.
 
     ``yaw[side]`` is the heading the pointer asks for that foot [rad], None (the samples then
-    carry no yaw) until a move gives one."""
+    carry no yaw) until a move gives one. ``stance``: the robot's (the pointers start at its
+    soles; :meth:`step`'s default heights follow its ``scale``)."""
 
     t: float = 0.0
-    pos: dict[str, np.ndarray] = field(default_factory=lambda: {s: np.array(p) for s, p in NOMINAL.items()})
+    stance: Stance = PAPER
+    pos: dict[str, np.ndarray] = field(default_factory=dict)
     samples: list[PointerSample] = field(default_factory=list)
     yaw: dict[str, float | None] = field(default_factory=lambda: {"l": None, "r": None})
+
+    def __post_init__(self) -> None:
+        for side in ("l", "r"):
+            self.pos.setdefault(side, np.array(self.stance.nominal(side)))
 
     def _emit(self) -> None:
         for s in ("l", "r"):
@@ -64,16 +99,21 @@ class TrackBuilder:
         side: str,
         x: float,
         y: float,
-        height: float = 0.07,
+        height: float | None = None,
         wait: float = 0.65,
         carry: float = 0.8,
-        lower_to: float = -0.03,
+        lower_to: float | None = None,
         pause: float = 0.9,
         ground: float = 0.0,
         yaw: float | None = None,
     ) -> TrackBuilder:
-        """One step of ``side`` to the sole position (x, y) on ground height ``ground``; with
-        ``yaw`` [rad] the foot is turned to that heading while it is carried."""
+        """One step of ``side`` to the sole position (x, y) on ground height ``ground``,
+        raised ``height`` above the ground (0.07 m x the stance's scale) and lowered to
+        ``lower_to`` (-0.03 m x scale); with ``yaw`` [rad] the foot is turned to that heading
+        while it is carried."""
+        k = self.stance.scale
+        height = 0.07 * k if height is None else height
+        lower_to = -0.03 * k if lower_to is None else lower_to
         p = self.pos[side]
         self.move(side, (p[0], p[1], max(p[2], 0.0) + height), 0.25)
         self.hold(wait)
@@ -82,42 +122,43 @@ class TrackBuilder:
         return self.hold(pause)
 
 
-def stand(duration: float = 10.0) -> TrackBuilder:
-    return TrackBuilder().hold(duration)
+def stand(duration: float = 10.0, stance: Stance = PAPER) -> TrackBuilder:
+    return TrackBuilder(stance=stance).hold(duration)
 
 
-def lift_and_hold(hold: float = 3.0) -> TrackBuilder:
-    b = TrackBuilder().hold(1.0)
-    b.move("r", (0.0, -0.16, 0.07), 0.25).hold(0.65 + hold)
-    b.move("r", (0.0, -0.16, -0.03), 0.5)
+def lift_and_hold(hold: float = 3.0, stance: Stance = PAPER) -> TrackBuilder:
+    b, k, y = TrackBuilder(stance=stance).hold(1.0), stance.scale, stance.y("r")
+    b.move("r", (0.0, y, 0.07 * k), 0.25).hold(0.65 + hold)
+    b.move("r", (0.0, y, -0.03 * k), 0.5)
     return b.hold(1.0)
 
 
-def steps_in_place(n: int = 4) -> TrackBuilder:
-    b = TrackBuilder().hold(1.0)
+def steps_in_place(n: int = 4, stance: Stance = PAPER) -> TrackBuilder:
+    b = TrackBuilder(stance=stance).hold(1.0)
     for i in range(n):
         side = "r" if i % 2 == 0 else "l"
-        b.step(side, *NOMINAL[side][:2])
+        b.step(side, *stance.nominal(side)[:2])
     return b
 
 
-def walk_forward(n: int = 6, length: float = 0.2) -> TrackBuilder:
-    b = TrackBuilder().hold(1.0)
+def walk_forward(n: int = 6, length: float = 0.2, stance: Stance = PAPER) -> TrackBuilder:
+    """``n`` steps forward, ``length`` [m of the paper's robot] each, the right foot first."""
+    b = TrackBuilder(stance=stance).hold(1.0)
     for i in range(n):
         side = "r" if i % 2 == 0 else "l"
-        b.step(side, length * (i + 1), NOMINAL[side][1])
+        b.step(side, length * stance.scale * (i + 1), stance.y(side))
     return b
 
 
-def side_steps(n: int = 2, width: float = 0.1) -> TrackBuilder:
+def side_steps(n: int = 2, width: float = 0.1, stance: Stance = PAPER) -> TrackBuilder:
     """Side steps to the right: the right foot leads, the left follows."""
-    b = TrackBuilder().hold(1.0)
+    b = TrackBuilder(stance=stance).hold(1.0)
     shift = 0.0
     for i in range(n):
         side = "r" if i % 2 == 0 else "l"
         if side == "r":
-            shift += width
-        b.step(side, 0.0, NOMINAL[side][1] - shift)
+            shift += width * stance.scale
+        b.step(side, 0.0, stance.y(side) - shift)
     return b
 
 
@@ -133,18 +174,21 @@ def turn_steps(
     heading: float,
     angle: float,
     per_step: float = math.radians(30.0),
-    half_width: float = 0.20,
+    half_width: float | None = None,
     carry: float = 1.2,
     **step_kw: float,
 ) -> float:
     """Turn in place about ``centre`` from ``heading`` by ``angle`` [rad]: the foot on the
     side of the turn opens first by ``per_step``, the other closes to ``per_step`` past it,
     and so on, until both soles point along ``heading + angle``, ``half_width`` [m] to each
-    side of ``centre`` (wider than the 0.16 m of the other tracks: two soles ``per_step``
-    apart in heading need the room, see ``controller.references.keep_feet_apart``). Each
+    side of ``centre`` (default: 4 cm x scale wider than the stance, 0.20 m on the paper's
+    robot: two soles ``per_step`` apart in heading need the room, see
+    ``controller.references.keep_feet_apart``). Each
     carry takes ``carry`` [s]: a closing sole turns by twice ``per_step`` and the swing
     sole's rotation is limited to ``omega_lim`` (0.8 rad/s). Returns the new heading."""
     goal = heading + angle
+    if half_width is None:
+        half_width = b.stance.half_width + 0.04 * b.stance.scale
     first = "l" if angle > 0.0 else "r"
     order = (first, "r" if first == "l" else "l")
     yaw = {"l": heading, "r": heading}
@@ -158,18 +202,25 @@ def turn_steps(
     return goal
 
 
-def turn_in_place(angle: float = math.pi / 2) -> TrackBuilder:
-    """Turn in place by ``angle`` [rad] (left for positive) in 30-degree steps: 4 steps for 90."""
-    b = TrackBuilder().hold(1.0)
-    turn_steps(b, (0.0, 0.0), 0.0, angle)
+def turn_in_place(
+    angle: float = math.pi / 2, stance: Stance = PAPER, per_step: float = math.radians(30.0)
+) -> TrackBuilder:
+    """Turn in place by ``angle`` [rad] (left for positive) in ``per_step`` steps: 4 steps of
+    30 degrees for 90."""
+    b = TrackBuilder(stance=stance).hold(1.0)
+    turn_steps(b, (0.0, 0.0), 0.0, angle, per_step)
     return b.hold(1.0)
 
 
-def walk_square(side_length: float = 0.6, stride: float = 0.2, turn: float = math.pi / 2) -> TrackBuilder:
+def walk_square(
+    side_length: float = 0.6, stride: float = 0.2, turn: float = math.pi / 2, stance: Stance = PAPER
+) -> TrackBuilder:
     """A closed square: four straight sides of ``side_length`` [m] walked in ``stride`` [m]
-    steps (the last one brings the feet together), each followed by a turn in place by
-    ``turn`` [rad] (left) about the midpoint of the feet; ends where it started."""
-    b = TrackBuilder().hold(1.0)
+    steps (both of the paper's robot; the last one brings the feet together), each followed
+    by a turn in place by ``turn`` [rad] (left) about the midpoint of the feet; ends where it
+    started."""
+    b = TrackBuilder(stance=stance).hold(1.0)
+    side_length, stride = side_length * stance.scale, stride * stance.scale
     centre, heading = (0.0, 0.0), 0.0
     for _ in range(4):
         n = round(side_length / stride)
@@ -178,7 +229,7 @@ def walk_square(side_length: float = 0.6, stride: float = 0.2, turn: float = mat
             side = "r" if i % 2 == 0 else "l"
             ahead = min(stride * (i + 1), side_length)
             spot = (centre[0] + c * ahead, centre[1] + s * ahead)
-            b.step(side, *_beside(spot, heading, side, 0.16), yaw=heading)
+            b.step(side, *_beside(spot, heading, side, stance.half_width), yaw=heading)
         centre = (centre[0] + c * side_length, centre[1] + s * side_length)
         heading = turn_steps(b, centre, heading, turn)
     return b.hold(1.0)
@@ -192,15 +243,16 @@ def stair_step(b: TrackBuilder, side: str, x: float, y: float, from_ground: floa
     with a pause of 1.3 s the next foot was raised 0.6 s after a landing, while the COM was
     still on its way, e_TS fired at once with the COM 0.22 m behind the new support sole
     and the robot fell back (seeds 2 and 4)."""
-    top = max(from_ground, to_ground) + 0.07
+    k = b.stance.scale
+    top = max(from_ground, to_ground) + 0.07 * k
     p = b.pos[side]
     b.move(side, (p[0], p[1], top), 0.35).hold(0.65)
     b.move(side, (x, y, top), 0.8)
-    b.move(side, (x, y, to_ground - 0.03), 0.6)
+    b.move(side, (x, y, to_ground - 0.03 * k), 0.6)
     return b.hold(2.0)
 
 
-def stairs() -> TrackBuilder:
+def stairs(stance: Stance = PAPER) -> TrackBuilder:
     """Terrain ``stairs``: step-to up three treads and down three, the right foot leading,
     both soles on each tread (0.35 m deep for 0.30 m soles), then onto the floor beyond.
     Each sole is placed 5 cm from the edge it could strike: going up, its toe 5 cm short of
@@ -208,17 +260,18 @@ def stairs() -> TrackBuilder:
     the edge it came over (the toe may reach the drop ahead); on the landing, in the
     middle. Leg odometry drifts by 1.5-3 cm over the course (the model's link lengths are
     off by up to a few percent), which a sole placed mid-tread, 2.5 cm from each edge, does
-    not tolerate: a heel landed on the edge of the tread above."""
+    not tolerate: a heel landed on the edge of the tread above. Everything scales with the
+    stance's ``scale``, as the terrain ``stairs`` does for the robot it is built for."""
     from app.sim.terrain import STAIR_DEPTH, STAIR_RISE, STAIR_START
 
-    b = TrackBuilder().hold(1.0)
-    ground = 0.0
+    b = TrackBuilder(stance=stance).hold(1.0)
+    s, ground = stance.scale, 0.0
     # (level in rises, sole centre ahead of the tread's start [m]) of each tread, then the floor
     for i, (k, at) in enumerate(((1, 0.15), (2, 0.15), (3, 0.175), (2, 0.20), (1, 0.20), (0, 0.20))):
-        x = STAIR_START + i * STAIR_DEPTH + at
+        x = (STAIR_START + i * STAIR_DEPTH + at) * s
         for side in ("r", "l"):
-            stair_step(b, side, x, NOMINAL[side][1], ground, k * STAIR_RISE)
-        ground = k * STAIR_RISE
+            stair_step(b, side, x, stance.y(side), ground, k * STAIR_RISE * s)
+        ground = k * STAIR_RISE * s
     return b.hold(1.0)
 
 
@@ -236,111 +289,123 @@ def oscillate(b: TrackBuilder, side: str, axis: int, amplitude: float, speed: fl
     return b
 
 
-def careless_fast_swing(speed: float = 1.0) -> TrackBuilder:
+def _at(stance: Stance, side: str, x: float, z: float, out: float = 0.0) -> tuple[float, float, float]:
+    """A pointer ``x`` ahead, ``out`` further out than the stance and ``z`` up [m of the paper's
+    robot], for the robot of ``stance``."""
+    return (x * stance.scale, stance.y(side, out), z * stance.scale)
+
+
+def careless_fast_swing(speed: float = 1.0, stance: Stance = PAPER) -> TrackBuilder:
     """Lift the right foot, swing it fast along x, then along y, then land it."""
-    b = TrackBuilder().hold(1.0)
-    b.move("r", (0.0, -0.16, 0.08), 0.25).hold(0.65)
-    oscillate(b, "r", 0, 0.15, speed, 3.0)
-    b.move("r", (0.0, -0.20, 0.08), 0.3)
-    oscillate(b, "r", 1, 0.05, speed * 0.5, 2.0)
-    b.move("r", (0.0, -0.16, 0.08), 0.3).move("r", (0.0, -0.16, -0.03), 0.4)
+    b, k = TrackBuilder(stance=stance).hold(1.0), stance.scale
+    b.move("r", _at(stance, "r", 0.0, 0.08), 0.25).hold(0.65)
+    oscillate(b, "r", 0, 0.15 * k, speed * k, 3.0)
+    b.move("r", _at(stance, "r", 0.0, 0.08, 0.04), 0.3)
+    oscillate(b, "r", 1, 0.05 * k, speed * 0.5 * k, 2.0)
+    b.move("r", _at(stance, "r", 0.0, 0.08), 0.3).move("r", _at(stance, "r", 0.0, -0.03), 0.4)
     return b.hold(1.0)
 
 
-def careless_quick_steps(n: int = 4) -> TrackBuilder:
+def careless_quick_steps(n: int = 4, stance: Stance = PAPER) -> TrackBuilder:
     """Each next pointer raised right after the previous foot touches the ground."""
-    b = TrackBuilder().hold(1.0)
+    b = TrackBuilder(stance=stance).hold(1.0)
     for i in range(n):
         side = "r" if i % 2 == 0 else "l"
-        b.step(side, 0.1 * (i + 1), NOMINAL[side][1], wait=0.5, carry=0.5, pause=0.15)
+        b.step(side, 0.1 * stance.scale * (i + 1), stance.y(side), wait=0.5, carry=0.5, pause=0.15)
     return b.hold(1.5)
 
 
-def careless_out_of_reach() -> TrackBuilder:
+def careless_out_of_reach(stance: Stance = PAPER) -> TrackBuilder:
     """Drag the right pointer far out of reach, forward then sideways, and land it there."""
-    b = TrackBuilder().hold(1.0)
-    b.move("r", (0.0, -0.16, 0.08), 0.25).hold(0.65)
-    b.move("r", (1.5, -0.16, 0.10), 1.0).hold(1.0)
-    b.move("r", (0.3, -1.2, 0.10), 1.0).hold(1.0)
-    b.move("r", (1.0, -0.16, 0.10), 1.0)
-    b.move("r", (1.0, -0.16, -0.05), 0.5).hold(1.5)
+    b = TrackBuilder(stance=stance).hold(1.0)
+    b.move("r", _at(stance, "r", 0.0, 0.08), 0.25).hold(0.65)
+    b.move("r", _at(stance, "r", 1.5, 0.10), 1.0).hold(1.0)
+    b.move("r", _at(stance, "r", 0.3, 0.10, 1.04), 1.0).hold(1.0)
+    b.move("r", _at(stance, "r", 1.0, 0.10), 1.0)
+    b.move("r", _at(stance, "r", 1.0, -0.05), 0.5).hold(1.5)
     return b
 
 
-def careless_high_pointer() -> TrackBuilder:
+def careless_high_pointer(stance: Stance = PAPER) -> TrackBuilder:
     """Drag the right pointer high: forward and up, then behind and up, then land it."""
-    b = TrackBuilder().hold(1.0)
-    b.move("r", (0.0, -0.16, 0.08), 0.25).hold(0.65)
-    b.move("r", (0.4, -0.16, 0.6), 1.0).hold(3.0)
-    b.move("r", (-0.2, -0.16, 0.3), 1.0).hold(2.0)
-    b.move("r", (0.0, -0.16, 0.08), 1.0).move("r", (0.0, -0.16, -0.03), 0.4)
+    b = TrackBuilder(stance=stance).hold(1.0)
+    b.move("r", _at(stance, "r", 0.0, 0.08), 0.25).hold(0.65)
+    b.move("r", _at(stance, "r", 0.4, 0.6), 1.0).hold(3.0)
+    b.move("r", _at(stance, "r", -0.2, 0.3), 1.0).hold(2.0)
+    b.move("r", _at(stance, "r", 0.0, 0.08), 1.0).move("r", _at(stance, "r", 0.0, -0.03), 0.4)
     return b.hold(1.0)
 
 
 CARELESS_COORDINATES = (-100.0, -37.5, 0.0, 12.0, 100.0)  # [m] from the message limits inwards
 
 
-def pointer_held_and_brought_back(side: str, target: tuple[float, float, float]) -> TrackBuilder:
+def pointer_held_and_brought_back(
+    side: str, target: tuple[float, float, float], stance: Stance = PAPER
+) -> TrackBuilder:
     """A careless pointer (the any-pointer property test, ``scripts/pointer_sweep.py``): lift
-    ``side`` 7 cm, carry its pointer to ``target`` [m] in 1 s, hold it there 3 s, bring it
-    back over the foot's place and lower it below the ground."""
-    nominal = NOMINAL[side][:2]
-    b = TrackBuilder().hold(1.0)
-    b.move(side, (*nominal, 0.07), 0.25).hold(0.65)
+    ``side`` 7 cm (x scale), carry its pointer to ``target`` [m, as given] in 1 s, hold it
+    there 3 s, bring it back over the foot's place and lower it below the ground."""
+    nominal, k = stance.nominal(side)[:2], stance.scale
+    b = TrackBuilder(stance=stance).hold(1.0)
+    b.move(side, (*nominal, 0.07 * k), 0.25).hold(0.65)
     b.move(side, target, 1.0).hold(3.0)
-    b.move(side, (*nominal, 0.07), 1.0).move(side, (*nominal, -0.03), 0.4)
+    b.move(side, (*nominal, 0.07 * k), 1.0).move(side, (*nominal, -0.03 * k), 0.4)
     return b.hold(1.0)
 
 
-def scenario1_obstacle() -> TrackBuilder:
+def scenario1_obstacle(stance: Stance = PAPER) -> TrackBuilder:
     """Fig. 7 (terrain ``scenario1``): the right foot stepped right-forward, around the
     blocks' end; the left foot raised, brought up to full height on its way forward, carried
     over the blocks and lowered; then the right foot re-aligned beside it. Each trailing
     foot is raised only a little before it moves forward: raising a flat sole high behind
     the body takes more ankle dorsiflexion than the leg has."""
-    b = TrackBuilder().hold(1.0).move("r", (0.0, -0.16, 0.06), 0.25).hold(0.65)
-    b.move("r", (0.0, -0.24, 0.06), 0.4).move("r", (0.22, -0.24, 0.06), 0.6)
-    b.move("r", (0.22, -0.24, -0.03), 0.4).hold(0.9)
-    b.move("l", (0.0, 0.16, 0.05), 0.25).hold(0.7)
-    b.move("l", (0.08, 0.16, 0.15), 0.5).move("l", (0.44, 0.16, 0.15), 1.0)
-    b.move("l", (0.44, 0.16, -0.03), 0.5).hold(0.9)
-    b.move("r", (0.22, -0.24, 0.04), 0.25).hold(0.65).move("r", (0.30, -0.24, 0.11), 0.4)
-    b.move("r", (0.46, -0.16, 0.11), 0.6)  # inward only once past the blocks
-    return b.move("r", (0.46, -0.16, -0.03), 0.4).hold(0.9)
+
+    def at(side: str, x: float, z: float, out: float = 0.0) -> tuple[float, float, float]:
+        return _at(stance, side, x, z, out)
+
+    b = TrackBuilder(stance=stance).hold(1.0).move("r", at("r", 0.0, 0.06), 0.25).hold(0.65)
+    b.move("r", at("r", 0.0, 0.06, 0.08), 0.4).move("r", at("r", 0.22, 0.06, 0.08), 0.6)
+    b.move("r", at("r", 0.22, -0.03, 0.08), 0.4).hold(0.9)
+    b.move("l", at("l", 0.0, 0.05), 0.25).hold(0.7)
+    b.move("l", at("l", 0.08, 0.15), 0.5).move("l", at("l", 0.44, 0.15), 1.0)
+    b.move("l", at("l", 0.44, -0.03), 0.5).hold(0.9)
+    b.move("r", at("r", 0.22, 0.04, 0.08), 0.25).hold(0.65).move("r", at("r", 0.30, 0.11, 0.08), 0.4)
+    b.move("r", at("r", 0.46, 0.11), 0.6)  # inward only once past the blocks
+    return b.move("r", at("r", 0.46, -0.03), 0.4).hold(0.9)
 
 
-def scenario2_lift(t_raise: float = 0.57) -> TrackBuilder:
+def scenario2_lift(t_raise: float = 0.57, stance: Stance = PAPER) -> TrackBuilder:
     """Figs. 9-10: from D, the right pointer crosses the lift threshold at ``t_raise``."""
-    b = TrackBuilder().hold(t_raise - 0.1)
-    return b.move("r", (0.0, -0.16, 0.07), 0.25).hold(3.0)
+    b = TrackBuilder(stance=stance).hold(t_raise - 0.1)
+    return b.move("r", _at(stance, "r", 0.0, 0.07), 0.25).hold(3.0)
 
 
-def scenario3_switch(t_raise_left: float) -> TrackBuilder:
+def scenario3_switch(t_raise_left: float, stance: Stance = PAPER) -> TrackBuilder:
     """Figs. 11-12: SL, the right foot lowered (e_SDL), then the left pointer raised so that
     it crosses the lift threshold at about ``t_raise_left``."""
-    b = TrackBuilder().hold(0.1).move("r", (0.0, -0.16, 0.07), 0.25)
-    b.hold(max(0.0, 0.75 - b.t)).move("r", (0.0, -0.16, -0.03), 0.25)
-    b.hold(max(0.0, t_raise_left - 0.1 - b.t)).move("l", (0.0, 0.16, 0.07), 0.25)
+    b = TrackBuilder(stance=stance).hold(0.1).move("r", _at(stance, "r", 0.0, 0.07), 0.25)
+    b.hold(max(0.0, 0.75 - b.t)).move("r", _at(stance, "r", 0.0, -0.03), 0.25)
+    b.hold(max(0.0, t_raise_left - 0.1 - b.t)).move("l", _at(stance, "l", 0.0, 0.07), 0.25)
     return b.hold(4.5 - b.t)
 
 
-def scenario4_fast_swing(axis: int) -> TrackBuilder:
+def scenario4_fast_swing(axis: int, stance: Stance = PAPER) -> TrackBuilder:
     """Figs. 13-14: the lifted right foot swung fast back and forth along x (axis 0, 1 m/s)
-    or y (axis 1, 0.5 m/s, away from the support foot), then held."""
-    b = TrackBuilder().hold(1.0)
-    b.move("r", (0.0, -0.16 if axis == 0 else -0.22, 0.08), 0.25).hold(1.2)
-    oscillate(b, "r", axis, 0.15 if axis == 0 else 0.06, 1.0 if axis == 0 else 0.5, 3.0)
+    or y (axis 1, 0.5 m/s, away from the support foot), then held (x scale)."""
+    b, k = TrackBuilder(stance=stance).hold(1.0), stance.scale
+    b.move("r", _at(stance, "r", 0.0, 0.08, 0.0 if axis == 0 else 0.06), 0.25).hold(1.2)
+    oscillate(b, "r", axis, (0.15 if axis == 0 else 0.06) * k, (1.0 if axis == 0 else 0.5) * k, 3.0)
     return b.hold(0.5)
 
 
 SCENARIO_TRACKS = {
     "scenario1_obstacle": scenario1_obstacle,
     "scenario2_lift": scenario2_lift,
-    "scenario3_switch_1.2s": lambda: scenario3_switch(1.2),
-    "scenario3_switch_1.7s": lambda: scenario3_switch(1.7),
-    "scenario3_switch_2.2s": lambda: scenario3_switch(2.2),
-    "scenario4_swing_x": lambda: scenario4_fast_swing(0),
-    "scenario4_swing_y": lambda: scenario4_fast_swing(1),
+    "scenario3_switch_1.2s": lambda stance=PAPER: scenario3_switch(1.2, stance=stance),
+    "scenario3_switch_1.7s": lambda stance=PAPER: scenario3_switch(1.7, stance=stance),
+    "scenario3_switch_2.2s": lambda stance=PAPER: scenario3_switch(2.2, stance=stance),
+    "scenario4_swing_x": lambda stance=PAPER: scenario4_fast_swing(0, stance=stance),
+    "scenario4_swing_y": lambda stance=PAPER: scenario4_fast_swing(1, stance=stance),
 }
 TRACK_TERRAIN = {"scenario1_obstacle": "scenario1", "stairs": "stairs"}  # the others are written for flat ground
 SCENARIO4_WINDOW = (2.75, 5.45)  # [s]: the fast swing, after its first 0.3 s
