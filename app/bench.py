@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from app.paths import RECORDINGS
+from app.paths import shipped_tracks
 from app.replay.replay import session_from_track
 
 
@@ -16,9 +16,10 @@ def _stats(us: list[float]) -> dict[str, float]:
     return {"median": round(float(np.median(a)), 1), "p99": round(float(np.percentile(a, 99)), 1)}
 
 
-def run_bench(seconds: float = 6.0, track: str | None = None) -> dict:
-    """Time the control step (sensing to u_d), the physics period and a whole replay."""
-    track = track or RECORDINGS / "lift_hold_right.mcap"
+def run_bench(seconds: float = 6.0, track: str | None = None, robot: str = "biped") -> dict:
+    """Time the control step (sensing to u_d), the physics period and a whole replay of
+    ``robot``'s ``lift_hold_right`` (or ``track``)."""
+    track = track or shipped_tracks(robot) / "lift_hold_right.mcap"
     session = session_from_track(track)
     sim, ctl, source = session.sim, session.controller, session.source
     control, physics = [], []
@@ -42,6 +43,7 @@ def run_bench(seconds: float = 6.0, track: str | None = None) -> dict:
         "physics_step_us": _stats(physics),
         "headless_realtime_factor": round(seconds / wall, 2),
         "simulated_s": seconds,
+        "robot": robot,
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip()
         + f", python {platform.python_version()}",
     }

@@ -14,7 +14,7 @@ from controller.errors import ControllerError
 def cmd_info(args: argparse.Namespace) -> int:
     from app.info import format_info, robot_info
 
-    info = robot_info(seed=args.seed)
+    info = robot_info(args.robot, seed=args.seed)
     print(json.dumps(info) if args.json else format_info(info))
     return 0
 
@@ -35,7 +35,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from app.bench import format_bench, run_bench
     from app.live.zenoh_bench import format_latency, zenoh_latency_bench
 
-    result = run_bench(seconds=args.seconds)
+    result = run_bench(seconds=args.seconds, robot=args.robot)
     result.update(zenoh_latency_bench())
     text = format_bench(result) + "\n" + format_latency(result)
     if args.live is not None:
@@ -51,7 +51,7 @@ def cmd_scenario(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "osmesa")  # snapshots render offscreen; before mujoco loads
     from app.paper.scenarios import run_scenario
 
-    metrics = run_scenario(args.n, args.out)
+    metrics = run_scenario(args.n, args.out, args.robot)
     if args.json:
         print(json.dumps(metrics))
     else:
@@ -86,6 +86,9 @@ def _add_serve_args(p: argparse.ArgumentParser) -> None:
         help="record the session from its start, one MCAP file per session (default DIR: recordings)",
     )
     p.add_argument("--replay", default=None, metavar="FILE", help="start by replaying a recording or pointer track")
+    from app.replay.cli import add_robot_arg
+
+    add_robot_arg(p, "the robot to drive (default biped; a --replay file brings its own)")
     p.add_argument("--verbose", action="store_true", help="log more")
     from app.live.zenoh_config import add_zenoh_arguments
 
@@ -173,13 +176,14 @@ def build_parser() -> argparse.ArgumentParser:
         prog="biped-teleop", description="Step-by-step teleoperation of a simulated biped."
     )
     sub = parser.add_subparsers(dest="command", required=True)
+    from app.replay.cli import add_plot_args, add_replay_args, add_robot_arg
+
     p = sub.add_parser("info", help="the robot: mass, height, feet, model errors")
+    add_robot_arg(p, "the robot (default biped)", "biped")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_info)
     p = sub.add_parser("replay", help="re-simulate a recording or pointer track (MCAP) headless and summarise")
-    from app.replay.cli import add_plot_args, add_replay_args
-
     add_replay_args(p)
     p.set_defaults(func=cmd_replay)
     p = sub.add_parser("plot", help="paper-style figures of one recording, or two overlaid (A/B)")
@@ -194,10 +198,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("scenario", help="reproduce one of the paper's four scenarios: figures and metrics")
     p.add_argument("n", type=int, choices=(1, 2, 3, 4))
     p.add_argument("--out", default="out", help="folder for the PNG figures and metrics JSON")
+    add_robot_arg(p, "the robot (default biped): its tracks, scaled to its size", "biped")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_scenario)
     p = sub.add_parser("bench", help="time a control step, a physics step and a headless replay")
     p.add_argument("--seconds", type=float, default=6.0, help="simulated seconds to time")
+    add_robot_arg(p, "the robot (default biped)", "biped")
     p.add_argument(
         "--live",
         type=float,

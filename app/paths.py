@@ -19,12 +19,18 @@ def user_recordings() -> pathlib.Path:
     return pathlib.Path.cwd() / "recordings"
 
 
-def resolve_track(name: str | pathlib.Path) -> pathlib.Path:
-    """A track's path: ``name`` as given when it exists, else the shipped track of that name
-    (``walk_forward_6`` or ``walk_forward_6.mcap``), else ``name`` unchanged (the reader
-    then says it is missing)."""
+def shipped_tracks(robot: str = "biped") -> pathlib.Path:
+    """The folder of the tracks shipped for ``robot``: ``recordings/`` for the paper's biped,
+    ``recordings/NAME/`` for the others."""
+    return RECORDINGS if robot == "biped" else RECORDINGS / robot
+
+
+def resolve_track(name: str | pathlib.Path, robot: str | None = None) -> pathlib.Path:
+    """A track's path: ``name`` as given when it exists, else the track of that name shipped
+    for ``robot`` (``walk_forward_6`` or ``walk_forward_6.mcap``; None: the biped), else
+    ``name`` unchanged (the reader then says it is missing)."""
     path = pathlib.Path(name)
     if path.exists():
         return path
-    shipped = RECORDINGS / (path.name if path.suffix == ".mcap" else f"{path.name}.mcap")
+    shipped = shipped_tracks(robot or "biped") / (path.name if path.suffix == ".mcap" else f"{path.name}.mcap")
     return shipped if shipped.is_file() else path

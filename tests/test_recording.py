@@ -96,9 +96,10 @@ def test_a_recording_holds_the_channels_schemas_and_the_configuration(live) -> N
         assert schema.encoding == "jsonschema" and ch.message_encoding == "json"
         assert json.loads(schema.data)["type"] == "object"
     states = [json.loads(d) for _, d in c.messages[STATE_TOPIC]]
-    props = state_schema()["properties"]
+    schema = state_schema(session.sim.names.joints)
+    props = schema["properties"]
     assert len(states) == rec.ticks and set(states[0]) == set(props)  # tick 0 carries the state hash
-    assert all(set(state_schema()["required"]) <= set(m) <= set(props) for m in states)
+    assert all(set(schema["required"]) <= set(m) <= set(props) for m in states)
     assert [m["tick"] for m in states] == list(range(rec.ticks))
     raw = [json.loads(d) for _, d in c.messages["/pointer/raw"]]
     refused = [m for m in raw if not m["accepted"]]
@@ -271,13 +272,17 @@ def _bad_files(tmp, recorded) -> dict[str, tuple[list[str], str]]:
         {"recording": {**meta, "robot_sha256": "0" * 64}},
     )
     (tmp / "head.mcap").write_bytes(recorded.read_bytes()[:3000])
+    g1_track = {"/pointer/left": [b'{"position": [0, 0.12, 0]}']}
+    _mcap(tmp / "g1_track.mcap", g1_track, {"track": {"robot": "g1", "terrain": "flat"}})
     return {
         "missing": ([str(tmp / "nope.mcap")], "no such file"),
         "not MCAP": ([str(tmp / "text.mcap")], "not an MCAP file"),
         "no pointer channel": ([str(tmp / "no_pointers.mcap")], "no pointer channel"),
         "wrong shapes": ([str(tmp / "shapes.mcap")], "none of its 2 pointer messages is valid"),
         "wrong encoding": ([str(tmp / "cbor.mcap")], "'cbor'-encoded"),
-        "another robot": ([str(tmp / "other_robot.mcap")], "recorded with another robot file"),
+        "another robot": ([str(tmp / "other_robot.mcap")], "recorded with another version of the biped robot"),
+        "a recording for another robot": ([str(recorded), "--robot", "talos"], "recording for the biped robot, not"),
+        "a track for another robot": ([str(tmp / "g1_track.mcap"), "--robot", "biped"], "--robot g1"),
         "cut before a chunk": ([str(tmp / "head.mcap")], "not a readable MCAP file"),
         "unknown --set key": ([str(recorded), "--set", "rotator=2"], "unknown key"),
         "bad --set value": ([str(recorded), "--set", "seed=three"], "expected an integer"),
@@ -293,7 +298,8 @@ def test_each_kind_of_bad_file_is_one_clear_line(live, tmp_path, capsys) -> None
         assert rc == 2, name
         assert len(err.splitlines()) == 1 and expected in err and err.startswith("biped-teleop: "), (name, err)
     r = _cli("replay", str(tmp_path / "other_robot.mcap"))  # and the real command line says the same
-    assert r.returncode == 2 and "another robot file" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert r.returncode == 2 and "another version of the biped robot" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
 
 
 def _wait_for(condition, timeout: float = 30.0) -> None:

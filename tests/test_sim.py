@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 
 from app.info import robot_info
+from app.robots import load_robot
 from app.sim.simulation import SimConfig, Simulation
 from app.sim.terrain import TERRAINS
-from controller.model import LEG_JOINT_NAMES
+
+LEG_JOINT_NAMES = load_robot().robot.leg_joints  # the biped's
 
 ZERO = np.zeros(12)
 

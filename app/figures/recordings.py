@@ -53,13 +53,13 @@ def _xy(msgs: list[dict], key: str, comps: str) -> np.ndarray:
     return np.array([[m[key][c] for c in comps] for m in msgs])
 
 
-def _states_by_replay(path: pathlib.Path) -> list[bytes]:
+def _states_by_replay(path: pathlib.Path, robot: str | None = None) -> list[bytes]:
     """A plain track has no /state: re-simulate it and encode the states as a recording would."""
     from app.recorder.state import StateEncoder
     from app.replay.loading import SETTLE_S, load_recording
     from app.session.loop import Session
 
-    cfg, source, _ = load_recording(path)
+    cfg, source, _ = load_recording(path, robot=robot)
     session = Session(source, cfg)
     enc = StateEncoder(session)
     out: list[bytes] = []
@@ -68,8 +68,9 @@ def _states_by_replay(path: pathlib.Path) -> list[bytes]:
     return out
 
 
-def load_run(path: str | pathlib.Path, label: str | None = None) -> Run:
-    """The time series of a recording (or of a re-simulated track); :class:`TrackError` if bad."""
+def load_run(path: str | pathlib.Path, label: str | None = None, robot: str | None = None) -> Run:
+    """The time series of a recording (or of a track re-simulated on ``robot``, None: its
+    own); :class:`TrackError` if bad."""
     from app.tracks.mcap_reader import read_mcap
 
     path = pathlib.Path(path)
@@ -78,7 +79,7 @@ def load_run(path: str | pathlib.Path, label: str | None = None) -> Run:
     if not raw:
         if not any(c.topic in SIDE_OF_CHANNEL for c in contents.channels.values()):
             raise TrackError(f"{path}: neither {STATE_TOPIC} nor a pointer channel: nothing to plot")
-        raw = _states_by_replay(path)
+        raw = _states_by_replay(path, robot)
     try:
         msgs = [json.loads(d) for d in raw]
         t = np.array([m["t"] for m in msgs])
@@ -233,7 +234,10 @@ def plot_modes(runs: list[Run], path: pathlib.Path) -> pathlib.Path:
 
 
 def plot_recordings(
-    files: list[str | pathlib.Path], out: str | pathlib.Path, labels: list[str] | None = None
+    files: list[str | pathlib.Path],
+    out: str | pathlib.Path,
+    labels: list[str] | None = None,
+    robot: str | None = None,
 ) -> list[pathlib.Path]:
     """Write zmp.png, com.png, feet.png and modes.png of one or two recordings to ``out``."""
     files = list(files)
@@ -243,7 +247,7 @@ def plot_recordings(
         label = labels[i] if i < len(labels) else None
         if label is None and len(files) == 2 and pathlib.Path(files[0]).stem == pathlib.Path(files[1]).stem:
             label = "AB"[i]
-        runs.append(load_run(f, label))
+        runs.append(load_run(f, label, robot))
     out = pathlib.Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -22,12 +22,10 @@ import numpy as np
 
 from app.session.loop import Session
 from app.session.metrics import convex_hull
-from controller.model import ARM_JOINT_NAMES, LEG_JOINT_NAMES
 from controller.output import ControlOutput
 
 log = logging.getLogger("biped.live")
 
-JOINT_NAMES = (*LEG_JOINT_NAMES, *ARM_JOINT_NAMES)
 HISTORY_S = 10.0  # the plots' window [s]
 Command = Callable[["LiveLoop"], None]
 Observer = Callable[[Session, ControlOutput], None]
@@ -221,7 +219,7 @@ class LiveLoop:
             support=support,
             body_pos=d.xpos.copy(),
             body_quat=d.xquat.copy(),
-            joints=dict(zip(JOINT_NAMES, q.tolist(), strict=True)),
+            joints=dict(zip(sim.names.joints, q.tolist(), strict=True)),
             realtime_factor=self.realtime_factor,
             steps=s.metrics.steps,
         )

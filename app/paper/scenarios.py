@@ -16,7 +16,7 @@ from collections.abc import Callable
 import numpy as np
 
 from app.errors import UnknownChoiceError
-from app.paths import RECORDINGS
+from app.paths import shipped_tracks
 from app.replay.replay import session_from_track
 from app.session.loop import Session, SessionConfig
 from app.session.telemetry import Telemetry
@@ -29,9 +29,10 @@ CONFIGS: dict[str, Callable[[], ControllerConfig]] = {
 }
 
 
-def run_track(name: str, cfg: ControllerConfig, seed: int = 0) -> tuple[Session, Telemetry]:
-    """One headless run of ``recordings/NAME.mcap`` with telemetry."""
-    session = session_from_track(RECORDINGS / f"{name}.mcap", SessionConfig.seeded(cfg, seed))
+def run_track(name: str, cfg: ControllerConfig, seed: int = 0, robot: str = "biped") -> tuple[Session, Telemetry]:
+    """One headless run of the track ``NAME`` shipped for ``robot`` with telemetry."""
+    track = shipped_tracks(robot) / f"{name}.mcap"
+    session = session_from_track(track, SessionConfig.seeded(cfg, seed, None, robot))
     tel = Telemetry().attach(session)
     session.run_until(session.source.duration + 0.3)
     return session, tel
@@ -44,21 +45,21 @@ def _beyond_blocks(session: Session) -> bool:
     return all(session.sim.sole_position(side)[0] - half_foot > far for side in ("l", "r"))
 
 
-def scenario1(out: pathlib.Path, seed: int = 0) -> dict:
+def scenario1(out: pathlib.Path, seed: int = 0, robot: str = "biped") -> dict:
     """Walking across an obstacle (Figs. 7-8)."""
     from app.paper.plots import plot_scenario1, snapshots
 
     metrics = {}
     for cname, make in CONFIGS.items():
-        s, tel = run_track("scenario1_obstacle", make(), seed)
+        s, tel = run_track("scenario1_obstacle", make(), seed, robot)
         m = s.metrics.summary()
         metrics[cname] = {k: m[k] for k in ("fell", "steps", "min_zmp_margin_m")}
         metrics[cname]["swing_obstacle_contacts"] = m["swing_obstacle_contacts"]
         metrics[cname]["crossed"] = not m["fell"] and _beyond_blocks(s)
         if cname == "default":
             plot_scenario1(tel, out / "scenario1_zmp_com.png")
-            track = RECORDINGS / "scenario1_obstacle.mcap"
-            fresh = session_from_track(track, SessionConfig.seeded(make(), seed))
+            track = shipped_tracks(robot) / "scenario1_obstacle.mcap"
+            fresh = session_from_track(track, SessionConfig.seeded(make(), seed, None, robot))
             snapshots(fresh, [2.3, 5.7, 6.2, 7.8, 9.3, 11.0], out / "scenario1_snapshots.png")
     return metrics
 
@@ -71,7 +72,7 @@ def _steady_error(tel: Telemetry, last_s: float = 1.0) -> float:
     return float(np.linalg.norm(np.mean(a["zmp"][sel] - a["zmp_ref"][sel], axis=0)))
 
 
-def scenario2(out: pathlib.Path, seed: int = 0) -> dict:
+def scenario2(out: pathlib.Path, seed: int = 0, robot: str = "biped") -> dict:
     """Lifting one foot: COM shifter against preview control N = 240 and 120 (Figs. 9-10)."""
     from app.paper.plots import plot_scenario2
 
@@ -80,9 +81,9 @@ def scenario2(out: pathlib.Path, seed: int = 0) -> dict:
         "preview_240": ControllerConfig.default().with_(com_generator="preview", preview_n=240),
         "preview_120": ControllerConfig.default().with_(com_generator="preview", preview_n=120),
     }
-    sessions = {name: run_track("scenario2_lift", cfg, seed) for name, cfg in variants.items()}
+    sessions = {name: run_track("scenario2_lift", cfg, seed, robot) for name, cfg in variants.items()}
     runs = {name: tel for name, (_, tel) in sessions.items()}
-    paper, paper_tel = run_track("scenario2_lift", ControllerConfig.paper(), seed)
+    paper, paper_tel = run_track("scenario2_lift", ControllerConfig.paper(), seed, robot)
     metrics = {
         "time_to_lift_s": {k: (s.metrics.time_to_lift_s or [None])[0] for k, (s, _) in sessions.items()},
         "steady_state_zmp_error_m": {k: round(_steady_error(t), 4) for k, t in runs.items()},
@@ -95,7 +96,7 @@ def scenario2(out: pathlib.Path, seed: int = 0) -> dict:
     return metrics
 
 
-def scenario3(out: pathlib.Path, seed: int = 0) -> dict:
+def scenario3(out: pathlib.Path, seed: int = 0, robot: str = "biped") -> dict:
     """Switching the support foot with three timings of e_DTR (Figs. 11-12)."""
     from app.paper.plots import plot_scenario3
 
@@ -103,7 +104,7 @@ def scenario3(out: pathlib.Path, seed: int = 0) -> dict:
     for timing in ("1.2s", "1.7s", "2.2s"):
         per = {}
         for cname, make in CONFIGS.items():
-            s, tel = run_track(f"scenario3_switch_{timing}", make(), seed)
+            s, tel = run_track(f"scenario3_switch_{timing}", make(), seed, robot)
             lifts = s.metrics.time_to_lift_s
             per[cname] = {
                 "fell": s.metrics.fell,
@@ -118,7 +119,7 @@ def scenario3(out: pathlib.Path, seed: int = 0) -> dict:
     return metrics
 
 
-def scenario4(out: pathlib.Path, seeds: tuple[int, ...] = (0, 1, 2)) -> dict:
+def scenario4(out: pathlib.Path, seeds: tuple[int, ...] = (0, 1, 2), robot: str = "biped") -> dict:
     """Fast swing in single support with the body rotator on and off (Figs. 13-14)."""
     from app.paper.plots import plot_scenario4
 
@@ -133,7 +134,7 @@ def scenario4(out: pathlib.Path, seeds: tuple[int, ...] = (0, 1, 2)) -> dict:
         shown = {}
         for seed in seeds:
             for name, cfg in (("body_rotator_on", on), ("body_rotator_off", off)):
-                s, tel = run_track(f"scenario4_swing_{label}", cfg, seed)
+                s, tel = run_track(f"scenario4_swing_{label}", cfg, seed, robot)
                 a = tel.arrays()
                 sel = (a["t"] >= t0) & (a["t"] <= t1)
                 errs[name].append(a["zmp"][sel, axis] - a["zmp_ref"][sel, axis])
@@ -161,12 +162,12 @@ def scenario4(out: pathlib.Path, seeds: tuple[int, ...] = (0, 1, 2)) -> dict:
 SCENARIOS = {1: scenario1, 2: scenario2, 3: scenario3, 4: scenario4}
 
 
-def run_scenario(n: int, out: str | pathlib.Path) -> dict:
-    """Run scenario ``n``, write its figures and ``metrics.json`` under ``out``."""
+def run_scenario(n: int, out: str | pathlib.Path, robot: str = "biped") -> dict:
+    """Run scenario ``n`` on ``robot``'s tracks, write its figures and ``metrics.json`` under ``out``."""
     if n not in SCENARIOS:
         raise UnknownChoiceError(f"there is no scenario {n}: choose 1, 2, 3 or 4")
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    metrics = {"scenario": n, **SCENARIOS[n](out)}
+    metrics = {"scenario": n, "robot": robot, **SCENARIOS[n](out, robot=robot)}
     (out / f"scenario{n}_metrics.json").write_text(json.dumps(metrics, indent=2))
     return metrics

@@ -34,7 +34,9 @@ class Channels:
     scene: int
 
 
-def register_channels(w: Writer) -> Channels:
+def register_channels(w: Writer, joints: tuple[str, ...]) -> Channels:
+    """The file's channels, ``/state``'s schema for a robot with these ``joints``."""
+
     def schema(name: str, body: dict) -> int:
         return w.register_schema(name, "jsonschema", json.dumps(body).encode())
 
@@ -44,7 +46,7 @@ def register_channels(w: Writer) -> Channels:
             side: w.register_channel(topic, "json", pointer, {"side": SIDE_NAME[side], "applied": "true"})
             for side, topic in CHANNEL.items()
         },
-        state=w.register_channel(STATE_TOPIC, "json", schema("biped_teleop.State", state_schema())),
+        state=w.register_channel(STATE_TOPIC, "json", schema("biped_teleop.State", state_schema(joints))),
         raw=w.register_channel(RAW_TOPIC, "json", schema("biped_teleop.RawPointer", RAW_SCHEMA)),
         log=w.register_channel(LOG_TOPIC, "json", schema("foxglove.Log", LOG_SCHEMA)),
         scene=w.register_channel(SCENE_TOPIC, "json", schema("foxglove.SceneUpdate", SCENE_SCHEMA)),

@@ -12,20 +12,37 @@ from importlib import metadata as importlib_metadata
 
 import numpy as np
 
-from app.paths import ROBOT_XML, ROOT
+from app.paths import ROOT
 from app.recorder.state import FORMAT, FORMAT_VERSION
 from app.replay.settings import config_to_dict, config_to_json
+from app.robots import DEFAULT_ROBOT, load_robot
 from app.session.loop import Session
 
 # ---------------------------------------------------------------------------- metadata
 _ROBOT_SHA: dict[str, str] = {}
 
 
-def robot_sha256(path: pathlib.Path = ROBOT_XML) -> str:
-    key = str(path)
-    if key not in _ROBOT_SHA:
-        _ROBOT_SHA[key] = hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
-    return _ROBOT_SHA[key]
+def robot_sha256(robot: str = DEFAULT_ROBOT) -> str:
+    """Digest of the robot's model file and its description (``assets/robots/NAME.toml``):
+    a recording replays on the robot it was made with."""
+    if robot not in _ROBOT_SHA:
+        desc = load_robot(robot)
+        h = hashlib.sha256(desc.robot.model_file.read_bytes())
+        h.update(desc.source.read_bytes())
+        _ROBOT_SHA[robot] = h.hexdigest()
+    return _ROBOT_SHA[robot]
+
+
+def legacy_robot_sha256(robot: str = DEFAULT_ROBOT) -> str:
+    """The digest format 1 recordings hold: the model file alone (``assets/biped.xml``)."""
+    return hashlib.sha256(load_robot(robot).robot.model_file.read_bytes()).hexdigest()
+
+
+def _relative(path: pathlib.Path) -> str:
+    try:
+        return str(path.relative_to(ROOT))
+    except ValueError:
+        return str(path)
 
 
 def _version(dist: str) -> str:
@@ -78,16 +95,15 @@ def versions() -> dict[str, str]:
 def recording_metadata(session: Session, note: str = "") -> dict[str, str]:
     cfg = session.cfg
     now = datetime.datetime.now(datetime.UTC)
-    try:
-        robot_file = str(ROBOT_XML.relative_to(ROOT))
-    except ValueError:
-        robot_file = str(ROBOT_XML)
+    desc = session.description
     return {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
         "start_time": now.isoformat(timespec="seconds"),
-        "robot_file": robot_file,
-        "robot_sha256": robot_sha256(),
+        "robot": cfg.robot,
+        "robot_file": _relative(desc.robot.model_file),
+        "robot_description": _relative(desc.source),
+        "robot_sha256": robot_sha256(cfg.robot),
         "session_config": config_to_json(cfg),
         "controller_config": json.dumps(config_to_dict(cfg.controller), sort_keys=True),
         "terrain": cfg.sim.terrain or "flat",

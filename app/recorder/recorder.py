@@ -136,10 +136,15 @@ class Recorder:
         try:
             w = self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
             w.start(profile="", library=f"biped-teleop {_version('biped-teleop')}")
-            self._ch = register_channels(w)
+            self._ch = register_channels(w, session.sim.names.joints)
             self.metadata = recording_metadata(session, note)
             w.add_metadata("recording", self.metadata)
-            w.add_metadata("track", {"generator": "biped-teleop recorder", "terrain": self.metadata["terrain"]})
+            track = {
+                "generator": "biped-teleop recorder",
+                "terrain": self.metadata["terrain"],
+                "robot": session.cfg.robot,
+            }
+            w.add_metadata("track", track)
             w.flush()
             self._bytes = self._file.tell()
         except OSError as exc:

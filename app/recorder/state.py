@@ -10,7 +10,7 @@ import numpy as np
 
 from app.session.loop import SOLE_CONTACT_N, Session
 from app.session.metrics import convex_hull
-from controller.model import ARM_JOINT_NAMES, CELL_NAMES, LEG_JOINT_NAMES
+from controller.model import CELL_NAMES
 from controller.output import ControlOutput
 
 FORMAT = "biped-teleop recording"
@@ -20,13 +20,13 @@ RAW_TOPIC = "/pointer/raw"
 LOG_TOPIC = "/log"
 SCENE_TOPIC = "/scene"
 SCENE_EVERY = 10  # ticks between two /scene messages (20 Hz at 5 ms)
-JOINT_NAMES = (*LEG_JOINT_NAMES, *ARM_JOINT_NAMES)
 CHECKPOINT_TICKS = 200  # a full-state hash in /state once a simulated second (at 5 ms)
 RAW_MAX_CHARS = 1024  # a raw message longer than this is cut (the refusal says why anyway)
 
 
 # ---------------------------------------------------------------------------- /state layout
-# (field, components, description): every float of /state, in the order they are gathered.
+# (field, components, description): every float of /state, in the order they are gathered;
+# the joints' components are the robot's joint names (state_vectors).
 STATE_VECTORS: tuple[tuple[str, tuple[str, ...], str], ...] = (
     ("zmp", ("x", "y"), "measured ZMP from the load cells, as the controller sees it [m]"),
     ("zmp_ref", ("x", "y"), "reference ZMP r_ref [m]"),
@@ -47,9 +47,14 @@ STATE_VECTORS: tuple[tuple[str, tuple[str, ...], str], ...] = (
         "(front-left, front-right, rear-left, rear-right) [N]",
     ),
     ("cells_r", CELL_NAMES, "right load cells as the controller read them [N]"),
-    ("joints", JOINT_NAMES, "joint angles [rad]"),
+    ("joints", (), "joint angles [rad], the legs' then the held joints', by the robot's joint names"),
     ("sole_yaw", ("l", "r"), "true heading of each sole about the world's z axis [rad]"),
 )
+
+
+def state_vectors(joints: tuple[str, ...]) -> tuple[tuple[str, tuple[str, ...], str], ...]:
+    """:data:`STATE_VECTORS` for a robot with these ``joints`` (its joint names, in order)."""
+    return tuple((name, joints if name == "joints" else comps, desc) for name, comps, desc in STATE_VECTORS)
 
 
 def _vector_schema(components: tuple[str, ...], description: str) -> dict:
@@ -61,7 +66,8 @@ def _vector_schema(components: tuple[str, ...], description: str) -> dict:
     }
 
 
-def state_schema() -> dict:
+def state_schema(joints: tuple[str, ...]) -> dict:
+    """The JSON Schema of ``/state`` for a robot with these ``joints`` (its joint names)."""
     props: dict[str, Any] = {
         "t": {"type": "number", "description": "simulation time [s]"},
         "tick": {"type": "integer", "description": "control tick since the session start"},
@@ -75,7 +81,7 @@ def state_schema() -> dict:
         "r_lift": {"type": "number", "description": "e_TS radius [m]"},
         "state_sha256": {"type": "string", "description": "hash of the full physical state, once a second"},
     }
-    for name, comps, desc in STATE_VECTORS:
+    for name, comps, desc in state_vectors(joints):
         props[name] = _vector_schema(comps, desc)
     required = [k for k in props if k != "state_sha256"]
     return {
@@ -183,9 +189,9 @@ SCENE_SCHEMA: dict = {  # the parts of Foxglove's well-known foxglove.SceneUpdat
 }
 
 
-def _state_template() -> str:
+def _state_template(joints: tuple[str, ...]) -> str:
     parts = []
-    for name, comps, _ in STATE_VECTORS:
+    for name, comps, _ in state_vectors(joints):
         parts.append(f'"{name}":{{' + ",".join(f'"{c}":%.6f' for c in comps) + "}")
     return ",".join(parts)
 
@@ -213,7 +219,7 @@ class StateEncoder:
             k += len(comps)
         self._offsets["_wrench"] = k  # after the quaternion: normal forces (2), cell positions (16), cells read, joints
         self._offsets["_cells"] = k + 2
-        self._template = _state_template()
+        self._template = _state_template(sim.names.joints)
         self._status: tuple[str, str] = ("", '""')
         self.tick = 0
 

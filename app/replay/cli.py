@@ -36,7 +36,15 @@ def add_replay_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--terrain", default=None, help="terrain (default: the file's own, else flat)")
     p.add_argument("--seed", type=int, default=None, help="seed of sensor noise and model errors (as --set seed=N)")
     p.add_argument("--no-model-errors", action="store_true", help="give the controller the exact model")
+    add_robot_arg(p, "the robot (default: the file's own; a file for another robot is refused)")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+
+
+def add_robot_arg(p: argparse.ArgumentParser, help_text: str, default: str | None = None) -> None:
+    """``--robot NAME``: one of the shipped descriptions (``assets/robots/NAME.toml``)."""
+    from app.robots import available_robots
+
+    p.add_argument("--robot", choices=available_robots(), default=default, help=help_text)
 
 
 def replay_command(args: argparse.Namespace) -> int:
@@ -56,13 +64,15 @@ def replay_command(args: argparse.Namespace) -> int:
     controller = None
     if preset is not None:
         controller = ControllerConfig.paper() if preset == "paper" else ControllerConfig.default()
+    robot = getattr(args, "robot", None)
     summary = replay_file(
-        resolve_track(args.track),
+        resolve_track(args.track, robot),
         settings=settings,
         controller=controller,
         verify=getattr(args, "verify", False),
         out=getattr(args, "out", None),
         progress=None if args.json else print_progress,
+        robot=robot,
     )
     print(json.dumps(summary) if args.json else format_summary(summary))
     return EXIT_CODES[summary["verdict"]] if "verdict" in summary else 0
@@ -72,6 +82,7 @@ def add_plot_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("files", nargs="+", metavar="FILE", help="one recording, or two to overlay (A then B)")
     p.add_argument("--out", default="out/plots", help="folder for the PNG figures")
     p.add_argument("--label", action="append", default=[], help="legend label of each file (default: file names)")
+    add_robot_arg(p, "the robot of a plain track (default: the file's own)")
     p.add_argument("--json", action="store_true", help="print the written files as JSON")
 
 
@@ -81,7 +92,10 @@ def plot_command(args: argparse.Namespace) -> int:
 
     if len(args.files) > 2:
         raise UnknownChoiceError(f"plot takes one or two recordings, got {len(args.files)}")
-    written = plot_recordings(args.files, args.out, labels=args.label or None)
+    from app.paths import resolve_track
+
+    files = [resolve_track(f, args.robot) for f in args.files]
+    written = plot_recordings(files, args.out, labels=args.label or None, robot=args.robot)
     if args.json:
         print(json.dumps({"figures": [str(p) for p in written]}))
     else:

@@ -10,9 +10,10 @@ import json
 import pathlib
 
 from app.errors import TrackError
-from app.recorder.metadata import robot_sha256
+from app.recorder.metadata import legacy_robot_sha256, robot_sha256
 from app.recorder.state import STATE_TOPIC
 from app.replay.settings import apply_settings, config_from_json
+from app.robots import DEFAULT_ROBOT
 from app.session.loop import SessionConfig
 from app.session.pointers import CHANNEL, RejectCounter
 from app.session.sources import SampleSource
@@ -28,6 +29,7 @@ def load_recording(
     cfg: SessionConfig | None = None,
     rejects: RejectCounter | None = None,
     controller: ControllerConfig | None = None,
+    robot: str | None = None,
 ) -> tuple[SessionConfig, SampleSource, dict]:
     """The session configuration, pointer source and description of a recording or track.
 
@@ -36,10 +38,17 @@ def load_recording(
     recording replaces its configuration, ``controller`` only its controller; ``settings``
     (``KEY=VALUE``, see :mod:`app.replay.settings`) change the result. ``info`` says what the file is
     (``kind``, ``duration_s``, ``truncated``/``cut_at_s``, ``state_ticks``, ``notes``...).
+    ``robot``: the robot asked for (None: the file's own; a track without one is the biped's);
+    a file made for another robot is refused in one line.
     Raises :class:`TrackError` for a missing, foreign or unusable file.
     """
     contents = read_mcap(path, topics={*CHANNEL.values(), STATE_TOPIC})
-    return load_contents(contents, settings, cfg, rejects, controller)
+    return load_contents(contents, settings, cfg, rejects, controller, robot)
+
+
+def _refuse_other_robot(path: object, kind: str, own: str, asked: str | None) -> None:
+    if asked is not None and asked != own:
+        raise TrackError(f"{path} is a {kind} for the {own} robot, not the {asked}: replay it with --robot {own}")
 
 
 def load_contents(
@@ -48,6 +57,7 @@ def load_contents(
     cfg: SessionConfig | None,
     rejects: RejectCounter | None,
     controller: ControllerConfig | None = None,
+    robot: str | None = None,
 ) -> tuple[SessionConfig, SampleSource, dict]:
     """:func:`load_recording` of a file already read."""
     path = contents.path
@@ -57,16 +67,18 @@ def load_contents(
     meta = contents.metadata.get("recording")
     if is_recording(contents):
         assert meta is not None
-        recorded = meta.get("robot_sha256", "")
-        if recorded and recorded != robot_sha256():
-            raise TrackError(
-                f"{path}: recorded with another robot file (sha256 {recorded[:12]}... of {meta.get('robot_file')}, "
-                f"this one is {robot_sha256()[:12]}...); replay it with the project version that recorded it"
-            )
         try:
             base = config_from_json(meta["session_config"], notes)
         except (KeyError, ValueError, TypeError) as exc:
             raise TrackError(f"{path}: its recorded configuration cannot be read ({exc}); re-record it") from None
+        _refuse_other_robot(path, "recording", base.robot, robot)
+        recorded = meta.get("robot_sha256", "")
+        if recorded and recorded not in (robot_sha256(base.robot), legacy_robot_sha256(base.robot)):
+            raise TrackError(
+                f"{path}: recorded with another version of the {base.robot} robot (sha256 {recorded[:12]}... of "
+                f"{meta.get('robot_file')}, this one is {robot_sha256(base.robot)[:12]}...); replay it with the "
+                "project version that recorded it"
+            )
         if cfg is not None:
             base = cfg
             notes.append("a configuration given by the caller, not the recorded one")
@@ -78,7 +90,11 @@ def load_contents(
         )
     else:
         track = contents.metadata.get("track", {})
-        base = cfg or SessionConfig()
+        own = track.get("robot", DEFAULT_ROBOT)
+        _refuse_other_robot(path, "track", own, robot)
+        if cfg is not None:
+            _refuse_other_robot(path, "track", own, cfg.robot)
+        base = cfg or SessionConfig(robot=own)
         if controller is not None:
             base = dataclasses.replace(base, controller=controller)
         if base.sim.terrain is None:
@@ -88,6 +104,7 @@ def load_contents(
         base = dataclasses.replace(base, controller=controller)
         if info["kind"] == "recording":
             notes.append("--config: a controller preset, not the recorded controller")
+    base = base.sized()  # the robot's size-tied parameters first, then the --set changes
     if settings:
         base = apply_settings(base, settings)
         info["settings"] = list(settings)

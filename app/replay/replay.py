@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import dataclasses
 import pathlib
 import sys
 import time
 from collections.abc import Callable
 
+from app.replay.loading import load_recording
 from app.session.loop import Session, SessionConfig
 from app.session.pointers import RejectCounter
-from app.session.sources import SampleSource
-from app.tracks.format import read_track, read_track_metadata
 
 SETTLE_S = 0.5  # simulated after the last pointer sample, so the last step can finish
 
@@ -19,13 +17,12 @@ SETTLE_S = 0.5  # simulated after the last pointer sample, so the last step can 
 def session_from_track(
     track: str | pathlib.Path, cfg: SessionConfig | None = None, rejects: RejectCounter | None = None
 ) -> Session:
-    """A session driven by an MCAP pointer track; ``session.source.duration`` is its length.
-    Without a terrain in ``cfg``, the track's own (its ``track`` metadata) is built."""
-    cfg = cfg or SessionConfig()
-    if cfg.sim.terrain is None:
-        terrain = read_track_metadata(track).get("terrain", "flat")
-        cfg = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, terrain=terrain))
-    return Session(SampleSource(read_track(track, rejects)), cfg)
+    """A session driven by an MCAP pointer track (or recording: its pointers, on ``cfg``);
+    ``session.source.duration`` is its length. The track's robot and, without one in
+    ``cfg``, terrain (its ``track`` metadata) are used; a ``cfg`` for another robot than the
+    track's is refused."""
+    cfg, source, _ = load_recording(track, cfg=cfg, rejects=rejects)
+    return Session(source, cfg)
 
 
 def replay(

@@ -93,16 +93,18 @@ def replay_file(
     verify: bool = False,
     out: str | pathlib.Path | None = None,
     progress: Callable[[float, float], None] | None = None,
+    robot: str | None = None,
 ) -> dict:
     """Re-simulate a recording (or a pointer track) headless; the summary dictionary.
 
     A recording runs for its recorded length (up to the cut of a truncated one) with its
     recorded configuration; a track for its pointers plus :data:`SETTLE_S`. ``verify``
     compares with the recorded ``/state`` tick by tick; ``out`` records the new run.
+    ``robot``: the robot asked for (None: the file's own; another robot's file is refused).
     """
     rejects = RejectCounter()
     contents = read_mcap(path, topics={*CHANNEL.values(), STATE_TOPIC})
-    cfg_used, source, info = load_contents(contents, settings, cfg, rejects, controller)
+    cfg_used, source, info = load_contents(contents, settings, cfg, rejects, controller, robot)
     states = contents.messages.get(STATE_TOPIC, [])
     if verify and not states:
         raise TrackError(f"{path}: nothing to verify against: it has no {STATE_TOPIC} channel (a plain pointer track)")
@@ -129,7 +131,12 @@ def replay_file(
         if recorder is not None:
             recorder.close()
     wall = time.perf_counter() - t0
-    summary: dict = {"track": str(path), "kind": info["kind"], "duration_s": round(session.time, 4)}
+    summary: dict = {
+        "track": str(path),
+        "kind": info["kind"],
+        "robot": cfg_used.robot,
+        "duration_s": round(session.time, 4),
+    }
     summary.update(session.metrics.summary())
     summary["rejected_messages"] = rejects.total
     summary["realtime_factor"] = round(session.time / wall, 2) if wall > 0 else None
