@@ -226,6 +226,9 @@ def main(argv: list[str] | None = None) -> int:
     except (AppError, ControllerError) as exc:
         print(f"biped-teleop: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # `biped-teleop info | head`: the reader left; say nothing more
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

@@ -164,7 +164,7 @@ def robot_info(robot: str = "biped", seed: int | None = 0) -> dict[str, Any]:
     hip_out = float(hips["l"][1] - 0.5 * (hips["l"][1] + hips["r"][1]))
     stance = float(feet["left"][1] - feet["right"][1])
     step = REACH_STEP * body.leg_length
-    swing_hip = np.array([0.0, feet["left"][1] - 2 * hip_out, hip_z])
+    swing_hip = np.array([0.0, feet["left"][1] - hip_out, hip_z])
     target = np.array([step, feet["right"][1], body.ankle_height])
     reach = float(np.linalg.norm(target - swing_hip))
 
@@ -255,6 +255,7 @@ def robot_info(robot: str = "biped", seed: int | None = 0) -> dict[str, Any]:
         "imu": {
             "site": names.imu_site,
             "on": spec.base,
+            "position_in_base_m": list(spec.imu.xyz),
             "gyro_noise_sigma_rad_s": cfg.gyro_noise,
             "attitude_noise_sigma_rad": cfg.attitude_noise,
             "attitude_noise_tau_s": cfg.attitude_tau,

@@ -55,7 +55,7 @@ def markdown(info: dict | None = None) -> str:
             ["height (straight legs, soles on the ground)", f"{d['height_m']:.3f} m"],
             ["COM height, nominal posture (keyframe `nominal`)", f"{d['com_height_m']:.3f} m"],
             ["COM height with straight legs", f"{d['com_height_straight_legs_m']:.3f} m"],
-            ["degrees of freedom", f"{d['dof']['legs']} legs + {d['dof']['arms']} arms + 6 floating base"],
+            ["degrees of freedom", f"{d['dof']['legs']} legs + {d['dof']['held']} arms + 6 floating base"],
             [
                 "sole (length x width x thickness)",
                 f"{d['foot_size_m'][0]:.2f} x {d['foot_size_m'][1]:.2f} x {d['sole_thickness_m']:.2f} m",
@@ -63,7 +63,6 @@ def markdown(info: dict | None = None) -> str:
             ["nominal sole centres (world)", f"left {_vec(fl)}, right {_vec(fr)} m"],
             ["stance width (between sole centres)", f"{d['stance_width_m']:.3f} m"],
             ["hip width (between hip joints)", f"{d['hip_width_m']:.3f} m"],
-            ["hip joints below the torso frame", f"{d['hip_below_torso_m']:.3f} m"],
             ["hip height, nominal posture", f"{d['hip_height_m']:.3f} m"],
             ["thigh (hip to knee), shank (knee to ankle)", f"{legs['thigh']:.2f} m, {legs['shank']:.2f} m"],
             ["ankle axes above the sole", f"{legs['ankle_height']:.2f} m"],
@@ -133,7 +132,7 @@ def markdown(info: dict | None = None) -> str:
     out += _table(
         ["sensor", "what it gives", "noise"],
         [
-            ["joint encoders", f"{d['dof']['legs'] + d['dof']['arms']} joint angles", "none (exact)"],
+            ["joint encoders", f"{d['dof']['legs'] + d['dof']['held']} joint angles", "none (exact)"],
             [
                 f"load cells, {lc['per_sole']} per sole",
                 f"normal force [N], full scale {lc['full_scale_N']:g} N; at {cell_xy} m from the sole centre",
@@ -142,7 +141,7 @@ def markdown(info: dict | None = None) -> str:
             ],
             [
                 "IMU gyro",
-                f"torso angular velocity, torso frame, at {_vec(imu['position_in_torso_m'], '{:.2f}')} m",
+                f"torso angular velocity, torso frame, at {_vec(imu['position_in_base_m'], '{:.2f}')} m",
                 f"white, sigma {imu['gyro_noise_sigma_rad_s']:g} rad/s per axis",
             ],
             [

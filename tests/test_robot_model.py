@@ -16,21 +16,23 @@ import pinocchio as pin
 import pytest
 
 from app.info import format_info, robot_info
-from app.paths import ROBOT_XML, ROOT
+from app.paths import ROOT
+from app.robots import load_robot
 from controller.model import CELL_NAMES, ModelErrors, RobotModel, inertia_box_size
 
 TOL = 1e-9
+BIPED = load_robot("biped").robot
 SITES = ["l_sole", "r_sole", "imu"] + [f"{s}_cell_{c}" for s in "lr" for c in CELL_NAMES]
 
 
 @pytest.fixture(scope="module")
 def mj_model() -> mujoco.MjModel:
-    return mujoco.MjModel.from_xml_path(str(ROBOT_XML))
+    return mujoco.MjModel.from_xml_path(str(BIPED.model_file))
 
 
 @pytest.fixture(scope="module")
 def exact() -> RobotModel:
-    return RobotModel(ROBOT_XML, ModelErrors.off())
+    return RobotModel(BIPED, ModelErrors.off())
 
 
 def random_state(m: mujoco.MjModel, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -125,7 +127,7 @@ def link_errors(robot: RobotModel, exact: RobotModel) -> tuple[np.ndarray, np.nd
 
 @pytest.mark.parametrize("seed", [0, 1, 7, 12345])
 def test_model_errors_within_bounds(exact: RobotModel, seed: int) -> None:
-    robot = RobotModel(ROBOT_XML, ModelErrors(seed=seed))
+    robot = RobotModel(BIPED, ModelErrors(seed=seed))
     ratio, offset, size = link_errors(robot, exact)
     assert len(ratio) == 21
     assert np.all(np.abs(ratio - 1.0) <= 0.01 + 1e-12)
@@ -145,9 +147,9 @@ def test_model_errors_within_bounds(exact: RobotModel, seed: int) -> None:
 
 
 def test_model_errors_reproducible_and_seeded(exact: RobotModel) -> None:
-    a = link_errors(RobotModel(ROBOT_XML, ModelErrors(seed=3)), exact)
-    b = link_errors(RobotModel(ROBOT_XML, ModelErrors(seed=3)), exact)
-    c = link_errors(RobotModel(ROBOT_XML, ModelErrors(seed=4)), exact)
+    a = link_errors(RobotModel(BIPED, ModelErrors(seed=3)), exact)
+    b = link_errors(RobotModel(BIPED, ModelErrors(seed=3)), exact)
+    c = link_errors(RobotModel(BIPED, ModelErrors(seed=4)), exact)
     for x, y in zip(a, b, strict=True):
         np.testing.assert_array_equal(x, y)
     assert not np.array_equal(a[0], c[0])
@@ -175,7 +177,7 @@ def test_robot_info_numbers(info: dict) -> None:
     assert info["height_m"] == pytest.approx(1.62, abs=1e-9)
     assert info["com_height_m"] == pytest.approx(0.765, abs=1e-6)
     assert info["foot_size_m"] == pytest.approx([0.30, 0.24], abs=1e-12)
-    assert info["dof"]["legs"] == 12 and info["dof"]["arms"] == 8
+    assert info["dof"]["legs"] == 12 and info["dof"]["held"] == 8 and len(info["groups"]["arms"]) == 8
     assert info["feet"]["left"] == pytest.approx([0.0, 0.16, 0.0], abs=1e-9)
     assert info["feet"]["right"] == pytest.approx([0.0, -0.16, 0.0], abs=1e-9)
     assert info["stance_width_m"] == pytest.approx(0.32, abs=1e-9)
@@ -184,7 +186,7 @@ def test_robot_info_numbers(info: dict) -> None:
     assert 0.0 < info["reach"]["fraction"] < 0.9, "a 0.2 m step must leave the knee bent"
     me = info["model_error"]
     assert (me["seed"], me["mass_error"], me["com_error"]) == (0, 0.01, 0.05)
-    assert me["controller_mass_kg"] == pytest.approx(RobotModel(ROBOT_XML, ModelErrors(seed=0)).mass, abs=1e-12)
+    assert me["controller_mass_kg"] == pytest.approx(RobotModel(BIPED, ModelErrors(seed=0)).mass, abs=1e-12)
     assert abs(me["controller_mass_kg"] - 65.0) <= 0.65
     assert len(info["joints"]) == 20 and len(info["links"]) == 21
     knee = next(j for j in info["joints"] if j["name"] == "l_knee")
@@ -216,3 +218,24 @@ def test_assets_readme_tables_match_the_model(info: dict) -> None:
     readme = (ROOT / "assets" / "README.md").read_text()
     expected = f"{table.BEGIN}\n{table.markdown(info)}\n{table.END}"
     assert expected in readme, "assets/README.md is stale: run python scripts/robot_table.py --update"
+
+
+@pytest.mark.parametrize("robot", ["g1", "talos"])
+def test_info_of_every_robot_is_its_own(robot: str) -> None:
+    """``info --robot NAME --json``: the robot's own numbers, read from its models, enough to
+    write a track for it (its feet, stance and leg)."""
+    info = robot_info(robot, seed=None)
+    assert json.loads(json.dumps(info)) == info and info["robot"] == robot
+    spec = load_robot(robot).robot
+    assert [j["name"] for j in info["joints"]] == list(spec.joint_names)
+    assert info["mass_kg"] == pytest.approx(sum(link["mass_kg"] for link in info["links"]), abs=1e-9)
+    assert info["mass_kg"] == pytest.approx(info["model_error"]["controller_mass_kg"], abs=1e-6)
+    left, right = info["feet"]["left"], info["feet"]["right"]
+    assert left[1] == pytest.approx(-right[1], abs=1e-6) and info["stance_width_m"] == pytest.approx(2 * left[1])
+    assert left[2] == pytest.approx(0.0, abs=1e-6)  # the stance stands on the ground
+    assert 0.5 < info["com_height_m"] / info["com_height_straight_legs_m"] < 1.0  # a crouch
+    assert info["height_m"] > info["com_height_straight_legs_m"] > info["leg_m"]["hip_to_ankle_straight"] / 2
+    assert info["controller"]["h_g_m"] == pytest.approx(info["com_height_m"], abs=1e-6)
+    legs = [j for j in info["joints"] if j["group"] == "legs"]
+    assert len(legs) == 12 and all(j["servo"]["command"] == "velocity" for j in legs)
+    assert all(j["servo"]["command"] == "position" for j in info["joints"] if j["group"] != "legs")
