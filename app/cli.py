@@ -31,6 +31,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return plot_command(args)
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from app.replay.sweep.cli import sweep_command
+
+    return sweep_command(args)
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from app.bench import format_bench, run_bench
     from app.live.zenoh_bench import format_latency, zenoh_latency_bench
@@ -182,6 +188,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_replay_args(p)
     p.set_defaults(func=cmd_replay)
+    p = sub.add_parser("sweep", help="many replays (tracks x configurations x seeds) on a Dask cluster, cached")
+    from app.replay.sweep.cli import add_sweep_args
+
+    add_sweep_args(p)
+    p.set_defaults(func=cmd_sweep)
     p = sub.add_parser("plot", help="paper-style figures of one recording, or two overlaid (A/B)")
     add_plot_args(p)
     p.set_defaults(func=cmd_plot)
