@@ -41,6 +41,7 @@ def generators() -> dict[str, Any]:
         for name, fn in vars(gen).items()
         if inspect.isfunction(fn) and not name.startswith("_") and fn.__module__ == gen.__name__
         and "TrackBuilder" in str(inspect.signature(fn).return_annotation)
+        and not any("TrackBuilder" in str(a.annotation) for a in inspect.signature(fn).parameters.values())
     }  # fmt: skip
 
 

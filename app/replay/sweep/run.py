@@ -125,6 +125,10 @@ class Run:
         return shlex.join(args)
 
 
+class OtherCodeError(RuntimeError):
+    """A worker whose code version is not the client's."""
+
+
 def _local_track(sha: str, data: bytes) -> pathlib.Path:
     """The track's bytes as a file on this worker (written once per content)."""
     folder = pathlib.Path(tempfile.gettempdir()) / "biped-teleop-sweep"
@@ -169,16 +173,17 @@ def _measured(summary: dict) -> dict:
 
 def execute(run: Run, track_bytes: bytes) -> dict:
     """Replay ``run`` on this worker: the row of the table (``error`` None) or the row of
-    its failure (``error`` says what happened)."""
-    t0 = time.perf_counter()
+    its failure (``error`` says what happened). A worker with other code raises
+    :class:`OtherCodeError`."""
+    here = code_version()
+    if here != run.code_version:  # the worker's fault, not the run's: raised, so the row is not cached
+        raise OtherCodeError(
+            f"worker {socket.gethostname()} runs other code (version {here}, the sweep's {run.code_version}): "
+            "install the same project, NumPy, MuJoCo and Pinocchio on every worker"
+        )
+    t0, cpu0 = time.perf_counter(), time.process_time()
     row = base_row(run) | {"host": socket.gethostname(), "error": None}
     try:
-        here = code_version()
-        if here != run.code_version:
-            raise RuntimeError(
-                f"worker {socket.gethostname()} runs other code (version {here}, the sweep's {run.code_version}): "
-                "install the same project, NumPy, MuJoCo and Pinocchio on every worker"
-            )
         from app.replay.verify import replay_file
         from controller import ControllerConfig
 
@@ -191,4 +196,5 @@ def execute(run: Run, track_bytes: bytes) -> dict:
         last = traceback.extract_tb(exc.__traceback__)[-1]
         row["error"] = f"{type(exc).__name__}: {exc} ({pathlib.Path(last.filename).name}:{last.lineno})"
     row["wall_s"] = round(time.perf_counter() - t0, 3)
+    row["cpu_s"] = round(time.process_time() - cpu0, 3)  # the wall time on a core of its own
     return row

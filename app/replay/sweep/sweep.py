@@ -17,6 +17,7 @@ import sys
 import time
 
 from app.recorder.metadata import versions
+from app.paths import resolve_track
 from app.replay.sweep.cache import RunCache
 from app.replay.sweep.engine import cluster, run_all
 from app.replay.sweep.generated import generate
@@ -41,11 +42,18 @@ class Outcome:
 
 
 def _shown(path: pathlib.Path) -> str:
-    """A path as a user types it: relative to the current folder when inside it."""
+    """A path as a user types it: a shipped track by name, else relative to the current
+    folder when inside it (``resolve_track`` gives the file back)."""
+    if resolve_track(path.stem) == path.resolve():
+        return path.stem
     try:
         return str(path.resolve().relative_to(pathlib.Path.cwd().resolve()))
     except ValueError:
         return str(path.resolve())
+
+
+def _count(n: int, what: str) -> str:
+    return f"{n} {what}{'' if n == 1 else 's'}"
 
 
 def plan(spec: Spec, out: pathlib.Path) -> list[Run]:
@@ -135,17 +143,18 @@ def run_sweep(
     cache = RunCache(out / "cache.jsonl")
     distinct = {r.key: r for r in runs}
     todo = [r for k, r in distinct.items() if k not in cache]
-    todo.sort(key=lambda r: -pathlib.Path(r.track_file).stat().st_size)  # long tracks first: no long tail
+    todo.sort(key=lambda r: -resolve_track(r.track_file).stat().st_size)  # long tracks first: no long tail
     cached = len(distinct) - len(todo)
-    dims = (f"{len(spec.configurations)} configurations x {len({r.track for r in runs})} tracks x "
-            f"{len(spec.seeds)} seeds x {len(spec.robots)} robots")  # fmt: skip
+    dims = " x ".join(_count(n, what) for n, what in (
+        (len(spec.configurations), "configuration"), (len({r.track for r in runs}), "track"),
+        (len(spec.seeds), "seed"), (len(spec.robots), "robot")))  # fmt: skip
     print(f"sweep {spec.name}: {len(runs)} runs ({dims}), {cached} cached, {len(todo)} to run", file=sys.stderr)
     transient: dict[str, dict] = {}  # rows of runs the cluster failed: in this table, not in the cache
     ran, interrupted, engine = 0, False, "nothing (every run cached)"
     if todo and not dry_run:
         old = [cache.rows[k] for k in distinct if k in cache]
-        bar = Progress(len(distinct), cached, sum(ok(r) and r["fell"] for r in old),
-                       sum(not ok(r) for r in old), progress)  # fmt: skip
+        tracks = {r.track_sha256: resolve_track(r.track_file).read_bytes() for r in todo}
+        bar = None
 
         def on_row(row: dict, keep: bool) -> None:
             nonlocal ran
@@ -159,11 +168,14 @@ def run_sweep(
         try:
             with cluster(address, workers) as (client, engine):
                 print(f"on {engine}", file=sys.stderr)
-                run_all(client, todo, {r.track_sha256: pathlib.Path(r.track_file).read_bytes() for r in todo}, on_row)
+                bar = Progress(len(distinct), cached, sum(ok(r) and r["fell"] for r in old),
+                               sum(not ok(r) for r in old), progress)  # fmt: skip
+                run_all(client, todo, tracks, on_row)
         except KeyboardInterrupt:
             interrupted = True
         finally:
-            bar.close()
+            if bar is not None:
+                bar.close()
     rows = table_rows(runs, cache.rows | transient)
     wall = time.perf_counter() - t0
     commit = versions()["git_commit"]

@@ -37,6 +37,7 @@ COLUMNS: dict[str, pa.DataType] = {
     "duration_s": pa.float64(),  # simulated
     "final_state_sha256": pa.string(),  # = replay's final_state_sha256
     "wall_s": pa.float64(),
+    "cpu_s": pa.float64(),  # CPU time of the run: its wall time on an otherwise idle core
     "host": pa.string(),
     "error": pa.string(),  # null: the run ended; else what it raised
     "run_key": pa.string(),
@@ -49,12 +50,8 @@ COLUMNS: dict[str, pa.DataType] = {
 SCHEMA = pa.schema(list(COLUMNS.items()))
 
 
-def _cell(row: dict, name: str):
-    return row.get(name)
-
-
 def write_parquet(rows: list[dict], path: pathlib.Path) -> None:
-    table = pa.Table.from_pylist([{c: _cell(r, c) for c in COLUMNS} for r in rows], schema=SCHEMA)
+    table = pa.Table.from_pylist([{c: r.get(c) for c in COLUMNS} for r in rows], schema=SCHEMA)
     tmp = path.with_suffix(".parquet.tmp")
     pq.write_table(table, tmp)
     tmp.replace(path)
@@ -67,7 +64,7 @@ def write_csv(rows: list[dict], path: pathlib.Path) -> None:
         w.writerow(COLUMNS)
         for r in rows:
             w.writerow([json.dumps(v) if isinstance(v, list) else ("" if v is None else v) for v in
-                        (_cell(r, c) for c in COLUMNS)])  # fmt: skip
+                        (r.get(c) for c in COLUMNS)])  # fmt: skip
     tmp.replace(path)
 
 
