@@ -23,10 +23,12 @@ from __future__ import annotations
 import hashlib
 import inspect
 import itertools
+import os
 import pathlib
 import random
 from typing import Any
 
+from app.replay.sweep.run import code_version
 from app.replay.sweep.spec import SpecError
 from app.tracks import generator as gen
 from app.tracks.format import write_track
@@ -92,7 +94,7 @@ def track_name(generator: str, args: dict) -> str:
 def generate(
     entries: tuple[dict, ...], folder: pathlib.Path, spec_path: pathlib.Path
 ) -> list[tuple[str, pathlib.Path]]:
-    """(name, file) of every generated track, written to ``folder`` (unchanged files kept)."""
+    """(name, file) of every generated track, written to ``folder`` unless it is there already."""
     known = generators()
     out = []
     for i, entry in enumerate(entries):
@@ -105,23 +107,21 @@ def generate(
             raise SpecError(
                 f"{where}: generator {name!r}: choose a function of app.tracks.generator: {', '.join(known)}"
             )
-        fn = known[name]
+        fn, terrain = known[name], str(entry.get("terrain", "flat"))
         for args in _arg_sets(entry, where):
+            call = track_name(name, args)
+            # named by what makes it: the call, the terrain and the code that writes it
+            digest = hashlib.sha256(f"{call} {terrain} {code_version()}".encode()).hexdigest()[:16]
+            path = folder / f"{name}-{digest}.mcap"
             try:
                 inspect.signature(fn).bind(**args)
-                builder = fn(**args)
+                if not path.is_file():
+                    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+                    write_track(
+                        tmp, fn(**args).samples, {"generator": f"app.tracks.generator {call}", "terrain": terrain}
+                    )
+                    tmp.replace(path)
             except (TypeError, ValueError, KeyError) as exc:
-                raise SpecError(
-                    f"{where}: {track_name(name, args)}: {exc} (arguments: {inspect.signature(fn)})"
-                ) from None
-            call = track_name(name, args)
-            path = folder / f"{name}-{hashlib.sha256(call.encode()).hexdigest()[:12]}.mcap"
-            meta = {"generator": f"app.tracks.generator {call}", "terrain": str(entry.get("terrain", "flat"))}
-            tmp = path.with_suffix(".tmp")
-            write_track(tmp, builder.samples, meta)
-            if path.is_file() and path.read_bytes() == tmp.read_bytes():
-                tmp.unlink()
-            else:
-                tmp.replace(path)
+                raise SpecError(f"{where}: {call}: {exc} (arguments: {inspect.signature(fn)})") from None
             out.append((call, path))
     return out

@@ -16,8 +16,8 @@ import pathlib
 import sys
 import time
 
-from app.recorder.metadata import versions
 from app.paths import resolve_track
+from app.recorder.metadata import versions
 from app.replay.sweep.cache import RunCache
 from app.replay.sweep.engine import cluster, run_all
 from app.replay.sweep.generated import generate
