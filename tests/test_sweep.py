@@ -14,12 +14,14 @@ import shlex
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import pyarrow.parquet as pq
 import pytest
 
 from app.cli import main
+from app.replay.sweep.sweep import run_sweep
 
 DASK = pathlib.Path(sys.executable).parent / "dask"
 SPEC = """
@@ -134,23 +136,21 @@ def test_a_worker_killed_mid_sweep_leaves_the_table_complete(scheduler, tmp_path
     from dask.distributed import Client
 
     spec, out = write_spec(tmp_path, [2, 3, 4, 5], hold=1.0), tmp_path / "out"
-    proc = start_sweep(spec, out, "--address", scheduler)
-    try:
-        with Client(scheduler, timeout="30s") as client:
+    result: dict = {}
+    sweep = threading.Thread(target=lambda: result.update(outcome=run_sweep(spec, out, scheduler, progress=False)))
+    sweep.start()
+    with Client(scheduler, timeout="30s") as client:
 
-            def running() -> list[str]:
-                return [w for w, keys in client.processing().items() if any("biped-sweep-run" in k for k in keys)]
+        def running() -> list[str]:
+            return [w for w, keys in client.processing().items() if any("biped-sweep-run" in k for k in keys)]
 
-            busy = wait_for(running, 120, "a run on a worker")
-            pids = client.run(os.getpid)
-            os.kill(pids[busy[0]], signal.SIGKILL)  # mid-run: its nanny starts a new worker
-            stdout, stderr = proc.communicate(timeout=300)
-            client.wait_for_workers(2, timeout=120)  # the next test has its two workers again
-    finally:
-        proc.kill()
-    assert proc.returncode == 0, stderr
-    outcome = json.loads(stdout.splitlines()[-1])
-    assert outcome["ran"] == 8 and outcome["errors"] == 0
+        busy = wait_for(running, 120, "a run on a worker")
+        os.kill(client.run(os.getpid)[busy[0]], signal.SIGKILL)  # mid-run: its nanny starts a new worker
+        sweep.join(timeout=300)
+        client.wait_for_workers(2, timeout=120)  # the next test has its two workers again
+    assert not sweep.is_alive()
+    outcome = result["outcome"]
+    assert outcome.ran == 8 and outcome.errors == 0
     keys = cache_keys(out)
     assert len(keys) == 8 and len(set(keys)) == 8  # no run kept twice
     rows = pq.read_table(out / "runs.parquet").to_pylist()

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import warnings
 from collections.abc import Callable, Iterator
 
 from app.errors import AppError
@@ -45,13 +46,13 @@ def cluster(address: str | None = None, workers: int | None = None) -> Iterator[
             yield client, f"the Dask cluster at {address} ({n} workers now)"
         return
     n = workers or os.cpu_count() or 1
-    with (
-        LocalCluster(
+    with warnings.catch_warnings():  # another cluster's HTTP server on 8787: it takes a free port, quietly
+        warnings.filterwarnings("ignore", "Port .* is already in use", UserWarning)
+        local = LocalCluster(
             n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
             silence_logs=logging.ERROR,
-        ) as local,
-        Client(local) as client,
-    ):  # fmt: skip
+        )  # fmt: skip
+    with local, Client(local) as client:
         yield client, f"a local Dask cluster of {n} worker processes ({local.scheduler_address})"
 
 

@@ -188,7 +188,8 @@ def run_sweep(
         + (f"; interrupted: {len(rows)} of {len(runs)} rows" if interrupted or len(rows) < len(runs) else "")
         + f". Sum of the runs' wall times: {sum(r.get('wall_s') or 0 for r in rows):.0f} s.",
     ]
-    files = [] if dry_run else write_outputs(spec, rows, out, header, figures=not interrupted)
+    figures = not interrupted and (ran > 0 or transient or not (out / "figures").is_dir())
+    files = [] if dry_run else write_outputs(spec, rows, out, header, figures=bool(figures))
     return Outcome(
         runs=len(runs), distinct=len(distinct), cached=cached, ran=ran,
         errors=sum(not ok(r) for r in rows), falls=sum(ok(r) and r["fell"] for r in rows),
