@@ -15,6 +15,7 @@ def add_sweep_args(p: argparse.ArgumentParser) -> None:
         help="an existing Dask scheduler (default: a local cluster on every core)",
     )  # fmt: skip
     p.add_argument("--workers", type=int, default=None, metavar="N", help="local cluster size (default: every core)")
+    p.add_argument("--only", default="", metavar="A,B", help="only the configurations whose name has A or B in it")
     p.add_argument("--dry-run", action="store_true", help="say how many runs there are and how many are cached")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
 
@@ -27,7 +28,8 @@ def sweep_command(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         print("biped-teleop: --workers takes at least 1", file=sys.stderr)
         return 2
-    outcome = run_sweep(args.spec, args.out, args.address, args.workers, progress=not args.json, dry_run=args.dry_run)
+    only = [w for w in args.only.split(",") if w]
+    outcome = run_sweep(args.spec, args.out, args.address, args.workers, not args.json, args.dry_run, only)
     if outcome.interrupted:
         print(f"interrupted: {outcome.cached + outcome.ran} of {outcome.distinct} runs done and kept; "
               "the same command resumes", file=sys.stderr)  # fmt: skip

@@ -12,6 +12,8 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import signal
+import threading
 import warnings
 from collections.abc import Callable, Iterator
 
@@ -25,6 +27,20 @@ class EngineError(AppError):
 
 def _track_bytes(data: bytes) -> bytes:
     return data
+
+
+@contextlib.contextmanager
+def _workers_ignore_ctrl_c() -> Iterator[None]:
+    """Worker processes started meanwhile ignore SIGINT (inherited): Ctrl-C in the terminal
+    reaches the whole process group, and the sweep, not its workers, decides what stops."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 @contextlib.contextmanager
@@ -46,11 +62,11 @@ def cluster(address: str | None = None, workers: int | None = None) -> Iterator[
             yield client, f"the Dask cluster at {address} ({n} workers now)"
         return
     n = workers or os.cpu_count() or 1
-    with warnings.catch_warnings():  # another cluster's HTTP server on 8787: it takes a free port, quietly
-        warnings.filterwarnings("ignore", "Port .* is already in use", UserWarning)
+    with warnings.catch_warnings(), _workers_ignore_ctrl_c():
+        warnings.filterwarnings("ignore", "Port .* is already in use", UserWarning)  # it takes a free port
         local = LocalCluster(
             n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
-            silence_logs=logging.ERROR,
+            silence_logs=logging.CRITICAL,  # a lost worker shows as the progress bar's worker count
         )  # fmt: skip
     with local, Client(local) as client:
         yield client, f"a local Dask cluster of {n} worker processes ({local.scheduler_address})"

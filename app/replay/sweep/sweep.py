@@ -89,16 +89,17 @@ def plan(spec: Spec, out: pathlib.Path) -> list[Run]:
 class Progress:
     """The progress bar: runs done of all, falls so far, errors, and the ETA of what runs now."""
 
-    def __init__(self, total: int, done: int, falls: int, errors: int, enabled: bool) -> None:
+    def __init__(self, total: int, done: int, falls: int, errors: int, enabled: bool, workers=None) -> None:
         from tqdm import tqdm
 
-        self.falls, self.errors = falls, errors
+        self.falls, self.errors, self.workers = falls, errors, workers
         self.bar = tqdm(total=total, initial=done, unit="run", file=sys.stderr, disable=not enabled,
                         dynamic_ncols=True, mininterval=0.5, smoothing=0.05)  # fmt: skip
         self.bar.set_postfix_str(self._text(), refresh=False)
 
     def _text(self) -> str:
-        return f"falls {self.falls}, errors {self.errors}"
+        text = f"falls {self.falls}, errors {self.errors}"
+        return text if self.workers is None else f"{text}, workers {self.workers()}"
 
     def add(self, row: dict) -> None:
         self.falls += bool(ok(row) and row["fell"])
@@ -135,9 +136,17 @@ def run_sweep(
     workers: int | None = None,
     progress: bool = True,
     dry_run: bool = False,
+    only: list[str] | None = None,
 ) -> Outcome:
+    """Run the spec at ``spec_path`` (``only``: the configurations whose name has one of these
+    substrings) and write its outputs; see the module docstring."""
     t0 = time.perf_counter()
     spec = load_spec(spec_path)
+    if only:
+        kept = tuple(c for c in spec.configurations if any(w in c.name for w in only))
+        if not kept:
+            raise SpecError(f"--only {','.join(only)}: no configuration of {spec.path} has that in its name")
+        spec = dataclasses.replace(spec, configurations=kept)
     out = pathlib.Path(out) if out is not None else pathlib.Path("out") / "sweeps" / spec.name
     runs = plan(spec, out)
     cache = RunCache(out / "cache.jsonl")
@@ -168,8 +177,8 @@ def run_sweep(
         try:
             with cluster(address, workers) as (client, engine):
                 print(f"on {engine}", file=sys.stderr)
-                bar = Progress(len(distinct), cached, sum(ok(r) and r["fell"] for r in old),
-                               sum(not ok(r) for r in old), progress)  # fmt: skip
+                falls, errors = sum(ok(r) and r["fell"] for r in old), sum(not ok(r) for r in old)
+                bar = Progress(len(distinct), cached, falls, errors, progress, lambda: len(client.nthreads()))
                 run_all(client, todo, tracks, on_row)
         except KeyboardInterrupt:
             interrupted = True
