@@ -281,7 +281,7 @@ CARELESS_COORDINATES = (-100.0, -37.5, 0.0, 12.0, 100.0)  # [m] from the message
 
 
 def pointer_held_and_brought_back(side: str, target: tuple[float, float, float]) -> TrackBuilder:
-    """A careless pointer (the any-pointer property test, ``scripts/pointer_sweep.py``): lift
+    """A careless pointer (the any-pointer property test, ``specs/pointer_*.toml``): lift
     ``side`` 7 cm, carry its pointer to ``target`` [m] in 1 s, hold it there 3 s, bring it
     back over the foot's place and lower it below the ground."""
     nominal = NOMINAL[side][:2]

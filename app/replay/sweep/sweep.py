@@ -11,6 +11,7 @@ the summary and the figures in the output folder::
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import pathlib
 import sys
@@ -184,7 +185,8 @@ def run_sweep(
             interrupted = True
         finally:
             if bar is not None:
-                bar.close()
+                with contextlib.suppress(OSError):  # a terminal or pipe gone with the Ctrl-C
+                    bar.close()
     rows = table_rows(runs, cache.rows | transient)
     wall = time.perf_counter() - t0
     commit = versions()["git_commit"]
