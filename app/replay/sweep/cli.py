@@ -29,7 +29,11 @@ def sweep_command(args: argparse.Namespace) -> int:
         print("biped-teleop: --workers takes at least 1", file=sys.stderr)
         return 2
     only = [w for w in args.only.split(",") if w]
-    outcome = run_sweep(args.spec, args.out, args.address, args.workers, not args.json, args.dry_run, only)
+    try:
+        outcome = run_sweep(args.spec, args.out, args.address, args.workers, not args.json, args.dry_run, only)
+    except KeyboardInterrupt:  # before any run started: nothing to keep
+        print("interrupted before any run started", file=sys.stderr)
+        return 130
     if outcome.interrupted:
         print(f"interrupted: {outcome.cached + outcome.ran} of {outcome.distinct} runs done and kept; "
               "the same command resumes", file=sys.stderr)  # fmt: skip

@@ -197,7 +197,8 @@ def run_sweep(
         f"{code_version()}{f' (commit {commit[:7]})' if commit else ''}.",
         f"This invocation: {ran} runs on {engine} in {wall:.0f} s, {cached} cached"
         + (f"; interrupted: {len(rows)} of {len(runs)} rows" if interrupted or len(rows) < len(runs) else "")
-        + f". Sum of the runs' wall times: {sum(r.get('wall_s') or 0 for r in rows):.0f} s.",
+        + f". The runs' wall times add up to {sum(r.get('wall_s') or 0 for r in rows):.0f} s, their CPU times"
+        f" to {sum(r.get('cpu_s') or 0 for r in rows):.0f} s.",
     ]
     figures = not interrupted and (ran > 0 or transient or not (out / "figures").is_dir())
     files = [] if dry_run else write_outputs(spec, rows, out, header, figures=bool(figures))
