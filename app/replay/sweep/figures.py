@@ -31,7 +31,7 @@ def write_figures(rows: list[dict], options: dict, folder: pathlib.Path) -> list
     names = list(grouped)[::-1]  # the first group on top
     good = {n: [r for r in grouped[n] if ok(r)] for n in names}
     excludes = set(options.get("landing_error_excludes", []))
-    height = 1.2 + 0.28 * len(names)
+    height = 2.2 + 0.28 * len(names)
     fig, axes = plt.subplots(1, 4, figsize=(16, height), sharey=True, layout="constrained")
     y = np.arange(1, len(names) + 1)
     falls = [sum(r["fell"] for r in good[n]) for n in names]
@@ -40,14 +40,17 @@ def write_figures(rows: list[dict], options: dict, folder: pathlib.Path) -> list
     axes[0].barh(y, up, left=falls, color="tab:orange", label="foot left up")
     axes[0].set_title("runs that fell or kept a foot up", fontsize=9)
     axes[0].legend(fontsize=7, loc="lower right")
-    axes[0].set_yticks(y, names, fontsize=7)
+    axes[0].set_xlim(0, max(len(grouped[n]) for n in names))
+    axes[0].set_xlabel("runs", fontsize=8)
     _box(axes[1], [[r["max_zmp_error_single_support_m"] for r in good[n]] for n in names],
          "max single-support ZMP error [m]")  # fmt: skip
     _box(axes[2], [[r["min_zmp_margin_m"] for r in good[n] if r["min_zmp_margin_m"] is not None] for n in names],
          "min ZMP margin [m]")  # fmt: skip
     _box(axes[3], [[100 * e for r in good[n] if r["track"] not in excludes for e in r["landing_error_m"]]
                    for n in names], "landing error [cm]")  # fmt: skip
-    axes[3].set_xscale("symlog", linthresh=2.0)
+    if max((100 * e for r in rows if ok(r) for e in r["landing_error_m"]), default=0.0) > 20.0:
+        axes[3].set_xscale("symlog", linthresh=2.0)  # a few landings metres off: the rest stays readable
+    axes[0].set_yticks(y, names, fontsize=7)  # after the boxplots, which number their rows
     written = [folder / "summary.png"]
     fig.savefig(written[0], dpi=110)
     plt.close(fig)
