@@ -150,6 +150,7 @@ def test_the_cache_skips_a_line_cut_by_a_stop_and_keeps_each_key_once(tmp_path):
     assert list(cache.rows) == ["a"] and cache.skipped_lines == 1
     cache.add({"run_key": "c", "min_zmp_margin_m": float("inf")})
     cache.add({"run_key": "a", "fell": True})  # a key already finished is not written again
+    assert len(path.read_text().splitlines()) == 3  # a, the cut line alone, c
     again = RunCache(path)
     assert list(again.rows) == ["a", "c"] and again.rows["a"]["fell"] is False
     assert again.rows["c"]["min_zmp_margin_m"] is None
