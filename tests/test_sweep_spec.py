@@ -87,6 +87,7 @@ def write(tmp_path: pathlib.Path, text: str) -> pathlib.Path:
         ('tracks = ["stand_10s"]\n[[configuration]]\nname = "x"\nset = { reach_clampp = false }', "unknown key"),
         ('tracks = ["stand_10s"]\n[[configuration]]\nname = "x"\nset = { reach_clamp = 3 }', "expected true or false"),
         ('tracks = ["stand_10s"]\n[[configuration]]\nname = "x"\nset = { seed = 3 }', "give seeds = [...] instead"),
+        ('tracks = ["stand_10s"]\n[[configuration]]\nname = "x"\nset = { robot = "g1" }', "give robots = [...]"),
         ('tracks = ["stand_10s"]\n[[configuration]]\nname = "x"\nconfig = "papr"', "choose one of default, paper"),
         ('tracks = ["stand_10s"]\n[summary]\nby = ["colour"]', "[summary] by: a list of configuration"),
         ('[[generated]]\ngenerator = "walk_backward"', "generator 'walk_backward': choose a function"),

@@ -45,14 +45,17 @@ class SpecError(AppError, ValueError):
     """A sweep spec that cannot be run; the message says which key and what fits."""
 
 
-def robot_files() -> dict[str, pathlib.Path]:
-    """The robots a run can name, and the file each is built from (its hash is in the run key).
+def robot_files() -> dict[str, tuple[pathlib.Path, ...]]:
+    """The robots a run can name, and the files each is built from (their hashes are in the
+    run key): its description (``assets/robots/NAME.toml``) and its model file.
 
-    The one place the sweep learns which robots exist: when robots become data
-    (``app/robots``) and replay takes ``--robot``, this returns that registry."""
-    from app.paths import ROBOT_XML
+    The one place the sweep learns which robots it can run: replay runs the paper's biped
+    only until it takes ``--robot``; then this returns every robot of
+    ``app.robots.available_robots()`` with its files."""
+    from app.paths import ASSETS, ROBOT_XML
 
-    return {"biped": ROBOT_XML}
+    files = (ASSETS / "robots" / "biped.toml", ROBOT_XML)  # the description, where robots are data already
+    return {"biped": tuple(f for f in files if f.is_file())}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -150,8 +153,9 @@ def _configurations(data: dict, where: str) -> tuple[Configuration, ...]:
         dup = sorted({n for n in names if names.count(n) > 1})
         raise SpecError(f"{where}: configuration names must differ: {', '.join(dup)}")
     for c in configs:
-        if any(s.partition("=")[0].strip() == "seed" for s in c.settings):
-            raise SpecError(f"{where}: configuration {c.name!r} sets seed: give seeds = [...] instead")
+        for axis in ("seed", "robot"):  # axes of their own
+            if any(s.partition("=")[0].strip() == axis for s in c.settings):
+                raise SpecError(f"{where}: configuration {c.name!r} sets {axis}: give {axis}s = [...] instead")
         try:  # every key and value checked before anything runs
             apply_settings(SessionConfig(), list(c.settings))
         except SettingError as exc:

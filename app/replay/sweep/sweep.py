@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import hashlib
 import pathlib
 import sys
 import time
@@ -53,6 +54,10 @@ def _shown(path: pathlib.Path) -> str:
         return str(path.resolve())
 
 
+def _files_sha256(paths: tuple[pathlib.Path, ...]) -> str:
+    return hashlib.sha256(" ".join(file_sha256(p) for p in paths).encode()).hexdigest()
+
+
 def _count(n: int, what: str) -> str:
     return f"{n} {what}{'' if n == 1 else 's'}"
 
@@ -77,7 +82,7 @@ def plan(spec: Spec, out: pathlib.Path) -> list[Run]:
             settings=c.settings,
             seed=seed,
             robot=robot,
-            robot_sha256=file_sha256(robots[robot]),
+            robot_sha256=_files_sha256(robots[robot]),
             code_version=version,
         )
         for robot in spec.robots
