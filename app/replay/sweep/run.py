@@ -7,7 +7,7 @@ The **run key** is sha256 over everything that decides a run's result:
 - the configuration as written (the ``replay --config`` preset and the ``--set`` list in
   order; its name is left out, so renaming a row keeps its runs),
 - the seed (None: the file's own),
-- the robot's name and the sha256 of its file,
+- the robot's name and a sha256 over its files (``spec.robot_files``),
 - the code version (:func:`code_version`): the source of every module a replay executes,
   and the versions of Python, NumPy, MuJoCo and Pinocchio.
 
