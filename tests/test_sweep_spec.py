@@ -102,11 +102,37 @@ def test_a_bad_spec_is_one_message_before_anything_runs(tmp_path, capsys, text, 
     assert not (tmp_path / "out" / "cache.jsonl").exists()
 
 
-def test_another_robot_is_refused_with_one_line_naming_the_robots_there_are(tmp_path, capsys):
-    spec = write(tmp_path, 'tracks = ["stand_10s"]\nrobots = ["biped", "g1"]')
+def test_an_unknown_robot_is_refused_with_one_line_naming_the_robots_there_are(tmp_path, capsys):
+    spec = write(tmp_path, 'tracks = ["stand_10s"]\nrobots = ["biped", "asimo"]')
     assert main(["sweep", str(spec)]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.endswith("robot 'g1' is not available; this version runs biped") and "\n" not in err
+    assert err.endswith("robot 'asimo' is not available; this version runs biped, g1, talos") and "\n" not in err
+
+
+def test_each_robot_gets_its_own_tracks(tmp_path):
+    """A shipped track by name is the one shipped for each robot; a generated one is written
+    for each robot's stance and says which robot it is for."""
+    from app.replay.sweep.sweep import plan
+    from app.tracks.format import read_track_metadata
+
+    text = """tracks = ["stand_10s"]
+robots = ["biped", "g1"]
+[[generated]]
+generator = "lift_and_hold"
+args = {hold = 1.0}
+"""
+    runs = plan(load_spec(write(tmp_path, text)), tmp_path / "out")
+    by_robot = {r: [run for run in runs if run.robot == r] for r in ("biped", "g1")}
+    assert [len(v) for v in by_robot.values()] == [2, 2]
+    shipped = {r: next(run.track_file for run in v if run.track == "stand_10s") for r, v in by_robot.items()}
+    assert shipped["g1"].endswith("g1/stand_10s.mcap") and not shipped["biped"].endswith("g1/stand_10s.mcap")
+    generated = {r: next(run for run in v if run.track != "stand_10s") for r, v in by_robot.items()}
+    assert generated["biped"].track_sha256 != generated["g1"].track_sha256
+    assert (
+        read_track_metadata(tmp_path / "out" / "tracks" / pathlib.Path(generated["g1"].track_file).name)["robot"]
+        == "g1"
+    )
+    assert "--robot g1" in generated["g1"].command() and "--robot" not in generated["biped"].command()
 
 
 def test_a_grid_multiplies_the_configurations(tmp_path):

@@ -92,10 +92,16 @@ def track_name(generator: str, args: dict) -> str:
 
 
 def generate(
-    entries: tuple[dict, ...], folder: pathlib.Path, spec_path: pathlib.Path
+    entries: tuple[dict, ...], folder: pathlib.Path, spec_path: pathlib.Path, robot: str = "biped"
 ) -> list[tuple[str, pathlib.Path]]:
-    """(name, file) of every generated track, written to ``folder`` unless it is there already."""
+    """(name, file) of every generated track for ``robot``, written to ``folder`` unless it is
+    there already. A generator that takes a ``stance`` gets the robot's (its soles and size,
+    :class:`app.tracks.generator.Stance`); the track then says which robot it is for."""
+    from app.robots.sizes import robot_dimensions, size_scale
+    from app.tracks.generator import PAPER, Stance
+
     known = generators()
+    stance = PAPER if robot == "biped" else Stance(robot_dimensions(robot).stance_width / 2, size_scale(robot))
     out = []
     for i, entry in enumerate(entries):
         where = f"sweep spec {spec_path}: generated {i + 1}"
@@ -111,15 +117,18 @@ def generate(
         for args in _arg_sets(entry, where):
             call = track_name(name, args)
             # named by what makes it: the call, the terrain and the code that writes it
-            digest = hashlib.sha256(f"{call} {terrain} {code_version()}".encode()).hexdigest()[:16]
+            digest = hashlib.sha256(f"{call} {terrain} {robot} {code_version()}".encode()).hexdigest()[:16]
             path = folder / f"{name}-{digest}.mcap"
+            sized = "stance" in inspect.signature(fn).parameters and "stance" not in args
+            kwargs = {**args, "stance": stance} if sized else args
             try:
-                inspect.signature(fn).bind(**args)
+                inspect.signature(fn).bind(**kwargs)
                 if not path.is_file():
                     tmp = path.with_suffix(f".{os.getpid()}.tmp")
-                    write_track(
-                        tmp, fn(**args).samples, {"generator": f"app.tracks.generator {call}", "terrain": terrain}
-                    )
+                    meta = {"generator": f"app.tracks.generator {call}", "terrain": terrain}
+                    if robot != "biped":
+                        meta["robot"] = robot
+                    write_track(tmp, fn(**kwargs).samples, meta)
                     tmp.replace(path)
             except (TypeError, ValueError, KeyError) as exc:
                 raise SpecError(f"{where}: {call}: {exc} (arguments: {inspect.signature(fn)})") from None

@@ -116,6 +116,8 @@ class Run:
     def command(self) -> str:
         """The ``biped-teleop replay`` command of this run (the same final state hash)."""
         args = ["biped-teleop", "replay", self.track_file]
+        if self.robot != "biped":
+            args += ["--robot", self.robot]
         if self.seed is not None:
             args += ["--seed", str(self.seed)]
         if self.preset is not None:
@@ -191,7 +193,8 @@ def execute(run: Run, track_bytes: bytes) -> dict:
         controller = None
         if run.preset is not None:
             controller = ControllerConfig.paper() if run.preset == "paper" else ControllerConfig.default()
-        row |= _measured(replay_file(path, settings=run.replay_settings(), controller=controller))
+        summary = replay_file(path, settings=run.replay_settings(), controller=controller, robot=run.robot)
+        row |= _measured(summary)
     except Exception as exc:  # a run that raises is a row with its error, not the end of the sweep
         last = traceback.extract_tb(exc.__traceback__)[-1]
         row["error"] = f"{type(exc).__name__}: {exc} ({pathlib.Path(last.filename).name}:{last.lineno})"

@@ -46,16 +46,16 @@ class SpecError(AppError, ValueError):
 
 
 def robot_files() -> dict[str, tuple[pathlib.Path, ...]]:
-    """The robots a run can name, and the files each is built from (their hashes are in the
-    run key): its description (``assets/robots/NAME.toml``) and its model file.
+    """The robots a run can name (``app.robots.available_robots()``), and the files each is
+    built from (their hashes are in the run key): its description (``assets/robots/NAME.toml``)
+    and its model file (a URDF's meshes come with the pinned package that ships it)."""
+    from app.robots import available_robots, load_robot
 
-    The one place the sweep learns which robots it can run: replay runs the paper's biped
-    only until it takes ``--robot``; then this returns every robot of
-    ``app.robots.available_robots()`` with its files."""
-    from app.paths import ASSETS, ROBOT_XML
-
-    files = (ASSETS / "robots" / "biped.toml", ROBOT_XML)  # the description, where robots are data already
-    return {"biped": tuple(f for f in files if f.is_file())}
+    out = {}
+    for name in available_robots():
+        desc = load_robot(name)
+        out[name] = (desc.source, desc.robot.model_file)
+    return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -227,9 +227,10 @@ def _has_magic(pattern: str) -> bool:
     return any(c in pattern for c in "*?[")
 
 
-def track_files(spec: Spec) -> list[tuple[str, pathlib.Path]]:
-    """(name, path) of every named track: a shipped name, a path or a glob (relative to the
-    spec file). Named by file stem; two files of one stem by their path instead."""
+def track_files(spec: Spec, robot: str = "biped") -> list[tuple[str, pathlib.Path]]:
+    """(name, path) of every named track: a track shipped for ``robot`` by name, a path or a
+    glob (relative to the spec file). Named by file stem; two files of one stem by their path
+    instead."""
     base = spec.path.parent
     found: list[pathlib.Path] = []
     for pattern in spec.tracks:
@@ -244,7 +245,7 @@ def track_files(spec: Spec) -> list[tuple[str, pathlib.Path]]:
             continue
         path = pathlib.Path(pattern)
         path = path if path.is_absolute() or not (base / path).exists() else base / path
-        path = resolve_track(path if path.exists() else pattern)
+        path = resolve_track(path if path.exists() else pattern, robot)
         if not path.is_file():
             raise SpecError(
                 f"sweep spec {spec.path}: track {pattern!r} not found (neither a file relative to {base} "

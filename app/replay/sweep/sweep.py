@@ -63,33 +63,36 @@ def _count(n: int, what: str) -> str:
 
 
 def plan(spec: Spec, out: pathlib.Path) -> list[Run]:
-    """Every run of the spec, configuration by configuration, track by track, seed by seed."""
-    tracks = track_files(spec) + generate(spec.generated, out / "tracks", spec.path)
-    names = [n for n, _ in tracks]
-    if len(set(names)) != len(names):
-        raise SpecError(
-            f"sweep spec {spec.path}: a track is named twice: {sorted({n for n in names if names.count(n) > 1})}"
-        )
+    """Every run of the spec, robot by robot (each with its own tracks: shipped for it or
+    generated for its size), configuration by configuration, track by track, seed by seed."""
     robots, version = robot_files(), code_version()
-    return [
-        Run(
-            track=name,
-            track_file=_shown(path),
-            track_sha256=file_sha256(path),
-            configuration=c.name,
-            config_key=c.key,
-            preset=c.preset,
-            settings=c.settings,
-            seed=seed,
-            robot=robot,
-            robot_sha256=_files_sha256(robots[robot]),
-            code_version=version,
-        )
-        for robot in spec.robots
-        for c in spec.configurations
-        for name, path in tracks
-        for seed in spec.seeds
-    ]
+    runs = []
+    for robot in spec.robots:
+        tracks = track_files(spec, robot) + generate(spec.generated, out / "tracks", spec.path, robot)
+        names = [n for n, _ in tracks]
+        if len(set(names)) != len(names):
+            raise SpecError(
+                f"sweep spec {spec.path}: a track is named twice: {sorted({n for n in names if names.count(n) > 1})}"
+            )
+        runs += [
+            Run(
+                track=name,
+                track_file=_shown(path),
+                track_sha256=file_sha256(path),
+                configuration=c.name,
+                config_key=c.key,
+                preset=c.preset,
+                settings=c.settings,
+                seed=seed,
+                robot=robot,
+                robot_sha256=_files_sha256(robots[robot]),
+                code_version=version,
+            )
+            for c in spec.configurations
+            for name, path in tracks
+            for seed in spec.seeds
+        ]
+    return runs
 
 
 class Progress:
