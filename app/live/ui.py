@@ -24,6 +24,7 @@ from app.live.meshes import body_meshes
 from app.live.record_panel import RecordPanel
 from app.live.runner import Snapshot
 from app.live.server import COM_GENERATORS, LiveApp, LiveSettings
+from app.live.zenoh_devices import device_lines
 from app.session.pointers import SIDE_NAME
 from app.sim.terrain import TERRAINS
 
@@ -322,8 +323,7 @@ class TeleopUI:
             lines.append(f"- {SIDE_NAME[s]} foot: **{source}**{stale}{heading}")
             g.take_back[s].visible = not replay and source != "browser"
         if self.bridge is not None:
-            devices = self.bridge.devices()
-            lines.append("- devices: " + (", ".join(sorted(devices)) if devices else "none connected"))
+            lines += device_lines(self.bridge.devices())
         g.sources.content = "\n".join(lines)
         self.record_panel.write()
         hist = list(self.app.loop.history)[::4]

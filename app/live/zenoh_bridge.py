@@ -9,12 +9,15 @@ Key expressions under ``PREFIX`` (``biped``):
 - ``PREFIX/state``: the robot's state out, JSON at ``state_hz`` (50 Hz), see :data:`app.live.zenoh_state.STATE_SCHEMA`.
 - ``PREFIX/device/NAME``: a liveliness token per device; :meth:`ZenohBridge.devices` lists them.
 
-Nothing that arrives is trusted. A subscriber callback only measures, validates
-(:func:`~app.session.pointers.parse_pointer`) and hands the message to the
-:class:`~app.session.sources.PointerMailbox` (which clamps it into the workspace and
-checks who owns the foot); a refused sample is counted by a fixed reason kind (never by
-text taken from the sample) and logged at most once per kind per second. Callbacks never
-call Zenoh and never block; the state is published from the bridge's own thread.
+Nothing that arrives is trusted. The intake thread takes what waits in the subscriber's
+ring; of the samples of one device for one foot that wait together (a burst after a
+stall) only the newest, the last to arrive, is read, the older ones are counted as
+``superseded``. It measures, validates (:func:`~app.session.pointers.parse_pointer`) and
+hands the message to the :class:`~app.session.sources.PointerMailbox` (which refuses a
+sample older than the newest applied, clamps it into the workspace and checks who owns
+the foot); a refused sample is counted by a fixed reason kind (never by text taken from
+the sample) and logged at most once per kind per second. Nothing here calls Zenoh from a
+callback or blocks in one; the state is published from the bridge's own thread.
 """
 
 from __future__ import annotations
@@ -56,8 +59,14 @@ _KINDS = (  # (start of parse_pointer's reason, the kind it is counted under)
     ('"position" must hold numbers', "position not numbers"),
     ('"position" must be finite', "position not finite"),
     ('"yaw"', "bad yaw"),
+    ('"seq" out of range', "absurd seq"),
+    ('"stamp" out of range', "absurd stamp"),
     ('"seq"', "bad seq"),
     ('"stamp"', "bad stamp"),
+)
+SUPERSEDED = (
+    "superseded by a newer sample of this device for this foot that arrived with it (a burst after a stall): "
+    "only the newest applies"
 )
 
 
@@ -89,6 +98,7 @@ class ZenohBridge:
         prefix: str = DEFAULT_PREFIX,
         state_hz: float = STATE_HZ,
         clock: Callable[[], float] = time.monotonic,
+        wall_clock: Callable[[], float] = time.time,
     ) -> None:
         self.session = session
         self.loop = loop
@@ -97,6 +107,7 @@ class ZenohBridge:
         self.prefix = check_prefix(prefix)
         self.state_hz = state_hz
         self.clock = clock
+        self.wall_clock = wall_clock  # Unix time: the arrival of a stamped sample
         self.states_published = 0
         self.devices_allowed = True  # False: every device sample is refused (the page's control lock)
         self.samples_seen = 0
@@ -203,30 +214,57 @@ class ZenohBridge:
             return
 
     def _drain(self, first: zenoh.Sample | None) -> int:
-        """Handle ``first`` and what waits in the ring, for at most ``INTAKE_BUDGET_S``."""
-        n = 0
-        if first is not None:
-            self._handle(first)
-            n = 1
+        """Take ``first`` and what waits in the ring (for at most ``INTAKE_BUDGET_S``), then
+        handle them (:meth:`_handle_batch`)."""
+        batch = [] if first is None else [first]
         t_end = time.perf_counter() + INTAKE_BUDGET_S
-        while time.perf_counter() < t_end and (sample := self._ring.try_recv()) is not None:
-            self._handle(sample)
-            n += 1
-        return n
+        while len(batch) < RING_SIZE and time.perf_counter() < t_end and (sample := self._ring.try_recv()) is not None:
+            batch.append(sample)
+        if batch:
+            self._handle_batch(batch, t_end + INTAKE_BUDGET_S)
+        return len(batch)
 
-    def _handle(self, sample: zenoh.Sample) -> None:
-        if self._stop.is_set():  # closing (the wake-up sample of close() among them)
-            return
-        try:
+    def _handle_batch(self, batch: list[zenoh.Sample], t_end: float) -> None:
+        """Of the samples of one device for one foot in ``batch``, read the newest (the last
+        to arrive: one link keeps its order; the mailbox then judges ``seq``/``stamp``
+        against the newest applied) and count the older ones as ``superseded``, unread:
+        after a stall, the burst costs one sample's work and the foot goes straight to the
+        newest target. A newest sample that is refused before the mailbox (invalid, say)
+        gives way to the one before it, while time is left before ``t_end``."""
+        streams: dict[tuple[str, str], list[zenoh.Sample]] = {}
+        for sample in batch:
             side = self._sides.get(str(sample.key_expr))
+            name = self._device_of(sample)
             if side is None:
-                name = self._device_of(sample)
-                key = str(sample.key_expr)[:80]
-                self._refuse(name, f"device:{name}", f"unknown key {key}", "unknown key", key.rsplit("/", 1)[-1])
-                return
-            self._on_pointer(side, sample)
+                self._handle(self._unknown_key, sample, name)
+            else:
+                streams.setdefault((side, name), []).append(sample)
+        for (side, name), samples in streams.items():
+            reached = False
+            for i, sample in enumerate(reversed(samples)):
+                if not reached and (i == 0 or time.perf_counter() < t_end):
+                    reached = bool(self._handle(self._on_pointer, side, sample, name))
+                else:
+                    self._handle(self._supersede, side, sample, name)
+
+    def _handle(self, fn: Callable, *args):
+        if self._stop.is_set():  # closing (the wake-up sample of close() among them)
+            return None
+        try:
+            return fn(*args)
         except Exception:  # one bad sample must not stop the intake
             log.exception("pointer sample handling failed")
+            return None
+
+    def _unknown_key(self, sample: zenoh.Sample, name: str) -> None:
+        key = str(sample.key_expr)[:80]
+        self._refuse(name, f"device:{name}", f"unknown key {key}", "unknown key", key.rsplit("/", 1)[-1])
+
+    def _supersede(self, side: str, sample: zenoh.Sample, name: str) -> None:
+        self.samples_seen += 1
+        n = len(sample.payload)
+        raw = sample.payload.to_bytes() if n <= MAX_PAYLOAD_BYTES else f"<{n} bytes>"
+        self._refuse(name, f"device:{name}", SUPERSEDED, "superseded", side, raw)
 
     def _device_of(self, sample: zenoh.Sample) -> str:
         att = sample.attachment
@@ -238,38 +276,41 @@ class ZenohBridge:
             return ANONYMOUS
         return name if DEVICE_NAME.fullmatch(name) else ANONYMOUS
 
-    def _on_pointer(self, side: str, sample: zenoh.Sample) -> None:
-        """Validate one sample and offer it to the mailbox."""
+    def _on_pointer(self, side: str, sample: zenoh.Sample, name: str | None = None) -> bool:
+        """Validate one sample and offer it to the mailbox; whether it got that far."""
         self.samples_seen += 1
-        name = self._device_of(sample)
+        name = self._device_of(sample) if name is None else name
         source = f"device:{name}"
         if sample.kind != zenoh.SampleKind.PUT:
             self._refuse(name, source, "a delete, not a pointer message", "delete", side, "<delete>")
-            return
+            return False
         n = len(sample.payload)
         if n > MAX_PAYLOAD_BYTES:  # before copying it out of Zenoh
             self._refuse(
                 name, source, f"message of {n} bytes, over {MAX_PAYLOAD_BYTES}", "too large", side, f"<{n} bytes>"
             )
-            return
+            return False
         raw = sample.payload.to_bytes()
         if not self.devices_allowed:
             self._refuse(name, source, "devices are locked out by the page's operator", "devices locked out", side, raw)
-            return
+            return False
         refusal = self._live_refusal()
         if refusal is not None:
             self._refuse(name, source, refusal[0], refusal[1], side, raw)
-            return
+            return False
         try:
             msg = parse_pointer(raw)
         except InvalidPointer as exc:
             self._refuse(name, source, str(exc), reason_kind(str(exc)), side, raw)
-            return
+            return False
+        if msg.stamp is not None:
+            self.registry.stamp(name, msg.stamp, self.wall_clock())
         now = self.clock()
         accepted = self.mailbox.offer(side, msg, source, auto_claim=self._may_take(side, source, msg, now))
         if accepted:
             self._driver[side] = source
         self.registry.sample(name, side, accepted)
+        return True
 
     def _may_take(self, side: str, source: str, msg, now: float) -> bool:
         """Whether ``source`` may take ``side`` from an idle owner (``auto_claim``).
@@ -329,16 +370,24 @@ class ZenohBridge:
             name = key[len(self.prefix) + len("/device/") :]
             if not DEVICE_NAME.fullmatch(name):
                 return
-            self.registry.token(name, present=sample.kind == zenoh.SampleKind.PUT)
-            log.info("Zenoh device %s %s", name, "connected" if sample.kind == zenoh.SampleKind.PUT else "gone")
+            present = sample.kind == zenoh.SampleKind.PUT
+            self.registry.token(name, present=present)
+            restart = getattr(self.mailbox, "restart_order", None)
+            if present and restart is not None:  # a new token: the device (re)started, its seq may start over
+                restart(f"device:{name}")
+            log.info("Zenoh device %s %s", name, "connected" if present else "gone")
         except Exception:
             log.exception("liveliness handling failed")
 
     # ------------------------------------------------------------------ what the page shows
     def devices(self) -> dict[str, dict]:
-        """:meth:`DeviceRegistry.listing` of the devices seen, with the mailbox's owners."""
+        """:meth:`DeviceRegistry.listing` of the devices seen, with the mailbox's owners, and
+        each one's refused (or clamped) samples by reason (``rejected``)."""
         owners = {SIDE_NAME[s]: self.mailbox.owner(s) for s in SIDE_NAME}
-        return self.registry.listing(owners, self.mailbox.stale_s)
+        listing = self.registry.listing(owners, self.mailbox.stale_s)
+        for name, entry in listing.items():
+            entry["rejected"] = self.rejects.of_source(f"device:{name}")
+        return listing
 
     # ------------------------------------------------------------------ state out (own thread)
     def state_message(self, seq: int = 0) -> dict | None:
@@ -346,7 +395,9 @@ class ZenohBridge:
         snap = self.loop.snapshot
         if snap is None:
             return None
-        return state_message(snap, self.mailbox.status(), self.rejects.by_reason(), self.devices(), seq)
+        metrics = getattr(getattr(self.loop, "session", None), "metrics", None)
+        landings = getattr(metrics, "landing_error_m", None) or [None]
+        return state_message(snap, self.mailbox.status(), self.rejects.by_reason(), self.devices(), seq, landings[-1])
 
     def _publish_loop(self) -> None:
         period = 1.0 / self.state_hz

@@ -24,6 +24,36 @@ STATE_SCHEMA: dict = {
                 "stale": {"type": "boolean", "description": "no sample for 0.2 s: the last target holds"},
             },
         },
+        "device": {
+            "type": "object",
+            "properties": {
+                "alive": {"type": "boolean", "description": "its liveliness token is there"},
+                "sides": {"type": "array", "items": {"enum": ["left", "right"]}, "description": "it has sent for"},
+                "drives": {"type": "array", "items": {"enum": ["left", "right"]}, "description": "it drives now"},
+                "last_sample_age_s": {"type": ["number", "null"], "description": "since its last sample arrived [s]"},
+                "stale": {"type": "boolean", "description": "no sample from it for 0.2 s"},
+                "accepted": {"type": "integer"},
+                "refused": {"type": "integer"},
+                "latency_s": {
+                    "type": ["number", "null"],
+                    "description": "arrival minus stamp of its newest sample [s]; null without stamps or a sane clock",
+                },
+                "clock_offset_s": {
+                    "type": ["number", "null"],
+                    "description": "the smallest arrival minus stamp of the last 5 s [s]: the clocks' offset plus "
+                    "the fastest delivery",
+                },
+                "clock_sane": {
+                    "type": ["boolean", "null"],
+                    "description": "clock_offset_s within -0.05..1 s: its clock keeps this machine's time",
+                },
+                "rejected": {
+                    "type": "object",
+                    "additionalProperties": {"type": "integer"},
+                    "description": "its refused (or clamped) samples by reason",
+                },
+            },
+        },
     },
     "properties": {
         "t": {"type": "number", "description": "simulation time [s]"},
@@ -58,13 +88,21 @@ STATE_SCHEMA: dict = {
         },
         "joints": {"type": "object", "additionalProperties": {"type": "number"}, "description": "angles [rad]"},
         "realtime_factor": {"type": "number"},
-        "steps": {"type": "integer"},
+        "steps": {"type": "integer", "description": "landings so far"},
+        "landing_error_m": {
+            "type": ["number", "null"],
+            "description": "the last landing's horizontal distance from its pointer [m] (null before the first)",
+        },
         "rejected": {
             "type": "object",
             "additionalProperties": {"type": "integer"},
             "description": "running count of refused (or clamped) pointer samples by reason",
         },
-        "devices": {"type": "object", "description": "as ZenohBridge.devices()"},
+        "devices": {
+            "type": "object",
+            "description": "the devices seen (a device gone stays 30 s), by name",
+            "additionalProperties": {"$ref": "#/$defs/device"},
+        },
     },
     "required": ["t", "mode", "fallen", "zmp", "zmp_ref", "com", "feet", "pointers", "joints", "realtime_factor"],
 }
@@ -74,7 +112,9 @@ def _r(a, nd: int = 5) -> list[float]:
     return [round(float(v), nd) for v in a]
 
 
-def state_message(snap, pointers: dict, rejected: dict, devices: dict, seq: int = 0) -> dict:
+def state_message(
+    snap, pointers: dict, rejected: dict, devices: dict, seq: int = 0, landing_error: float | None = None
+) -> dict:
     """The ``PREFIX/state`` JSON object of one :class:`~app.live.runner.Snapshot`."""
     return {
         "t": round(snap.t, 4),
@@ -95,6 +135,7 @@ def state_message(snap, pointers: dict, rejected: dict, devices: dict, seq: int 
         "joints": {k: round(float(v), 5) for k, v in snap.joints.items()},
         "realtime_factor": round(float(snap.realtime_factor), 3),
         "steps": int(snap.steps),
+        "landing_error_m": None if landing_error is None else round(float(landing_error), 4),
         "rejected": rejected,
         "devices": devices,
     }

@@ -2,10 +2,12 @@
 
 A pointer message is ``{"position": [x, y, z]}`` in the world frame, metres: the sole
 centre the operator asks for, with optional ``"yaw"`` [rad] (the foot's heading),
-``"seq"`` (int) and ``"stamp"`` (sender time [s]). Anything else (not JSON, too large, no
-position, not three finite numbers, absurdly far away) is rejected with a reason, counted,
-and never reaches the controller; the robot keeps the last good position. A live source
-also clamps a good position into the :class:`Workspace` around the robot.
+``"seq"`` (an integer 0 .. 2**53 - 1) and ``"stamp"`` (the sender's clock [s], 0 .. 1e10).
+Anything else (not JSON, too large, no position, not three finite numbers, absurdly far
+away, a seq or stamp out of range) is rejected with a reason, counted, and never reaches
+the controller; the robot keeps the last good position. A live source also clamps a good
+position into the :class:`Workspace` around the robot and refuses a sample older than the
+newest it applied (:mod:`app.session.ordering`).
 """
 
 from __future__ import annotations
@@ -21,6 +23,9 @@ import numpy as np
 
 MAX_ABS_COORDINATE = 100.0  # [m]: beyond this a pointer is a broken device, not a target
 MAX_PAYLOAD_BYTES = 4096  # a pointer message is about 60 bytes; anything this large is garbage
+MAX_SEQ = 2**53 - 1  # the largest integer a JSON number carries exactly (JavaScript's Number)
+MAX_STAMP_S = 1e10  # [s] the year 2286 in Unix time: a larger stamp is not seconds (milliseconds?)
+MAX_SOURCES = 256  # producers counted one by one (a flood of names must not grow memory)
 CHANNEL = {"l": "/pointer/left", "r": "/pointer/right"}
 SIDE_OF_CHANNEL = {v: k for k, v in CHANNEL.items()}
 SIDE_NAME = {"l": "left", "r": "right"}
@@ -34,8 +39,18 @@ POINTER_SCHEMA: dict = {
     "properties": {
         "position": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
         "yaw": {"type": "number", "description": "heading of the foot about z [rad]"},
-        "seq": {"type": "integer", "description": "sender's sequence number"},
-        "stamp": {"type": "number", "description": "sender's clock [s]"},
+        "seq": {
+            "type": "integer",
+            "minimum": 0,
+            "maximum": MAX_SEQ,
+            "description": "sender's sequence number, counting up: a sample older than the newest applied is refused",
+        },
+        "stamp": {
+            "type": "number",
+            "minimum": 0,
+            "exclusiveMaximum": MAX_STAMP_S,
+            "description": "sender's clock [s]: Unix time for a latency on the page, else any clock counting up",
+        },
     },
     "required": ["position"],
 }
@@ -84,8 +99,12 @@ def parse_pointer(payload: bytes | str | dict) -> PointerMessage:
         raise InvalidPointer(f'"yaw" must be a finite number of radians, got {yaw!r:.40}')
     if seq is not None and not (isinstance(seq, int) and not isinstance(seq, bool)):
         raise InvalidPointer(f'"seq" must be an integer, got {seq!r:.40}')
+    if seq is not None and not 0 <= seq <= MAX_SEQ:
+        raise InvalidPointer(f'"seq" out of range: {str(seq)[:40]} (count up from 0, below 2**53)')
     if stamp is not None and not (_number(stamp) and math.isfinite(stamp)):
         raise InvalidPointer(f'"stamp" must be a finite number of seconds, got {stamp!r:.40}')
+    if stamp is not None and not 0 <= stamp < MAX_STAMP_S:
+        raise InvalidPointer(f'"stamp" out of range: {stamp:.6g} (seconds from 0 to 1e10: Unix time, not milliseconds)')
     return PointerMessage(
         np.array(pos, dtype=float), None if yaw is None else float(yaw), seq, None if stamp is None else float(stamp)
     )
@@ -119,10 +138,12 @@ class RejectCounter:
     display and logs each reason at most once per ``log_every`` seconds of ``clock``."""
 
     counts: Counter = field(default_factory=Counter)
+    per_source: dict[str, Counter] = field(default_factory=dict)  # the same counts, by source (MAX_SOURCES)
     last: list[str] = field(default_factory=list)
     log: Callable[[str], None] | None = None
     clock: Callable[[], float] | None = None
     log_every: float = 1.0
+    quiet: frozenset[str] = frozenset({"superseded"})  # kinds counted but not logged (the link's doing)
     _logged: dict[str, float] = field(default_factory=dict)
     _lock: threading.Lock = field(default_factory=threading.Lock)
 
@@ -132,8 +153,13 @@ class RejectCounter:
         kind = kind or reason.split(":")[0].split("(")[0].strip()
         with self._lock:
             self.counts[kind] += 1
+            mine = self.per_source.get(source)
+            if mine is None and len(self.per_source) < MAX_SOURCES:
+                mine = self.per_source[source] = Counter()
+            if mine is not None:
+                mine[kind] += 1
             self.last = [*self.last[-9:], f"{source}: {reason}"]
-            if self.log is None or self.clock is None:
+            if self.log is None or self.clock is None or kind in self.quiet:
                 return
             now = self.clock()
             if now - self._logged.get(kind, -math.inf) < self.log_every:
@@ -148,3 +174,8 @@ class RejectCounter:
     def by_reason(self) -> dict[str, int]:
         with self._lock:
             return dict(self.counts)
+
+    def of_source(self, source: str) -> dict[str, int]:
+        """The counts by reason of one ``source`` (empty for a source beyond ``MAX_SOURCES``)."""
+        with self._lock:
+            return dict(self.per_source.get(source, {}))

@@ -16,12 +16,14 @@ from __future__ import annotations
 
 import bisect
 import threading
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
+from app.session.ordering import Refusal, StreamOrder
 from app.session.pointers import SIDE_NAME, PointerMessage, RejectCounter, Workspace
 
 SIDES = ("l", "r")
@@ -106,7 +108,10 @@ class PointerMailbox:
     a producer takes a side with :meth:`claim`, or automatically when ``auto_claim`` is set
     and the owner has sent nothing for ``stale_s``. No sample for ``stale_s`` holds the last
     target (the foot stays where it was asked to be) and :meth:`status` says "stale".
-    ``clock`` is the wall clock here: it only judges staleness, never the simulation.
+    A sample older (by ``seq`` or ``stamp``) than the newest its producer had applied for
+    that side is refused (:class:`~app.session.ordering.StreamOrder`).
+    ``clock`` is the wall clock here: it only judges staleness, never the simulation;
+    ``wall_clock`` (Unix time) judges stamps from the future.
     """
 
     def __init__(
@@ -116,6 +121,7 @@ class PointerMailbox:
         workspace: Workspace | None = None,
         stale_s: float = 0.2,
         on_raw: Callable[[str, str, object, bool, str | None], None] | None = None,
+        wall_clock: Callable[[], float] = time.time,
     ) -> None:
         self.clock = clock
         self.on_raw = on_raw  # (side, source, message, accepted, reason): every offer, for a recorder
@@ -126,6 +132,7 @@ class PointerMailbox:
         self._lock = threading.Lock()
         self._owner: dict[str, str] = {s: "browser" for s in SIDES}
         self._feed: dict[str, Feed | None] = {s: None for s in SIDES}
+        self._order = StreamOrder(wall_clock)
 
     def owner(self, side: str) -> str:
         with self._lock:
@@ -142,26 +149,32 @@ class PointerMailbox:
         pos, clamped = self.workspace.clamp(msg.position, self.centre)
         now = self.clock()
         with self._lock:
+            refusal = self._order.check(side, source, msg, now)
             owner, feed = self._owner[side], self._feed[side]
-            if owner != source:
+            if refusal is None and owner != source:
                 idle = feed is None or feed.source != owner or now - feed.received > self.stale_s
-                if not (auto_claim and idle):
-                    refused = f"{SIDE_NAME[side]} foot is driven by {owner}"
-                    owner = None
+                if auto_claim and idle:
+                    self._owner[side] = source
                 else:
-                    self._owner[side] = owner = source
-            if owner is not None:
+                    refusal = Refusal("not the owner", f"{SIDE_NAME[side]} foot is driven by {owner}")
+            if refusal is None:
                 self._feed[side] = Feed(pos, msg.yaw, source, now)
+                self._order.applied(side, source, msg, now)
         if self.on_raw is not None:
-            self.on_raw(side, source, {"position": msg.position.tolist(), "yaw": msg.yaw}, owner is not None,
-                        None if owner is not None else refused)  # fmt: skip
-        if owner is None:
-            self.rejects.add(source, refused, kind="not the owner")
+            self.on_raw(side, source, {"position": msg.position.tolist(), "yaw": msg.yaw}, refusal is None,
+                        None if refusal is None else refusal.reason)  # fmt: skip
+        if refusal is not None:
+            self.rejects.add(source, refusal.reason, kind=refusal.kind)
             return False
         if clamped:
             self.rejects.add(source, f"{SIDE_NAME[side]} pointer {np.round(msg.position, 3).tolist()} outside the "
                              f"workspace, clamped", kind="outside workspace (clamped)")  # fmt: skip
         return True
+
+    def restart_order(self, source: str) -> None:
+        """``source`` starts its ``seq`` (and clock) again: a device that reconnected or restarted."""
+        with self._lock:
+            self._order.forget(source)
 
     def refuse(self, side: str, source: str, message: object, reason: str, kind: str | None = None) -> None:
         """Count (and pass on to ``on_raw``) a message refused before it reached :meth:`offer`."""
