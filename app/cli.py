@@ -108,7 +108,7 @@ def cmd_device_play(args: argparse.Namespace) -> int:
         with _device_link(args) as link:
             summary = play_track(
                 samples, link, speed=args.speed, relative=args.relative, wait_s=args.wait,
-                progress=None if args.json else print,
+                progress=None if args.json else print, follow=args.follow,
             )  # fmt: skip
     except KeyboardInterrupt:
         return 130
@@ -157,6 +157,9 @@ def add_device_parser(sub) -> None:
     p.add_argument("--until", type=float, default=None, help="stop at this track time [s]")
     p.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = realtime)")
     p.add_argument("--relative", action="store_true", help="start the track under the robot's feet, where it is")
+    p.add_argument(
+        "--follow", action="store_true", help="pace the track by the robot's clock: wait for a slow or delayed robot"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON summary line")
     common(p, "play")
     p.set_defaults(func=cmd_device_play)

@@ -22,6 +22,7 @@ import collections
 import contextlib
 import random
 import threading
+import time
 from dataclasses import dataclass
 
 HOST = "127.0.0.1"
@@ -67,23 +68,40 @@ class NetProxy:
         return f"tcp/{HOST}:{self.port}"
 
     # ------------------------------------------------------------------ control (any thread)
-    def set_link(self, delay_s: float, jitter_s: float = 0.0) -> None:
-        """Each way from now on (chunks already in flight keep theirs)."""
-        self._loop.call_soon_threadsafe(self._set_link, delay_s, jitter_s)
+    def _call(self, fn, *args) -> float:
+        """Run ``fn(*args)`` on the proxy's loop; the time.monotonic() at which it ran (the
+        loop's clock too), once it has."""
+        ran: list[float] = []
+        done = threading.Event()
+
+        def run() -> None:
+            fn(*args)
+            ran.append(time.monotonic())
+            done.set()
+
+        self._loop.call_soon_threadsafe(run)
+        if not done.wait(10):
+            raise RuntimeError("the proxy's loop does not answer")
+        return ran[0]
+
+    def set_link(self, delay_s: float, jitter_s: float = 0.0) -> float:
+        """Each way from now on (chunks already in flight keep theirs); when it took effect."""
+        return self._call(self._set_link, delay_s, jitter_s)
 
     def _set_link(self, delay_s: float, jitter_s: float) -> None:
         self.delay_s, self.jitter_s = delay_s, jitter_s
 
-    def stall(self, duration_s: float) -> None:
-        """Hold every byte, both ways, for ``duration_s``; then what waited goes at once."""
-        self._loop.call_soon_threadsafe(self._stall, duration_s)
+    def stall(self, duration_s: float) -> float:
+        """Hold every byte, both ways, for ``duration_s``, then release what waited at once;
+        returns when the stall began (time.monotonic())."""
+        return self._call(self._stall, duration_s)
 
     def _stall(self, duration_s: float) -> None:
         self._stall_until = self._loop.time() + duration_s
 
-    def drop(self, down_s: float = 0.0) -> None:
-        """Close every connection now, and refuse new ones for ``down_s``."""
-        self._loop.call_soon_threadsafe(self._drop, down_s)
+    def drop(self, down_s: float = 0.0) -> float:
+        """Close every connection now, and refuse new ones for ``down_s``; when it did."""
+        return self._call(self._drop, down_s)
 
     def _drop(self, down_s: float) -> None:
         self._down_until = self._loop.time() + down_s

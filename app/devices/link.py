@@ -26,6 +26,9 @@ from app.live.zenoh_config import (
 from app.session.pointers import SIDE_NAME
 
 DEFAULT_CONNECT = DEFAULT_LISTEN
+# A lost link is tried again every 0.25 s, then 0.5, then every 1 s (Zenoh's default: 1 s
+# doubling to 4 s, which kept a device away up to 4 s after its network came back)
+RECONNECT = "{period_init_ms: 250, period_max_ms: 1000, period_increase_factor: 2}"
 
 
 def _open_retrying(cfg, wait_s: float):
@@ -60,6 +63,8 @@ class DeviceLink:
         self.prefix = check_prefix(prefix)
         self.connect = connect or ([] if config_file else [DEFAULT_CONNECT])
         cfg = zenoh_config(connect=self.connect, config_file=config_file, default_listen=[], mode="client")
+        if cfg.get_json("connect/retry") == "null":  # not set by the config file
+            cfg.insert_json5("connect/retry", RECONNECT)
         self.session = _open_retrying(cfg, wait_s)
         self._attachment = name.encode()
         self.token = self.session.liveliness().declare_token(f"{self.prefix}/device/{name}")

@@ -160,7 +160,9 @@ class DeviceRegistry:
     def _forget_gone(self) -> None:
         old = self.clock() - GONE_KEEP_S
         for name, info in list(self._devices.items()):
-            if not info.token and (info.gone_at or -math.inf) < old and (info.last_sample or -math.inf) < old:
+            gone_at = -math.inf if info.gone_at is None else info.gone_at
+            last = -math.inf if info.last_sample is None else info.last_sample
+            if not info.token and gone_at < old and last < old:
                 del self._devices[name]
 
 
