@@ -25,7 +25,10 @@ def test_device_play_walks_two_steps_through_zenoh_alone():
         assert first["mode"] == "D" and not first["fallen"]
         feet0 = first["feet"]
         t0 = time.monotonic()
-        play = device("play", WALK, "--until", "6.6", "--connect", srv.endpoint, "--name", "walker", "--json")
+        # --follow: paced by the robot, so that a loaded machine (a loop slower than realtime) does not
+        # squeeze the open-loop track into steps the robot has not finished
+        play = device("play", WALK, "--until", "6.6", "--follow", "--connect", srv.endpoint, "--name", "walker",
+                      "--json")  # fmt: skip
         # the device shows in the state while it plays, driving both feet
         wait_until(
             lambda: (s := watch.latest()) and s["devices"].get("walker", {}).get("alive"), 10, "the device's token"
