@@ -15,12 +15,12 @@ import pytest
 from zenoh_harness import ENV, PYTHON, ROOT, free_port, server_command
 
 from app.devices.pad import LIFT, PRESS, PointerPad
-from app.live.zenoh_bridge import ZenohBridge, reason_kind
+from app.live.zenoh_bridge import ZenohBridge
 from app.live.zenoh_config import ZenohError, add_zenoh_arguments, check_endpoint, zenoh_config
 from app.live.zenoh_devices import DelayWindow, DeviceRegistry, device_lines
 from app.live.zenoh_state import STATE_SCHEMA
 from app.session.ordering import FUTURE_S, RESTART_N, RESTART_S, StreamOrder
-from app.session.pointers import SIDE_NAME, InvalidPointer, PointerMessage, RejectCounter, parse_pointer
+from app.session.pointers import SIDE_NAME, InvalidPointer, PointerMessage, RejectCounter, parse_pointer, reason_kind
 from app.session.sources import PointerMailbox
 
 

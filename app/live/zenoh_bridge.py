@@ -9,15 +9,13 @@ Key expressions under ``PREFIX`` (``biped``):
 - ``PREFIX/state``: the robot's state out, JSON at ``state_hz`` (50 Hz), see :data:`app.live.zenoh_state.STATE_SCHEMA`.
 - ``PREFIX/device/NAME``: a liveliness token per device; :meth:`ZenohBridge.devices` lists them.
 
-Nothing that arrives is trusted. The intake thread takes what waits in the subscriber's
-ring; of the samples of one device for one foot that wait together (a burst after a
-stall) only the newest, the last to arrive, is read, the older ones are counted as
-``superseded``. It measures, validates (:func:`~app.session.pointers.parse_pointer`) and
-hands the message to the :class:`~app.session.sources.PointerMailbox` (which refuses a
-sample older than the newest applied, clamps it into the workspace and checks who owns
-the foot); a refused sample is counted by a fixed reason kind (never by text taken from
-the sample) and logged at most once per kind per second. Nothing here calls Zenoh from a
-callback or blocks in one; the state is published from the bridge's own thread.
+Nothing that arrives is trusted. The intake thread reads, of the samples of one device for
+one foot that wait together in the ring (a burst after a stall), only the newest; validates
+it (:func:`~app.session.pointers.parse_pointer`) and hands it to the
+:class:`~app.session.sources.PointerMailbox` (order, workspace, owner). A refused sample
+is counted by a fixed reason kind (never by text taken from the sample) and logged at most
+once per kind per second. No callback calls Zenoh or blocks; the state is published from
+the bridge's own thread.
 """
 
 from __future__ import annotations
@@ -37,7 +35,14 @@ import zenoh
 from app.live.zenoh_config import DEFAULT_PREFIX, DEVICE_NAME, check_prefix, open_session, zenoh_config
 from app.live.zenoh_devices import MAX_DEVICES, DeviceRegistry
 from app.live.zenoh_state import state_message
-from app.session.pointers import MAX_PAYLOAD_BYTES, SIDE_NAME, InvalidPointer, RejectCounter, parse_pointer
+from app.session.pointers import (
+    MAX_PAYLOAD_BYTES,
+    SIDE_NAME,
+    InvalidPointer,
+    RejectCounter,
+    parse_pointer,
+    reason_kind,
+)
 
 log = logging.getLogger("biped.zenoh")
 STATE_HZ = 50.0
@@ -50,35 +55,10 @@ INTAKE_BUDGET_S = 0.0003  # at most this long per drain [s]
 RETAKE_MOVE = 0.02  # [m] a device the operator took a foot back from retakes it when it moves this far
 
 
-# ---------------------------------------------------------------------------------------- reasons
-_KINDS = (  # (start of parse_pointer's reason, the kind it is counted under)
-    ("message of", "too large"),
-    ("not JSON", "not JSON"),
-    ('no "position"', "no position"),
-    ('"position" must be a list', "position not a list of 3"),
-    ('"position" must hold numbers', "position not numbers"),
-    ('"position" must be finite', "position not finite"),
-    ('"yaw"', "bad yaw"),
-    ('"seq" out of range', "absurd seq"),
-    ('"stamp" out of range', "absurd stamp"),
-    ('"seq"', "bad seq"),
-    ('"stamp"', "bad stamp"),
-)
 SUPERSEDED = (
     "superseded by a newer sample of this device for this foot that arrived with it (a burst after a stall): "
     "only the newest applies"
 )
-
-
-def reason_kind(reason: str) -> str:
-    """A fixed, short kind for one of :func:`parse_pointer`'s reasons (its text holds the
-    sample's content, which must not become a counter key)."""
-    for start, kind in _KINDS:
-        if reason.startswith(start):
-            return kind
-    if reason.startswith('"position"') and "from the origin" in reason:
-        return "position too far"
-    return "invalid"
 
 
 class ZenohBridge:

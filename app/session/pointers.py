@@ -110,6 +110,32 @@ def parse_pointer(payload: bytes | str | dict) -> PointerMessage:
     )
 
 
+_KINDS = (  # (start of parse_pointer's reason, the fixed kind it is counted under)
+    ("message of", "too large"),
+    ("not JSON", "not JSON"),
+    ('no "position"', "no position"),
+    ('"position" must be a list', "position not a list of 3"),
+    ('"position" must hold numbers', "position not numbers"),
+    ('"position" must be finite', "position not finite"),
+    ('"yaw"', "bad yaw"),
+    ('"seq" out of range', "absurd seq"),
+    ('"stamp" out of range', "absurd stamp"),
+    ('"seq"', "bad seq"),
+    ('"stamp"', "bad stamp"),
+)
+
+
+def reason_kind(reason: str) -> str:
+    """A fixed, short kind for one of :func:`parse_pointer`'s reasons (its text holds the
+    sample's content, which must not become a counter key)."""
+    for start, kind in _KINDS:
+        if reason.startswith(start):
+            return kind
+    if reason.startswith('"position"') and "from the origin" in reason:
+        return "position too far"
+    return "invalid"
+
+
 def parse_position(payload: bytes | str | dict) -> np.ndarray:
     """The position of a pointer message, or :class:`InvalidPointer` saying what is wrong."""
     return parse_pointer(payload).position
