@@ -221,7 +221,7 @@ def test_through_a_router_device_and_server_on_two_machines():
         with Server("--zenoh-connect", router_ep), StateWatcher(router_ep) as watch:
             wait_until(watch.latest, 15, "the state through the router")
             t0 = time.monotonic()
-            play = device("play", lift, "--until", "3.0", "--connect", router_ep, "--name", "remote")
+            play = device("play", lift, "--until", "3.0", "--follow", "--connect", router_ep, "--name", "remote")
             _out, err = play.communicate(timeout=30)
             assert play.returncode == 0, err
             states = watch.since(t0)
