@@ -41,6 +41,9 @@ class Net:
     """One live server (a subprocess) and a watcher connected to it directly."""
 
     def __init__(self) -> None:
+        self._start()
+
+    def _start(self) -> None:
         self.srv = Server().wait_ready(60)
         self.watch = StateWatcher(self.srv.endpoint)
         wait_until(self.watch.latest, 20, "the first state")
@@ -49,7 +52,7 @@ class Net:
         """The state once the robot stands in D; a fresh server if it has fallen."""
         if self.watch.latest()["fallen"]:
             self.close()
-            self.__init__()
+            self._start()
 
         def ready():
             s = self.watch.latest()
