@@ -179,7 +179,7 @@ class ControllerConfig:
     def sized_for(self, body: BodyDimensions, robot: str) -> ControllerConfig:
         """This configuration with every size-tied parameter set for ``body``, the dimensions
         of ``robot``, by :func:`size_rules` (the deviations' only where they are on: a rule
-        switched off, None, stays off). A configuration already sized stays as it is (a
+        switched off, None or 0 as :meth:`Deviations.none` has them, stays off). A configuration already sized stays as it is (a
         recording's, with its ``--set`` changes); one sized for another robot is refused."""
         if self.robot:
             if self.robot != robot:
@@ -191,7 +191,7 @@ class ControllerConfig:
         rules = size_rules(body)
         if self.modes.lift_height == 0.0:  # the paper's e_DT: "z becomes positive", whatever the size
             del rules["parts"]["modes"]["lift_height"]
-        dev = {k: v for k, v in rules.pop("dev").items() if getattr(self.dev, k) is not None}
+        dev = {k: v for k, v in rules.pop("dev").items() if getattr(self.dev, k) not in (None, 0.0)}
         parts = {name: replace(getattr(self, name), **values) for name, values in rules.pop("parts").items()}
         return replace(self, dev=replace(self.dev, **dev), **parts, **rules, robot=robot)
 

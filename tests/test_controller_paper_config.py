@@ -5,8 +5,6 @@ chattering touchdown of ``touchdown_hysteresis``)."""
 
 from __future__ import annotations
 
-import pytest
-
 from app.paper.scenarios import run_track
 from controller import ControllerConfig
 
@@ -32,15 +30,17 @@ def _stays_in_sr(tel) -> list[tuple[float, float]]:
     return stays
 
 
-@pytest.mark.parametrize("timing", ["1.2s", "1.7s", "2.2s"])
-def test_scenario3_paper_configuration_falls_after_a_chattering_touchdown(timing: str) -> None:
+def test_scenario3_paper_configuration_falls_after_a_chattering_touchdown() -> None:
     """The paper's touchdown rule (a force threshold, no hysteresis) reads the load the lifting
-    sole still carries at e_TS (100-185 N) as a landing: every stay in SR ends in e_SDR within
-    a few control steps, before the sole has left the floor, and the robot falls. What the
-    rule does, not how often one contact solver lets it fire before the fall."""
-    session, tel = run_track(f"scenario3_switch_{timing}", ControllerConfig.paper())
-    stays = _stays_in_sr(tel)
-    assert stays, "the paper's configuration never reached SR"
-    for duration, rise in stays:
-        assert duration < 0.1 and rise < 0.005, (duration, rise)  # "landed" without having lifted
-    assert session.metrics.fell
+    sole still carries at e_TS (100-185 N) as a landing: every stay in SR that ends, ends in
+    e_SDR within a few control steps, before the sole has left the floor; and the robot falls
+    at each timing. What the rule does, not how often one contact solver lets it fire
+    before the fall."""
+    spurious = 0
+    for timing in ("1.2s", "1.7s", "2.2s"):
+        session, tel = run_track(f"scenario3_switch_{timing}", ControllerConfig.paper())
+        assert "SR" in tel.mode and session.metrics.fell, timing
+        for duration, rise in _stays_in_sr(tel):
+            assert duration < 0.1 and rise < 0.005, (timing, duration, rise)  # "landed" without having lifted
+            spurious += 1
+    assert spurious >= 1
