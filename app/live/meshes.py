@@ -1,8 +1,10 @@
 """Triangle meshes of the MuJoCo model's own geoms, merged per body and colour.
 
 The page draws exactly what the simulator simulates: each body's visible geoms (boxes,
-spheres, capsules, cylinders, ellipsoids) are tessellated in the body frame and merged into
-one mesh per body and colour, so the scene update is one pose per body.
+spheres, capsules, cylinders, ellipsoids, and the meshes a URDF robot's visuals are) are
+tessellated in the body frame and merged into one mesh per body and colour, so the scene
+update is one pose per body. Geoms of the groups a robot does not draw (a URDF's collision
+hulls, ``SimNames.drawn_groups``) are left out.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import mujoco
 import numpy as np
 
 G = mujoco.mjtGeom
+CLUSTER_M = 0.006  # a drawn mesh's vertices merged on a grid of this cell [m]: what a page can render in software
 
 
 @dataclass(frozen=True)
@@ -74,8 +77,13 @@ def _cylinder(radius: float, half_length: float) -> tuple[np.ndarray, np.ndarray
 
 
 def geom_triangles(m: mujoco.MjModel, g: int) -> tuple[np.ndarray, np.ndarray] | None:
-    """The geom's triangles in its own frame, or None for a type not drawn (plane, mesh, ...)."""
+    """The geom's triangles in its own frame, or None for a type not drawn (plane, height field)."""
     t, size = m.geom_type[g], m.geom_size[g]
+    if t == G.mjGEOM_MESH:
+        k = m.geom_dataid[g]
+        v = m.mesh_vert[m.mesh_vertadr[k] : m.mesh_vertadr[k] + m.mesh_vertnum[k]]
+        f = m.mesh_face[m.mesh_faceadr[k] : m.mesh_faceadr[k] + m.mesh_facenum[k]]
+        return cluster(v.astype(float), f.astype(np.int64), CLUSTER_M)
     if t == G.mjGEOM_BOX:
         return _box(size)
     if t == G.mjGEOM_SPHERE:
@@ -91,19 +99,35 @@ def geom_triangles(m: mujoco.MjModel, g: int) -> tuple[np.ndarray, np.ndarray] |
     return None
 
 
+def cluster(v: np.ndarray, f: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """A lighter mesh for drawing: vertices merged on a grid of ``cell`` [m] (each cell's mean)
+    and the triangles that collapsed dropped; the shape stays within ``cell`` of the original.
+    The G1's visual meshes go from 290 000 triangles to a tenth of that, which Chromium's
+    software renderer draws at a usable rate."""
+    keys, inverse = np.unique(np.floor(v / cell).astype(np.int64), axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    merged = np.zeros((len(keys), 3))
+    np.add.at(merged, inverse, v)
+    merged /= np.bincount(inverse, minlength=len(keys))[:, None]
+    faces = inverse[f]
+    keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
+    faces = np.unique(faces[keep], axis=0)
+    return merged, faces
+
+
 def _rot(quat_wxyz: np.ndarray) -> np.ndarray:
     r = np.zeros(9)
     mujoco.mju_quat2Mat(r, quat_wxyz)
     return r.reshape(3, 3)
 
 
-def body_meshes(m: mujoco.MjModel) -> list[BodyMesh]:
-    """Every robot body's visible geoms (alpha > 0), merged per body and colour."""
+def body_meshes(m: mujoco.MjModel, drawn_groups: tuple[int, ...] = (0, 1, 2)) -> list[BodyMesh]:
+    """Every robot body's visible geoms (alpha > 0, in ``drawn_groups``), merged per body and colour."""
     groups: dict[tuple[int, tuple[int, int, int]], list[tuple[np.ndarray, np.ndarray]]] = {}
     for g in range(m.ngeom):
         b = int(m.geom_bodyid[g])
         rgba = m.geom_rgba[g]
-        if b == 0 or rgba[3] <= 0.0:
+        if b == 0 or rgba[3] <= 0.0 or int(m.geom_group[g]) not in drawn_groups:
             continue
         tri = geom_triangles(m, g)
         if tri is None:
