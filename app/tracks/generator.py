@@ -106,11 +106,12 @@ class TrackBuilder:
         pause: float = 0.9,
         ground: float = 0.0,
         yaw: float | None = None,
+        lower: float = 0.4,
     ) -> TrackBuilder:
         """One step of ``side`` to the sole position (x, y) on ground height ``ground``,
         raised ``height`` above the ground (0.07 m x the stance's scale) and lowered to
-        ``lower_to`` (-0.03 m x scale); with ``yaw`` [rad] the foot is turned to that heading
-        while it is carried."""
+        ``lower_to`` (-0.03 m x scale) in ``lower`` [s]; with ``yaw`` [rad] the foot is turned
+        to that heading while it is carried (``carry`` [s])."""
         k = self.stance.scale
         height = 0.07 * k if height is None else height
         lower_to = -0.03 * k if lower_to is None else lower_to
@@ -118,7 +119,7 @@ class TrackBuilder:
         self.move(side, (p[0], p[1], max(p[2], 0.0) + height), 0.25)
         self.hold(wait)
         self.move(side, (x, y, ground + height), carry, yaw)
-        self.move(side, (x, y, ground + lower_to), 0.4)
+        self.move(side, (x, y, ground + lower_to), lower)
         return self.hold(pause)
 
 
@@ -203,22 +204,44 @@ def turn_steps(
 
 
 def turn_in_place(
-    angle: float = math.pi / 2, stance: Stance = PAPER, per_step: float = math.radians(30.0)
+    angle: float = math.pi / 2,
+    stance: Stance = PAPER,
+    per_step: float = math.radians(30.0),
+    carry: float = 1.2,
+    lower: float = 0.4,
 ) -> TrackBuilder:
-    """Turn in place by ``angle`` [rad] (left for positive) in ``per_step`` steps: 4 steps of
-    30 degrees for 90."""
+    """Turn in place by ``angle`` [rad] (left for positive) in ``per_step`` steps (4 steps of
+    30 degrees for 90), each carried in ``carry`` [s] and lowered in ``lower`` [s]. The
+    shipped ``turn_in_place_90`` turns slowly (1.2 s); an operator turning at a natural pace
+    carries and turns at once (0.6 s) and lowers right away (0.35 s): ``turn_at_pace``."""
     b = TrackBuilder(stance=stance).hold(1.0)
-    turn_steps(b, (0.0, 0.0), 0.0, angle, per_step)
+    turn_steps(b, (0.0, 0.0), 0.0, angle, per_step, carry=carry, lower=lower)
     return b.hold(1.0)
 
 
+def turn_at_pace(angle: float = math.pi / 2, stance: Stance = PAPER) -> TrackBuilder:
+    """:func:`turn_in_place` as an operator turns the ring: each 30-degree step (a sole turned
+    by up to 60 degrees) carried and turned in 0.6 s, lowered in 0.35 s."""
+    return turn_in_place(angle, stance, carry=0.6, lower=0.35)
+
+
+def square_at_pace(stance: Stance = PAPER) -> TrackBuilder:
+    """:func:`walk_square` with its four turns made at an operator's pace (:func:`turn_at_pace`)."""
+    return walk_square(stance=stance, carry=0.6, lower=0.35)
+
+
 def walk_square(
-    side_length: float = 0.6, stride: float = 0.2, turn: float = math.pi / 2, stance: Stance = PAPER
+    side_length: float = 0.6,
+    stride: float = 0.2,
+    turn: float = math.pi / 2,
+    stance: Stance = PAPER,
+    carry: float = 1.2,
+    lower: float = 0.4,
 ) -> TrackBuilder:
     """A closed square: four straight sides of ``side_length`` [m] walked in ``stride`` [m]
     steps (both of the paper's robot; the last one brings the feet together), each followed
-    by a turn in place by ``turn`` [rad] (left) about the midpoint of the feet; ends where it
-    started."""
+    by a turn in place by ``turn`` [rad] (left) about the midpoint of the feet, each turning
+    step carried in ``carry`` [s] and lowered in ``lower`` [s]; ends where it started."""
     b = TrackBuilder(stance=stance).hold(1.0)
     side_length, stride = side_length * stance.scale, stride * stance.scale
     centre, heading = (0.0, 0.0), 0.0
@@ -231,7 +254,7 @@ def walk_square(
             spot = (centre[0] + c * ahead, centre[1] + s * ahead)
             b.step(side, *_beside(spot, heading, side, stance.half_width), yaw=heading)
         centre = (centre[0] + c * side_length, centre[1] + s * side_length)
-        heading = turn_steps(b, centre, heading, turn)
+        heading = turn_steps(b, centre, heading, turn, carry=carry, lower=lower)
     return b.hold(1.0)
 
 
@@ -421,7 +444,9 @@ SHIPPED = {
     "careless_out_of_reach": careless_out_of_reach,
     "careless_high_pointer": careless_high_pointer,
     "turn_in_place_90": turn_in_place,
+    "turn_at_pace_90": turn_at_pace,
     "walk_square": walk_square,
+    "square_at_pace": square_at_pace,
     "stairs": stairs,
     **SCENARIO_TRACKS,
 }
