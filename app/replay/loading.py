@@ -16,8 +16,9 @@ from app.replay.settings import apply_settings, config_from_json
 from app.robots import DEFAULT_ROBOT
 from app.session.loop import SessionConfig
 from app.session.pointers import CHANNEL, RejectCounter
+from app.session.pushes import PUSH_TOPIC
 from app.session.sources import SampleSource
-from app.tracks.mcap_reader import McapContents, cut_info, is_recording, pointer_samples, read_mcap
+from app.tracks.mcap_reader import McapContents, cut_info, is_recording, pointer_samples, push_samples, read_mcap
 from controller import ControllerConfig
 
 SETTLE_S = 0.5  # simulated after the last pointer of a plain track, so the last step can finish
@@ -42,7 +43,7 @@ def load_recording(
     a file made for another robot is refused in one line.
     Raises :class:`TrackError` for a missing, foreign or unusable file.
     """
-    contents = read_mcap(path, topics={*CHANNEL.values(), STATE_TOPIC})
+    contents = read_mcap(path, topics={*CHANNEL.values(), STATE_TOPIC, PUSH_TOPIC})
     return load_contents(contents, settings, cfg, rejects, controller, robot)
 
 
@@ -109,9 +110,11 @@ def load_contents(
         base = apply_settings(base, settings)
         info["settings"] = list(settings)
     states = contents.messages.get(STATE_TOPIC, [])
-    source = SampleSource(samples)
+    pushes = push_samples(contents, rejects)
+    source = SampleSource(samples, pushes)
     info.update(
         pointer_samples=len(samples),
+        pushes=len(pushes),
         state_ticks=len(states),
         pointer_duration_s=round(source.duration, 4),
         recorded_duration_s=round(states[-1][0] * 1e-9, 4) if states else None,

@@ -17,6 +17,7 @@ from app.replay.behaviour import Behaviour, compare, describe, version_differenc
 from app.replay.loading import SETTLE_S, load_contents
 from app.session.loop import Session, SessionConfig
 from app.session.pointers import CHANNEL, RejectCounter
+from app.session.pushes import PUSH_TOPIC
 from app.tracks.mcap_reader import read_mcap
 from controller import ControllerConfig
 
@@ -103,7 +104,7 @@ def replay_file(
     ``robot``: the robot asked for (None: the file's own; another robot's file is refused).
     """
     rejects = RejectCounter()
-    contents = read_mcap(path, topics={*CHANNEL.values(), STATE_TOPIC})
+    contents = read_mcap(path, topics={*CHANNEL.values(), STATE_TOPIC, PUSH_TOPIC})
     cfg_used, source, info = load_contents(contents, settings, cfg, rejects, controller, robot)
     states = contents.messages.get(STATE_TOPIC, [])
     if verify and not states:

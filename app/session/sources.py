@@ -10,6 +10,9 @@ unchanged: a source may also have ``poll_yaw(t) -> {"l": yaw, "r": yaw}`` [rad, 
 frame, about z], each side's yaw at time ``t`` (a side left out, or None, asks for no
 heading: the foot keeps its own). The session calls it right after ``poll`` when the
 source has it and passes both to ``Controller.set_pointer(side, position, yaw)``.
+
+Pushes likewise: a source may have ``poll_pushes(t) -> [Push]``, the pushes that start at
+``t`` (:mod:`app.session.pushes`); the session applies each from that tick on.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ import numpy as np
 
 from app.session.ordering import Refusal, StreamOrder
 from app.session.pointers import SIDE_NAME, PointerMessage, RejectCounter, Workspace
+from app.session.pushes import Push
 
 SIDES = ("l", "r")
 # A sample stamped t applies at the tick whose clock reads t within this [s]: log times are
@@ -51,14 +55,17 @@ class PointerSample:
 
 class SampleSource:
     """Replays timed samples on simulation time: ``poll(t)`` gives each side's latest position,
-    ``poll_yaw(t)`` the yaw of that same sample (None when it carries none)."""
+    ``poll_yaw(t)`` the yaw of that same sample (None when it carries none), ``poll_pushes(t)``
+    each push once, at the first poll at or after its start time."""
 
-    def __init__(self, samples: Sequence[PointerSample]) -> None:
+    def __init__(self, samples: Sequence[PointerSample], pushes: Sequence[Push] = ()) -> None:
+        self.pushes = sorted(pushes, key=lambda p: p.t)
+        self._next_push = 0
         self.samples = {s: [x for x in samples if x.side == s] for s in SIDES}
         self.times = {s: [x.t for x in self.samples[s]] for s in SIDES}
         self.pos = {s: [np.array(x.position) for x in self.samples[s]] for s in SIDES}
         self.yaw = {s: [x.yaw for x in self.samples[s]] for s in SIDES}
-        self.duration = max((x.t for x in samples), default=0.0)
+        self.duration = max([x.t for x in samples] + [p.t + p.duration for p in self.pushes], default=0.0)
         self.polled: float | None = None  # the time of the last poll [s]
 
     def _latest(self, side: str, t: float) -> int:
@@ -87,6 +94,13 @@ class SampleSource:
             if i >= 0:
                 out[side] = self.yaw[side][i]
         return out
+
+    def poll_pushes(self, t: float) -> list[Push]:
+        """The pushes whose start time has come since the last call (each given once)."""
+        start = self._next_push
+        while self._next_push < len(self.pushes) and self.pushes[self._next_push].t <= t + TIME_TOLERANCE_S:
+            self._next_push += 1
+        return self.pushes[start : self._next_push]
 
 
 @dataclass
@@ -132,6 +146,7 @@ class PointerMailbox:
         self._lock = threading.Lock()
         self._owner: dict[str, str] = {s: "browser" for s in SIDES}
         self._feed: dict[str, Feed | None] = {s: None for s in SIDES}
+        self._pushes: list[tuple[Push, str]] = []  # offered, not yet polled: (push, source)
         self._order = StreamOrder(wall_clock)
 
     def owner(self, side: str) -> str:
@@ -170,6 +185,17 @@ class PointerMailbox:
             self.rejects.add(source, f"{SIDE_NAME[side]} pointer {np.round(msg.position, 3).tolist()} outside the "
                              f"workspace, clamped", kind="outside workspace (clamped)")  # fmt: skip
         return True
+
+    def offer_push(self, push: Push, source: str) -> None:
+        """A validated push from ``source`` (the page, a device): applied from the next tick."""
+        with self._lock:
+            self._pushes.append((push, source))
+
+    def poll_pushes(self, t: float) -> list[Push]:
+        """The pushes offered since the last poll, each starting at ``t`` [s]."""
+        with self._lock:
+            offered, self._pushes = self._pushes, []
+        return [Push(p.force, p.duration, t) for p, _ in offered]
 
     def restart_order(self, source: str) -> None:
         """``source`` starts its ``seq`` (and clock) again: a device that reconnected or restarted."""

@@ -20,6 +20,7 @@ from mcap.writer import Writer
 
 from app.errors import TrackError
 from app.session.pointers import CHANNEL, SIDE_OF_CHANNEL, InvalidPointer, RejectCounter, parse_pointer
+from app.session.pushes import PUSH_SCHEMA, PUSH_TOPIC, Push
 from app.session.sources import PointerSample
 
 SCHEMA = json.dumps(
@@ -42,9 +43,13 @@ SCHEMA_YAW = json.dumps(
 
 
 def write_track(
-    path: str | pathlib.Path, samples: Iterable[PointerSample], metadata: dict[str, str] | None = None
+    path: str | pathlib.Path,
+    samples: Iterable[PointerSample],
+    metadata: dict[str, str] | None = None,
+    pushes: Iterable[Push] = (),
 ) -> None:
-    """Write pointer samples to an MCAP track (sorted by time)."""
+    """Write pointer samples to an MCAP track (sorted by time), and ``pushes`` on ``/push``
+    (each at its start time: :mod:`app.session.pushes`)."""
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     samples = list(samples)
@@ -59,6 +64,13 @@ def write_track(
         }
         if metadata:
             w.add_metadata("track", metadata)
+        pushes = sorted(pushes, key=lambda p: p.t)
+        if pushes:
+            push_schema = w.register_schema(name="Push", encoding="jsonschema", data=json.dumps(PUSH_SCHEMA).encode())
+            push_ch = w.register_channel(topic=PUSH_TOPIC, message_encoding="json", schema_id=push_schema)
+            for p in pushes:
+                ns = round(p.t * 1e9)
+                w.add_message(channel_id=push_ch, log_time=ns, publish_time=ns, data=p.to_json())
         for s in sorted(samples, key=lambda s: (s.t, s.side)):
             ns = round(s.t * 1e9)
             msg: dict = {"position": [round(v, 6) for v in s.position]}

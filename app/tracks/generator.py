@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.session.pushes import Push
 from app.session.sources import PointerSample
 
 RATE_HZ = 50.0  # a handheld device streams at about this rate
@@ -60,6 +61,7 @@ class TrackBuilder:
     pos: dict[str, np.ndarray] = field(default_factory=dict)
     samples: list[PointerSample] = field(default_factory=list)
     yaw: dict[str, float | None] = field(default_factory=lambda: {"l": None, "r": None})
+    pushes: list[Push] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         for side in ("l", "r"):
@@ -71,6 +73,12 @@ class TrackBuilder:
             self.samples.append(
                 PointerSample(round(self.t, 6), s, tuple(float(v) for v in self.pos[s]), None if yaw is None else yaw)
             )
+
+    def push(self, force: tuple[float, float, float], duration: float) -> TrackBuilder:
+        """A push on the robot's base from now: ``force`` [N], world frame, for ``duration``
+        [s] (the track's ``/push`` channel; the clock does not advance)."""
+        self.pushes.append(Push(force, duration, round(self.t, 6)))
+        return self
 
     def hold(self, duration: float) -> TrackBuilder:
         for _ in range(max(1, round(duration * RATE_HZ))):

@@ -19,6 +19,7 @@ from mcap.stream_reader import StreamReader
 from app.errors import TrackError
 from app.recorder.state import FORMAT
 from app.session.pointers import CHANNEL, SIDE_OF_CHANNEL, InvalidPointer, RejectCounter, parse_pointer
+from app.session.pushes import PUSH_TOPIC, InvalidPush, Push, parse_push
 from app.session.sources import PointerSample
 
 
@@ -137,6 +138,19 @@ def pointer_samples(contents: McapContents, rejects: RejectCounter | None = None
             raise TrackError(f"{path}: its pointer channels hold no message")
     out.sort(key=lambda s: s.t)
     return out
+
+
+def push_samples(contents: McapContents, rejects: RejectCounter | None = None) -> list[Push]:
+    """The valid pushes of the ``/push`` channel, each starting at its log time; a bad message
+    is counted and skipped (a file without the channel has none)."""
+    out = []
+    for ns, data in contents.messages.get(PUSH_TOPIC, []):
+        try:
+            out.append(parse_push(data, ns * 1e-9))
+        except InvalidPush as exc:
+            if rejects is not None:
+                rejects.add(PUSH_TOPIC, str(exc))
+    return sorted(out, key=lambda p: p.t)
 
 
 def is_recording(contents: McapContents) -> bool:
