@@ -286,6 +286,8 @@ def size_rules(b: BodyDimensions) -> dict:
             "landing_unlatch_height": 0.0375 * leg,
             "landing_speed": 0.018256 * speed,
             "landing_approach_gain": 2.793 / tau,
+            "landing_yaw_hold_height": 0.0375 * leg,
+            "landing_yaw_stall_s": 1.0743 * tau,
             "unknown_ground_speed": 0.054767 * speed,
             "unknown_ground_rise": 0.125 * leg,
             "ground_level_rate": 0.07301 * speed,

@@ -220,6 +220,8 @@ class Controller:
             e.force[sw],
             self.touchdown[sw].armed,
             self.ground_target if dev.ground_map else z_sup,
+            self._yaw[sw],
+            refs.yaw_s_ref if dev.turning else self._yaw[sw],  # R_S_ref = I: no heading to wait for
         )
         w_sd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(r_s_err))
         hard = dev.grounded_foot_hard and not self.mode.single

@@ -10,14 +10,16 @@ import math
 from dataclasses import dataclass
 
 from controller.rotator_deviations import RotatorDeviations
+from controller.swing_deviations import SwingDeviations
 from controller.workspace_deviations import WorkspaceDeviations
 
 
 @dataclass(frozen=True)
-class Deviations(RotatorDeviations, WorkspaceDeviations):
+class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
     """The project's departures from the paper, each with its reason (all off = the paper).
     The body rotator's are in :class:`~controller.rotator_deviations.RotatorDeviations`, the
-    swing workspace's in :class:`~controller.workspace_deviations.WorkspaceDeviations`.
+    swing workspace's in :class:`~controller.workspace_deviations.WorkspaceDeviations`, the
+    swing sole's landing heading in :class:`~controller.swing_deviations.SwingDeviations`.
 
     ``grounded_foot_hard``: in D/TL/TR the grounded "S" foot is a contact: its velocity and
     angular velocity are held at zero in the high-priority task, instead of the low-priority
@@ -256,4 +258,5 @@ class Deviations(RotatorDeviations, WorkspaceDeviations):
             abort_transfer=False,
             abort_before_liftoff=False,
             lift_capture_point=False,
+            landing_yaw_tol=None,
         )

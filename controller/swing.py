@@ -1,13 +1,15 @@
 """The swing foot's velocity (17c) shaped in single support (``Deviations``): the lift-off
-clearance, the acceleration limit, the landing approach and speed, and over unknown
-ground a slow descent until touchdown."""
+clearance, the acceleration limit, the landing approach and speed, over unknown
+ground a slow descent until touchdown, and a landing that waits for the sole's heading."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from controller.deviations import Deviations
-from controller.rotations import sat
+from controller.rotations import sat, wrap_angle
+
+HEADING_PROGRESS = 0.01  # [rad] turned toward the heading that counts as progress (landing_yaw_stall_s)
 
 
 class SwingShaper:
@@ -24,9 +26,16 @@ class SwingShaper:
         self._z_latched = 0.0  # swing sole height when the landing latch was set [m]
         self._cleared = True
         self._v_sd = np.zeros(3)
+        self._yaw_prev: float | None = None  # the swing sole's heading at the last step [rad]
+        self._turned = 0.0  # turned toward its heading since the last progress [rad]
+        self._stalled_s = 0.0  # time since the last progress [s]
+        self.heading_hold = False  # the descent waits for the heading (landing_yaw_tol)
+        self._risen = False  # the sole has been above the heading hold's level since lift-off
 
     def lifted_off(self, z: float) -> None:
         self.z_liftoff, self._cleared = z, False
+        self._yaw_prev, self._turned, self._stalled_s = None, 0.0, 0.0
+        self._risen = False  # the sole has been above the heading hold's level since lift-off
 
     def mode_changed(self) -> None:
         self.landing = False
@@ -40,13 +49,17 @@ class SwingShaper:
         force_sw: float,
         armed: bool,
         ground: float | None,
+        yaw: float = 0.0,
+        yaw_ref: float = 0.0,
     ) -> np.ndarray:
         """``v_sd`` [m/s] of (17c) shaped (in place, and returned); unchanged in D/TL/TR
         (``single`` false).
         ``z_sw``, ``z_sup``: the swing and support soles' heights [m]; ``force_sw`` [N] the
         swing sole's load, ``armed`` its touchdown detector's state; ``ground`` [m] the
-        level under the swing target (None: unknown ground)."""
+        level under the swing target (None: unknown ground); ``yaw`` and ``yaw_ref`` [rad]
+        the swing sole's heading and that of R_S_ref (17d)."""
         dev, dt = self.dev, self.dt
+        self.heading_hold = False
         if not single:
             self._v_sd = np.zeros(3)
             return v_sd
@@ -67,6 +80,15 @@ class SwingShaper:
         elif approach:
             height = max(0.0, z_sw - ground)
             v_sd[2] = max(v_sd[2], -(dev.landing_speed + dev.landing_approach_gain * height))
+        if dev.landing_yaw_tol is not None and not self.landing and self._waits_for_heading(yaw, yaw_ref):
+            level = z_sup if ground is None else ground
+            gain = 10.0 if dev.landing_approach_gain is None else dev.landing_approach_gain
+            above = z_sw - (level + dev.landing_yaw_hold_height)
+            self._risen = self._risen or above >= 0.0
+            if ground is None or not self._risen:  # lifting off, or the ground may be lower: never up
+                above = max(above, 0.0)
+            v_sd[2] = max(v_sd[2], -gain * above)  # down to the hold level, back up to it after a sag
+            self.heading_hold = True
         if dev.landing_speed is not None:
             if self.landing and dev.landing_unlatch_height is not None:  # lifted clear again: no longer landing
                 lifted = z_sw - self._z_latched > dev.landing_unlatch_height
@@ -77,3 +99,20 @@ class SwingShaper:
                 v_sd[2] = max(v_sd[2], -dev.landing_speed)
         self._v_sd = v_sd  # what was commanded: the next acceleration limit starts here
         return v_sd
+
+    def _waits_for_heading(self, yaw: float, yaw_ref: float) -> bool:
+        """Whether the sole is still beyond ``landing_yaw_tol`` of ``yaw_ref`` and turning
+        toward it (by ``HEADING_PROGRESS`` within the last ``landing_yaw_stall_s``)."""
+        dev = self.dev
+        error = wrap_angle(yaw_ref - yaw)
+        if self._yaw_prev is not None:
+            self._turned += wrap_angle(yaw - self._yaw_prev) * (1.0 if error >= 0.0 else -1.0)
+        self._yaw_prev = yaw
+        if abs(error) <= dev.landing_yaw_tol:  # there: nothing to wait for, nothing stalled
+            self._turned, self._stalled_s = 0.0, 0.0
+            return False
+        if self._turned >= HEADING_PROGRESS:
+            self._turned, self._stalled_s = 0.0, 0.0
+        else:
+            self._stalled_s += self.dt
+        return self._stalled_s < dev.landing_yaw_stall_s

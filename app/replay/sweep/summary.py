@@ -5,6 +5,7 @@
     by = ["configuration"]                       # or any of configuration, track, seed, robot
     landing_error_excludes = ["careless_out_of_reach"]   # tracks that land short by design
     heading_track = "turn_in_place_90"           # a column: this track's mean final heading
+                                                 # (or a list of tracks: a column each)
 """
 
 from __future__ import annotations
@@ -32,8 +33,15 @@ def check_summary_options(options: dict, where: str) -> None:
     excludes = options.get("landing_error_excludes", [])
     if not isinstance(excludes, list) or not all(isinstance(t, str) for t in excludes):
         raise SpecError(f"{where}: [summary] landing_error_excludes: a list of track names")
-    if not isinstance(options.get("heading_track", ""), str):
-        raise SpecError(f"{where}: [summary] heading_track: a track name")
+    tracks = options.get("heading_track", "")
+    if not isinstance(tracks, str) and not (isinstance(tracks, list) and all(isinstance(t, str) for t in tracks)):
+        raise SpecError(f"{where}: [summary] heading_track: a track name or a list of them")
+
+
+def heading_tracks(options: dict) -> list[str]:
+    """The tracks of the heading columns, in order (``heading_track``: a name or a list)."""
+    tracks = options.get("heading_track") or []
+    return [tracks] if isinstance(tracks, str) else list(tracks)
 
 
 def ok(row: dict) -> bool:
@@ -76,7 +84,7 @@ def group_stats(rows: list[dict], options: dict) -> dict:
     good = [r for r in rows if ok(r)]
     excludes = set(options.get("landing_error_excludes", []))
     landings = [e for r in good if r["track"] not in excludes for e in r["landing_error_m"]]
-    heading = [math.degrees(r["heading_rad"]) for r in good if r["track"] == options.get("heading_track")]
+    headings = {t: [math.degrees(r["heading_rad"]) for r in good if r["track"] == t] for t in heading_tracks(options)}
     return {
         "runs": len(rows),
         "errors": len(rows) - len(good),
@@ -86,7 +94,7 @@ def group_stats(rows: list[dict], options: dict) -> dict:
         "median_max_ss_zmp_error_m": _median([r["max_zmp_error_single_support_m"] for r in good]),
         "median_min_zmp_margin_m": _median([r["min_zmp_margin_m"] for r in good]),
         "p90_landing_error_m": float(np.percentile(landings, 90)) if landings else None,
-        "heading_deg": float(np.mean(heading)) if heading else None,
+        "headings_deg": {t: float(np.mean(h)) if h else None for t, h in headings.items()},
         "wall_s": sum(r.get("wall_s") or 0.0 for r in rows),
     }
 
@@ -101,12 +109,11 @@ def groups(rows: list[dict], options: dict) -> dict[str, list[dict]]:
 
 def markdown(rows: list[dict], options: dict, header: list[str]) -> str:
     """The summary: ``header`` lines, the table, then the runs that fell, kept a foot up or failed."""
-    heading_track = options.get("heading_track")
+    heading = heading_tracks(options)
     cols = ["runs", "falls", "foot left up", "errors", "completed steps",
             "median of max single-support ZMP error [m]", "median of min ZMP margin [m]",
             "90th percentile of landing error [cm]"]  # fmt: skip
-    if heading_track:
-        cols.append(f"{heading_track} heading [deg]")
+    cols += [f"{t} heading [deg]" for t in heading]
     by = options.get("by", ["configuration"])
     lines = [*header, "", f"| {' / '.join(by)} | {' | '.join(cols)} |", "|---" * (len(cols) + 1) + "|"]
     notes = []
@@ -115,8 +122,7 @@ def markdown(rows: list[dict], options: dict, header: list[str]) -> str:
         cells = [str(s["runs"]), str(s["falls"]), str(s["foot_up"]), str(s["errors"]), str(s["steps"]),
                  _fmt(s["median_max_ss_zmp_error_m"], 3), _fmt(s["median_min_zmp_margin_m"], 3),
                  _fmt(s["p90_landing_error_m"], 1, 100.0)]  # fmt: skip
-        if heading_track:
-            cells.append(_fmt(s["heading_deg"], 1))
+        cells += [_fmt(s["headings_deg"][t], 1) for t in heading]
         lines.append(f"| {name} | {' | '.join(cells)} |")
         fell = [r for r in rs if ok(r) and r["fell"]]
         up = [r for r in rs if foot_up(r)]
