@@ -184,20 +184,7 @@ def _robot_words() -> set[str]:
     return words - {"torso", "biped"}
 
 
-PENDING = {  # the lead moves these onto controller.robot.RobotSpec (issue 17)
-    "model.py": "RobotModel still names the biped's joints and thigh bodies",
-    "references.py": "ANKLE_HEIGHT is the biped's (assets/biped.xml)",
-}
-
-
-@pytest.mark.parametrize(
-    "path",
-    [
-        pytest.param(p, marks=pytest.mark.xfail(strict=True, reason=PENDING[p.name])) if p.name in PENDING else p
-        for p in sorted((ROOT / "controller").glob("*.py"))
-    ],
-    ids=lambda p: p.name,
-)
+@pytest.mark.parametrize("path", sorted((ROOT / "controller").glob("*.py")), ids=lambda p: p.name)
 def test_controller_code_names_no_robot(path: pathlib.Path) -> None:
     text = path.read_text()
     found = sorted(w for w in _robot_words() if re.search(rf"(?<![\w.]){re.escape(w)}(?![\w])", text))
