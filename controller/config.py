@@ -25,6 +25,7 @@ from controller.errors import ConfigError
 from controller.robot import BodyDimensions
 
 G = 9.81  # gravitational acceleration [m/s^2]
+PAPER_ZMP_ROOM = 0.12 / 0.765  # the paper's robot's sole half width over its COM height [-]
 
 
 @dataclass(frozen=True)
@@ -254,10 +255,16 @@ def size_rules(b: BodyDimensions) -> dict:
       swing sole's heading bound (the hip yaw's range, at most 0.6 rad: the turns measured
       on the paper's robot were at most that per step);
     - forces (touchdown, landing) stay as they are: they are set by the load cells' noise
-      and full scale, which every robot here shares; filter time constants likewise.
+      and full scale, which every robot here shares; filter time constants likewise;
+    - what follows the sole's ZMP room, its half width over the COM height (in the Froude
+      units above, the room the ZMP has for the same motion; 0.157 on the paper's robot):
+      the estimated COM velocity that (37) follows (``Deviations.com_velocity_follow_tau``)
+      is off with the paper's robot's room or more and follows faster the less room the
+      robot has, ``0.18 tau / lack`` with ``lack`` the share of that room it lacks.
     """
     g, h, leg, width = G, b.com_height, b.leg_length, b.stance_width
     w2, tau, speed = g / h, math.sqrt(h / g), math.sqrt(g * h)
+    lack = 1.0 - (b.sole_width / 2 / h) / PAPER_ZMP_ROOM
     weight = b.mass * g
     knees = (3, 9)  # the knee is each leg's fourth joint (controller.robot.KNEE)
     q_min, q_max = _thresholds(b.q_lower, b.q_upper, knees)
@@ -296,5 +303,7 @@ def size_rules(b: BodyDimensions) -> dict:
             "rotator_delay": 0.7161 * tau,
             "rotator_swing_delay": 1.7902 * tau,
             "rotator_leak_tau": 1.7902 * tau,
+            "com_velocity_follow_tau": 0.18 * tau / lack if lack > 1e-6 else math.inf,
+            "com_rate_tau": 0.07162 * tau,
         },
     }

@@ -8,6 +8,7 @@ import numpy as np
 
 from controller.body_rotator import AngularMomentumIntegrator, rotator_rate, task_weights
 from controller.com_shifter import com_shifter_acceleration, ct_zmp
+from controller.com_velocity import ComRate
 from controller.config import ControllerConfig
 from controller.estimator import Estimate, Estimator
 from controller.ground import Footprint, GroundMap, SupportLevel
@@ -63,6 +64,8 @@ class Controller:
         }
         self.momentum = AngularMomentumIntegrator(d)
         self.swing = SwingShaper(d, self.cfg.dt)  # (17c) in single support
+        follow = d.com_velocity_follow_tau is not None and math.isfinite(d.com_velocity_follow_tau)
+        self.com_rate = ComRate(self.cfg.dt, d.com_rate_tau) if follow else None  # Deviations.com_velocity_follow_tau
         self.preview = (
             PreviewController(self.cfg.com.h_g, self.cfg.dt, self.cfg.preview_n)
             if self.cfg.com_generator == "preview"
@@ -82,6 +85,8 @@ class Controller:
         self.u = np.zeros(12)
         self.h_lower = 0.0
         self.swing.reset()
+        if self.com_rate is not None:
+            self.com_rate.reset()
         self._w_bd = np.zeros(3)
         self._behind_liftoff = 0.0
         self.t_single = -math.inf
@@ -343,6 +348,9 @@ class Controller:
     def _com_acceleration(self, r_ref: np.ndarray, com: np.ndarray, com_vel: np.ndarray) -> np.ndarray:
         cfg = self.cfg
         v = com_vel[:2] if cfg.dev.com_velocity_source == "measured" else self.v_gd
+        if self.com_rate is not None:  # the plan follows the COM, which the soles' rolling also moves
+            v = self.com_rate.update(com[:2])
+            self.v_gd += low_pass_alpha(cfg.dt, cfg.dev.com_velocity_follow_tau) * (v - self.v_gd)
         if self.preview is not None:
             return self.preview.step(r_ref, com[:2], v)
         return com_shifter_acceleration(cfg.com, r_ref, com, v)

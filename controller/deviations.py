@@ -179,6 +179,25 @@ class Deviations(RotatorDeviations, WorkspaceDeviations):
     ``com_velocity_source``: the COM velocity in (37): "measured" (kinematics and joint
     encoder differences, low-passed with ``com_velocity_tau``) or "desired" (the shifter's
     own integrated v_Gd). The paper writes the actual ``p_dot_G``.
+
+    ``com_velocity_follow_tau`` [s]: where finite, (37) damps the velocity of the estimated
+    COM (its rate, low-passed with ``com_rate_tau`` [s]) and the commanded v_Gd follows that
+    velocity with this time constant (paper: the actual p_dot_G, without the follow; inf:
+    "desired" alone, the paper's robot's tuning). The COM estimate takes the base attitude
+    from the IMU, so it moves when the soles roll on an edge; the encoder velocity of (12)
+    and v_Gd do not. On soles with less ZMP room than the paper's robot's (half width over
+    COM height: 0.078 on the Talos, 0.04 on the G1, 0.157 on the paper's robot) the 1-2 cm
+    ZMP errors of a transfer put a sole on its edge: both feet rolled together (the legs a
+    parallelogram: 0.02-0.15 rad), the real COM ran 0.04-0.3 m/s off v_Gd while (37),
+    damping v_Gd, saw nothing, and the Talos fell after 1-3 steps of walk_forward_6 (seed 0;
+    fell 6 s into the stairs with the robot tipped 0.26 rad over its edges in D). Following
+    at 0.1 s, the Talos walks its six steps, side steps and 90-degree turn (seeds 0-4,
+    ``scripts/robots_walk.py``). The follow needs the damping of the estimated velocity
+    with it (damping the followed v_Gd alone: the turn fell on seed 0) and vice versa (the
+    estimated velocity alone, not followed: fell at the first lift, 3.3 s). Sized by the
+    ZMP room the robot lacks against the paper's robot (:func:`controller.config.size_rules`):
+    off (inf) on the paper's robot, where it changes little and the tuned "desired" stays
+    (with it, stairs seed 0 landed up to 2.8 cm off instead of 1.8).
     """
 
     grounded_foot_hard: bool = True
@@ -216,6 +235,8 @@ class Deviations(RotatorDeviations, WorkspaceDeviations):
     lift_capture_point: bool = True
     com_velocity_source: str = "desired"
     com_velocity_tau: float = 0.01
+    com_velocity_follow_tau: float | None = math.inf
+    com_rate_tau: float = 0.02
 
     @classmethod
     def none(cls) -> Deviations:
@@ -256,4 +277,5 @@ class Deviations(RotatorDeviations, WorkspaceDeviations):
             abort_transfer=False,
             abort_before_liftoff=False,
             lift_capture_point=False,
+            com_velocity_follow_tau=None,
         )
