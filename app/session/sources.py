@@ -10,19 +10,25 @@ unchanged: a source may also have ``poll_yaw(t) -> {"l": yaw, "r": yaw}`` [rad, 
 frame, about z], each side's yaw at time ``t`` (a side left out, or None, asks for no
 heading: the foot keeps its own). The session calls it right after ``poll`` when the
 source has it and passes both to ``Controller.set_pointer(side, position, yaw)``.
+
+Pushes likewise: a source may have ``poll_pushes(t) -> [Push]``, the pushes that start at
+``t`` (:mod:`app.session.pushes`); the session applies each from that tick on.
 """
 
 from __future__ import annotations
 
 import bisect
 import threading
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
+from app.session.ordering import Refusal, StreamOrder
 from app.session.pointers import SIDE_NAME, PointerMessage, RejectCounter, Workspace
+from app.session.pushes import Push
 
 SIDES = ("l", "r")
 # A sample stamped t applies at the tick whose clock reads t within this [s]: log times are
@@ -49,14 +55,17 @@ class PointerSample:
 
 class SampleSource:
     """Replays timed samples on simulation time: ``poll(t)`` gives each side's latest position,
-    ``poll_yaw(t)`` the yaw of that same sample (None when it carries none)."""
+    ``poll_yaw(t)`` the yaw of that same sample (None when it carries none), ``poll_pushes(t)``
+    each push once, at the first poll at or after its start time."""
 
-    def __init__(self, samples: Sequence[PointerSample]) -> None:
+    def __init__(self, samples: Sequence[PointerSample], pushes: Sequence[Push] = ()) -> None:
+        self.pushes = sorted(pushes, key=lambda p: p.t)
+        self._next_push = 0
         self.samples = {s: [x for x in samples if x.side == s] for s in SIDES}
         self.times = {s: [x.t for x in self.samples[s]] for s in SIDES}
         self.pos = {s: [np.array(x.position) for x in self.samples[s]] for s in SIDES}
         self.yaw = {s: [x.yaw for x in self.samples[s]] for s in SIDES}
-        self.duration = max((x.t for x in samples), default=0.0)
+        self.duration = max([x.t for x in samples] + [p.t + p.duration for p in self.pushes], default=0.0)
         self.polled: float | None = None  # the time of the last poll [s]
 
     def _latest(self, side: str, t: float) -> int:
@@ -86,6 +95,13 @@ class SampleSource:
                 out[side] = self.yaw[side][i]
         return out
 
+    def poll_pushes(self, t: float) -> list[Push]:
+        """The pushes whose start time has come since the last call (each given once)."""
+        start = self._next_push
+        while self._next_push < len(self.pushes) and self.pushes[self._next_push].t <= t + TIME_TOLERANCE_S:
+            self._next_push += 1
+        return self.pushes[start : self._next_push]
+
 
 @dataclass
 class Feed:
@@ -106,7 +122,10 @@ class PointerMailbox:
     a producer takes a side with :meth:`claim`, or automatically when ``auto_claim`` is set
     and the owner has sent nothing for ``stale_s``. No sample for ``stale_s`` holds the last
     target (the foot stays where it was asked to be) and :meth:`status` says "stale".
-    ``clock`` is the wall clock here: it only judges staleness, never the simulation.
+    A sample older (by ``seq`` or ``stamp``) than the newest its producer had applied for
+    that side is refused (:class:`~app.session.ordering.StreamOrder`).
+    ``clock`` is the wall clock here: it only judges staleness, never the simulation;
+    ``wall_clock`` (Unix time) judges stamps from the future.
     """
 
     def __init__(
@@ -116,6 +135,7 @@ class PointerMailbox:
         workspace: Workspace | None = None,
         stale_s: float = 0.2,
         on_raw: Callable[[str, str, object, bool, str | None], None] | None = None,
+        wall_clock: Callable[[], float] = time.time,
     ) -> None:
         self.clock = clock
         self.on_raw = on_raw  # (side, source, message, accepted, reason): every offer, for a recorder
@@ -126,6 +146,8 @@ class PointerMailbox:
         self._lock = threading.Lock()
         self._owner: dict[str, str] = {s: "browser" for s in SIDES}
         self._feed: dict[str, Feed | None] = {s: None for s in SIDES}
+        self._pushes: list[tuple[Push, str]] = []  # offered, not yet polled: (push, source)
+        self._order = StreamOrder(wall_clock)
 
     def owner(self, side: str) -> str:
         with self._lock:
@@ -142,26 +164,43 @@ class PointerMailbox:
         pos, clamped = self.workspace.clamp(msg.position, self.centre)
         now = self.clock()
         with self._lock:
+            refusal = self._order.check(side, source, msg, now)
             owner, feed = self._owner[side], self._feed[side]
-            if owner != source:
+            if refusal is None and owner != source:
                 idle = feed is None or feed.source != owner or now - feed.received > self.stale_s
-                if not (auto_claim and idle):
-                    refused = f"{SIDE_NAME[side]} foot is driven by {owner}"
-                    owner = None
+                if auto_claim and idle:
+                    self._owner[side] = source
                 else:
-                    self._owner[side] = owner = source
-            if owner is not None:
+                    refusal = Refusal("not the owner", f"{SIDE_NAME[side]} foot is driven by {owner}")
+            if refusal is None:
                 self._feed[side] = Feed(pos, msg.yaw, source, now)
+                self._order.applied(side, source, msg, now)
         if self.on_raw is not None:
-            self.on_raw(side, source, {"position": msg.position.tolist(), "yaw": msg.yaw}, owner is not None,
-                        None if owner is not None else refused)  # fmt: skip
-        if owner is None:
-            self.rejects.add(source, refused, kind="not the owner")
+            self.on_raw(side, source, {"position": msg.position.tolist(), "yaw": msg.yaw}, refusal is None,
+                        None if refusal is None else refusal.reason)  # fmt: skip
+        if refusal is not None:
+            self.rejects.add(source, refusal.reason, kind=refusal.kind)
             return False
         if clamped:
             self.rejects.add(source, f"{SIDE_NAME[side]} pointer {np.round(msg.position, 3).tolist()} outside the "
                              f"workspace, clamped", kind="outside workspace (clamped)")  # fmt: skip
         return True
+
+    def offer_push(self, push: Push, source: str) -> None:
+        """A validated push from ``source`` (the page, a device): applied from the next tick."""
+        with self._lock:
+            self._pushes.append((push, source))
+
+    def poll_pushes(self, t: float) -> list[Push]:
+        """The pushes offered since the last poll, each starting at ``t`` [s]."""
+        with self._lock:
+            offered, self._pushes = self._pushes, []
+        return [Push(p.force, p.duration, t) for p, _ in offered]
+
+    def restart_order(self, source: str) -> None:
+        """``source`` starts its ``seq`` (and clock) again: a device that reconnected or restarted."""
+        with self._lock:
+            self._order.forget(source)
 
     def refuse(self, side: str, source: str, message: object, reason: str, kind: str | None = None) -> None:
         """Count (and pass on to ``on_raw``) a message refused before it reached :meth:`offer`."""
