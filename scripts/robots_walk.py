@@ -8,8 +8,8 @@ Every track is written for the robot through its :class:`~app.tracks.generator.S
 half width and its size against the paper's robot) and run closed loop with the default
 controller sized for it (``ControllerConfig.sized_for``), sensor noise and model errors on
 the seed. Tracks: ``stand`` (10 s), ``lift`` (lift and hold 3 s), ``walk`` (six steps
-forward), ``side`` (two side steps), ``turn`` (90 degrees in place, each step at most
-``swing_yaw_max``, the hip yaw's bound, and 30 degrees), ``stairs`` (terrain ``stairs``,
+forward), ``side`` (two side steps), ``turn`` (90 degrees in place, 30 degrees a step
+asked; the sole turns at most ``swing_yaw_max`` from the support sole), ``stairs`` (terrain ``stairs``,
 scaled to the leg), ``pointers`` (the any-pointer property test's careless pointers: each
 held 3 s anywhere in the 4 x 4 x 3 m box or at the message limits, brought back and lowered).
 
@@ -38,6 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from app.replay.settings import apply_settings  # noqa: E402
 from app.robots.sizes import robot_dimensions, size_scale  # noqa: E402
 from app.session.loop import Session, SessionConfig  # noqa: E402
 from app.session.sources import SampleSource  # noqa: E402
@@ -62,7 +63,11 @@ def ideal_lift_time(robot: str) -> float:
     """[s]: the CT-ZMP of the robot's sized COM shifter (37)-(38), from rest, reaches r_lift of
     a reference stepped by half the stance (the cart-table model, u2 = 0, as Fig. 6)."""
     cfg, half = sized_config(robot), robot_dimensions(robot).stance_width / 2
-    r_lift = min(cfg.rotator.foot_width / 2, cfg.dev.r_lift_fraction * half) if cfg.dev.r_lift_from_stance else cfg.modes.r_lift
+    r_lift = (
+        min(cfg.rotator.foot_width / 2, cfg.dev.r_lift_fraction * half)
+        if cfg.dev.r_lift_from_stance
+        else cfg.modes.r_lift
+    )
     t, ct, _ = simulate_cart_table(cfg.com, cfg.com.k_d, half, 5.0, cfg.dt)
     return float(t[np.argmax(np.abs(ct - half) <= r_lift)])
 
@@ -103,31 +108,35 @@ def count_steps(b: gen.TrackBuilder, scale: float) -> int:
     return n
 
 
+SHIPPED_NAME = {
+    "stand": "stand_10s",
+    "lift": "lift_hold_right",
+    "walk": "walk_forward_6",
+    "side": "side_steps_2",
+    "turn": "turn_in_place_90",
+    "stairs": "stairs",
+}  # each track as scripts/make_tracks.py writes it to recordings/NAME/
+
+
 def runs(robot: str, track: str, n_pointers: int) -> list[Run]:
-    st, cfg = stance(robot), sized_config(robot)
-    per_step = min(math.radians(30.0), cfg.dev.swing_yaw_max)
-    builders = {
-        "stand": lambda: gen.stand(10.0, st),
-        "lift": lambda: gen.lift_and_hold(stance=st),
-        "walk": lambda: gen.walk_forward(6, stance=st),
-        "side": lambda: gen.side_steps(stance=st),
-        "turn": lambda: gen.turn_in_place(math.pi / 2, st, per_step),
-        "stairs": lambda: gen.stairs(st),
-    }
+    st = stance(robot)
     if track == "pointers":
-        return [
-            Run(f"pointer {side} {tuple(round(v, 2) for v in target)}", gen.pointer_held_and_brought_back(side, target, st), "flat", 1, False)
-            for target, side in box_pointers(n_pointers)
-        ]  # fmt: skip
-    b = builders[track]()
-    return [Run(track, b, "stairs" if track == "stairs" else "flat", count_steps(b, st.scale), True)]
+        out = []
+        for target, side in box_pointers(n_pointers):
+            name = f"pointer {side} {tuple(round(v, 2) for v in target)}"
+            out.append(Run(name, gen.pointer_held_and_brought_back(side, target, st), "flat", 1, False))
+        return out
+    name = SHIPPED_NAME[track]
+    b = gen.SHIPPED[name](stance=st)
+    return [Run(track, b, gen.TRACK_TERRAIN.get(name, "flat"), count_steps(b, st.scale), True)]
 
 
-def run_one(robot: str, run: Run, seed: int) -> dict:
-    cfg = SessionConfig.seeded(sized_config(robot), seed, run.terrain, robot)
+def run_one(robot: str, run: Run, seed: int, settings: tuple[str, ...] = ()) -> dict:
+    cfg = apply_settings(SessionConfig.seeded(sized_config(robot), seed, run.terrain, robot), list(settings))
     session = Session(SampleSource(run.builder.samples), cfg)
     session.run_until(session.source.duration + 1.0)
     m = session.metrics
+    margin = m.min_zmp_margin_m
     return {
         "robot": robot,
         "track": run.name,
@@ -139,7 +148,7 @@ def run_one(robot: str, run: Run, seed: int) -> dict:
         "lift_s": m.time_to_lift_s,
         "landing_cm": [round(100 * e, 1) for e in m.landing_error_m],
         "land_checked": run.land_checked,
-        "min_zmp_margin_cm": None if m.min_zmp_margin_m is None or math.isinf(m.min_zmp_margin_m) else round(100 * m.min_zmp_margin_m, 1),
+        "min_zmp_margin_cm": None if margin is None or math.isinf(margin) else round(100 * margin, 1),
         "mode": session.controller.mode.value,
     }  # fmt: skip
 
@@ -165,6 +174,13 @@ def main() -> None:
     ap.add_argument("--seeds", default="0,1,2,3,4")
     ap.add_argument("--pointers", type=int, default=10, help="careless pointers per seed (half box, half limits)")
     ap.add_argument("--json", type=Path, help="one JSON line per run")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a setting after the robot's sizing, as replay --set (repeatable)",
+    )
     args = ap.parse_args()
     out = args.json.open("a") if args.json else None
     seeds = [int(s) for s in args.seeds.split(",")]
@@ -177,7 +193,7 @@ def main() -> None:
         for track in args.tracks.split(","):
             for run, seed in itertools.product(runs(robot, track, args.pointers), seeds):
                 t0 = time.perf_counter()
-                r = run_one(robot, run, seed)
+                r = run_one(robot, run, seed, tuple(args.set))
                 bad = verdict(r, 2 * ideal)
                 summary.setdefault(track, []).append(bad)
                 if out:

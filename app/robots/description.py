@@ -70,13 +70,17 @@ class JointLimits:
 class SoleContact:
     """The sole boxes that alone touch the ground: ``thickness`` [m] (the box rises from
     the sole plane), MuJoCo's ``solref`` (time constant [s], damping ratio), ``solimp``
-    (dmin, dmax, width [m]) and ``friction`` (sliding, torsional [m], rolling [m])."""
+    (dmin, dmax, width [m]) and ``friction`` (sliding, torsional [m], rolling [m]).
+    ``priority``: MuJoCo's geom priority (0: the sole's values are mixed with the floor's,
+    as MuJoCo mixes any two geoms'; 1: the sole's own values alone, the floor's priority
+    being 0)."""
 
     thickness: float
     solref: tuple[float, float]
     solimp: tuple[float, float, float]
     friction: tuple[float, float, float]
     reason: str
+    priority: int = 0
 
 
 @dataclass(frozen=True)
@@ -267,8 +271,10 @@ def _soles(top: _Table) -> tuple[dict[str, Sole], SoleContact]:
     c = soles.table("contact")
     contact = SoleContact(
         _positive(c, "thickness"), c.floats("solref", 2), c.floats("solimp", 3), c.floats("friction", 3),
-        c.take("reason", str),
+        c.take("reason", str), c.take("priority", int, 0),
     )  # fmt: skip
+    if contact.priority not in (0, 1):
+        raise RobotDescriptionError(f"{c.where}.priority: choose 0 (mixed with the floor's) or 1 (the sole's own)")
     c.done()
     soles.done()
     return sole, contact

@@ -156,6 +156,7 @@ def _contacts(spec: mujoco.MjSpec, desc: RobotDescription) -> None:
             conaffinity=SOLE[1],
             solref=list(c.solref),
             solimp=[*c.solimp, 0.5, 2.0],  # MuJoCo's default midpoint and power
+            priority=c.priority,
             friction=list(c.friction),
             density=0.0,
             rgba=[0.2, 0.22, 0.25, 1.0],
