@@ -186,13 +186,16 @@ class Deviations(RotatorDeviations, WorkspaceDeviations):
     "desired" alone, the paper's robot's tuning). The COM estimate takes the base attitude
     from the IMU, so it moves when the soles roll on an edge; the encoder velocity of (12)
     and v_Gd do not. On soles with less ZMP room than the paper's robot's (half width over
-    COM height: 0.078 on the Talos, 0.04 on the G1, 0.157 on the paper's robot) the 1-2 cm
+    COM height: 0.157 on the paper's robot, about half and a quarter of it on the two
+    humanoids of assets/robots/) the 1-2 cm
     ZMP errors of a transfer put a sole on its edge: both feet rolled together (the legs a
     parallelogram: 0.02-0.15 rad), the real COM ran 0.04-0.3 m/s off v_Gd while (37),
-    damping v_Gd, saw nothing, and the Talos fell after 1-3 steps of walk_forward_6 (seed 0;
-    fell 6 s into the stairs with the robot tipped 0.26 rad over its edges in D). Following
-    at 0.1 s, the Talos walks its six steps, side steps and 90-degree turn (seeds 0-4,
-    ``scripts/robots_walk.py``). The follow needs the damping of the estimated velocity
+    damping v_Gd, saw nothing. On the soles with half the room (their own contact, MuJoCo
+    priority 1) and this off (inf), walk_forward_6 fell on seeds 0-4 after 1-4 steps;
+    following at 0.1 s it walks them all, landings within 1.1 cm (side_steps_2 walks either
+    way; turn_in_place_90 and stairs fall either way: assets/robots/README.md, measured by
+    ``scripts/robots_walk.py --set com_velocity_follow_tau=inf``). Measured before, on
+    contacts mixed with the floor's: the follow needs the damping of the estimated velocity
     with it (damping the followed v_Gd alone: the turn fell on seed 0) and vice versa (the
     estimated velocity alone, not followed: fell at the first lift, 3.3 s). Sized by the
     ZMP room the robot lacks against the paper's robot (:func:`controller.config.size_rules`):
