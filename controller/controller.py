@@ -7,13 +7,14 @@ import math
 import numpy as np
 
 from controller.body_rotator import AngularMomentumIntegrator, rotator_rate, task_weights
-from controller.com_shifter import com_shifter_acceleration, ct_zmp
+from controller.com_shifter import braked, com_shifter_acceleration, ct_zmp
 from controller.com_velocity import ComRate
 from controller.config import ControllerConfig
 from controller.estimator import Estimate, Estimator
 from controller.ground import Footprint, GroundMap, SupportLevel
 from controller.headings import Headings
 from controller.jacobians import Kinematics
+from controller.lean import lean_rotation
 from controller.model import RobotModel
 from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.output import ControlOutput
@@ -134,7 +135,7 @@ class Controller:
 
         # Events (14) and the mode machine (Fig. 4).
         r_lift = self._r_lift(e)
-        r_ref_now = zmp_reference(self.mode, e.sole["l"], e.sole["r"])
+        r_ref_now = zmp_reference(self.mode, e.sole["l"], e.sole["r"], dev.zmp_inset)
         raised = {side: self._raised(side, e) for side in ("l", "r")}
         touchdown = {"l": False, "r": False}
         if self.mode.single:
@@ -212,6 +213,8 @@ class Controller:
             r_b_err, r_s_err = rot_z_shared(refs.yaw_b_ref) @ e.R_B.T, rot_z_shared(refs.yaw_s_ref) @ e.sole_R[sw].T
         else:
             r_b_err, r_s_err = e.R_B.T, e.sole_R[sw].T
+        if dev.torso_lean:  # R_B_ref tipped toward the sole the COM moves onto
+            r_b_err = lean_rotation(e.com[:2], e.sole["l"], e.sole["r"], dev.torso_lean) @ r_b_err
         w_bd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(r_b_err))
         if dev.torso_acc_max is not None:  # no jump when the torso weight returns at touchdown
             w_bd = self._w_bd + sat(dev.torso_acc_max * cfg.dt, w_bd - self._w_bd)
@@ -332,7 +335,7 @@ class Controller:
             self.h_lower = max(0.0, self.h_lower - cfg.dev.reach_lower_rate * cfg.dt)
         if mode.single and cfg.dev.ground_map and not cfg.dev.reach_clamp:
             self.ground_target = self._ground(p_s_ref)
-        r_ref = zmp_reference(mode, e.sole["l"], e.sole["r"])
+        r_ref = zmp_reference(mode, e.sole["l"], e.sole["r"], cfg.dev.zmp_inset)
         return References(r_ref, cfg.com.h_g - self.h_lower + self._ground_level(e), p_s_ref, clamped, yaw_b, yaw_s)
 
     def _ground_level(self, e: Estimate) -> float:
@@ -353,6 +356,8 @@ class Controller:
             self.v_gd += low_pass_alpha(cfg.dt, cfg.dev.com_velocity_follow_tau) * (v - self.v_gd)
         if self.preview is not None:
             return self.preview.step(r_ref, com[:2], v)
+        if cfg.dev.com_brake_decel is not None and math.isfinite(cfg.dev.com_brake_decel):
+            return braked(cfg.com, r_ref, com, v, cfg.dev.com_brake_decel)
         return com_shifter_acceleration(cfg.com, r_ref, com, v)
 
     def _output(

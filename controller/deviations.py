@@ -240,6 +240,9 @@ class Deviations(RotatorDeviations, WorkspaceDeviations):
     com_velocity_tau: float = 0.01
     com_velocity_follow_tau: float | None = math.inf
     com_rate_tau: float = 0.02
+    zmp_inset: float = 0.0
+    torso_lean: float = 0.0
+    com_brake_decel: float | None = math.inf
 
     @classmethod
     def none(cls) -> Deviations:

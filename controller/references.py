@@ -23,11 +23,17 @@ class References:
     yaw_s_ref: float = 0.0  # heading of R_S_ref = Rz(yaw_s_ref) of (17d) [rad] (paper: 0, R_S_ref = I)
 
 
-def zmp_reference(mode: Mode, p_l: np.ndarray, p_r: np.ndarray) -> np.ndarray:
-    """Eq. (15a): the midpoint of the soles in D, the support sole in TL/SL and TR/SR."""
+def zmp_reference(mode: Mode, p_l: np.ndarray, p_r: np.ndarray, inset: float = 0.0) -> np.ndarray:
+    """Eq. (15a): the midpoint of the soles in D, the support sole in TL/SL and TR/SR;
+    ``inset`` [m]: there, moved that far toward the other sole (``Deviations.zmp_inset``)."""
     if mode is Mode.D:
         return 0.5 * (p_l[:2] + p_r[:2])
-    return (p_l if mode.support == "l" else p_r)[:2].copy()
+    sup, other = (p_l, p_r) if mode.support == "l" else (p_r, p_l)
+    if inset == 0.0:
+        return sup[:2].copy()
+    d = other[:2] - sup[:2]
+    n = math.hypot(float(d[0]), float(d[1]))
+    return sup[:2] + (min(inset, 0.5 * n) / n) * d if n > 0.0 else sup[:2].copy()
 
 
 def swing_reference(
