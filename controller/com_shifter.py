@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from controller.config import ComShifter
@@ -25,20 +23,6 @@ def com_shifter_acceleration(
             sat_scalar(lim, kp * (r_ref[1] - p[1]) - kd * v[1]),
         ]
     )
-
-
-def braked(cfg: ComShifter, r_ref: np.ndarray, p: np.ndarray, v: np.ndarray, decel: float) -> np.ndarray:
-    """Eq. (37) with the velocity it asks for capped where the COM could still stop
-    (``Deviations.com_brake_decel``): per axis ``a = sat(a_lim, k_d (v_t - v))``, ``v_t`` the
-    smaller of (37)'s ``k_p e / k_d`` and ``sqrt(2 decel |e|)`` (with e's sign), e = r_ref - p
-    [m/s^2]. Where ``k_p |e| / k_d`` is the smaller (``|e| <= 2 decel k_d^2 / k_p^2``) it is (37)."""
-    kp, kd, lim = cfg.k_p, cfg.k_d, cfg.a_lim
-    out = np.empty(2)
-    for i in range(2):
-        e = float(r_ref[i] - p[i])
-        target = min(kp * abs(e) / kd, math.sqrt(2.0 * decel * abs(e)))
-        out[i] = sat_scalar(lim, kd * (math.copysign(target, e) - float(v[i])))
-    return out
 
 
 def ct_zmp(p: np.ndarray, a: np.ndarray, omega: float) -> np.ndarray:

@@ -26,6 +26,7 @@ from controller.robot import BodyDimensions
 
 G = 9.81  # gravitational acceleration [m/s^2]
 PAPER_ZMP_ROOM = 0.12 / 0.765  # the paper's robot's sole half width over its COM height [-]
+ANKLE_ROLL_ROOM = 0.3  # [rad]: an ankle roll threshold below this is spared (Deviations.ankle_roll_relief)
 
 
 @dataclass(frozen=True)
@@ -193,7 +194,11 @@ class ControllerConfig:
         rules = size_rules(body)
         if self.modes.lift_height == 0.0:  # the paper's e_DT: "z becomes positive", whatever the size
             del rules["parts"]["modes"]["lift_height"]
-        dev = {k: v for k, v in rules.pop("dev").items() if getattr(self.dev, k) not in (None, 0.0)}
+        rules_dev = rules.pop("dev")
+        relief = {k: rules_dev.pop(k) for k in ("zmp_inset", "torso_lean")}  # 0 is the paper's robot's, not off
+        dev = {k: v for k, v in rules_dev.items() if getattr(self.dev, k) not in (None, 0.0)}
+        if self.dev.ankle_roll_relief:
+            dev.update(relief)
         parts = {name: replace(getattr(self, name), **values) for name, values in rules.pop("parts").items()}
         return replace(self, dev=replace(self.dev, **dev), **parts, **rules, robot=robot)
 
@@ -261,7 +266,13 @@ def size_rules(b: BodyDimensions) -> dict:
       units above, the room the ZMP has for the same motion; 0.157 on the paper's robot):
       the estimated COM velocity that (37) follows (``Deviations.com_velocity_follow_tau``)
       is off with the paper's robot's room or more and follows faster the less room the
-      robot has, ``0.18 tau / lack`` with ``lack`` the share of that room it lacks.
+      robot has, ``0.18 tau / lack`` with ``lack`` the share of that room it lacks;
+    - what follows the ankle roll's Chan-Dubey threshold ``q_roll`` (``Deviations.ankle_roll_relief``):
+      the share it lacks of 0.3 rad, ``roll_lack = max(0, 1 - q_roll / 0.3)`` (0 on the paper's
+      robot, 0.5 rad, and the larger humanoid of assets/robots/, 0.42; 0.30 on the smaller,
+      0.209), sizes the torso's lean, ``0.5 roll_lack`` [rad], and the ZMP reference's inset,
+      ``0.6 roll_lack`` of the sole's half width (there 0.15 rad and 5 mm, the values measured
+      to lift on seeds 0-4).
     """
     g, h, leg, width = G, b.com_height, b.leg_length, b.stance_width
     w2, tau, speed = g / h, math.sqrt(h / g), math.sqrt(g * h)
@@ -269,6 +280,8 @@ def size_rules(b: BodyDimensions) -> dict:
     weight = b.mass * g
     knees = (3, 9)  # the knee is each leg's fourth joint (controller.robot.KNEE)
     q_min, q_max = _thresholds(b.q_lower, b.q_upper, knees)
+    roll = min(-q_min[5], q_max[5], -q_min[11], q_max[11])  # the ankle rolls' thresholds [rad]
+    roll_lack = max(0.0, 1.0 - roll / ANKLE_ROLL_ROOM)
     return {
         "fall_com_height": 0.588 * h,
         "parts": {
@@ -306,5 +319,7 @@ def size_rules(b: BodyDimensions) -> dict:
             "rotator_leak_tau": 1.7902 * tau,
             "com_velocity_follow_tau": 0.18 * tau / lack if lack > 1e-6 else math.inf,
             "com_rate_tau": 0.07162 * tau,
+            "torso_lean": 0.5 * roll_lack,
+            "zmp_inset": 0.6 * roll_lack * b.sole_width / 2,
         },
     }

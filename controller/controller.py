@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from controller.body_rotator import AngularMomentumIntegrator, rotator_rate, task_weights
-from controller.com_shifter import braked, com_shifter_acceleration, ct_zmp
+from controller.com_shifter import com_shifter_acceleration, ct_zmp
 from controller.com_velocity import ComRate
 from controller.config import ControllerConfig
 from controller.estimator import Estimate, Estimator
@@ -356,8 +356,6 @@ class Controller:
             self.v_gd += low_pass_alpha(cfg.dt, cfg.dev.com_velocity_follow_tau) * (v - self.v_gd)
         if self.preview is not None:
             return self.preview.step(r_ref, com[:2], v)
-        if cfg.dev.com_brake_decel is not None and math.isfinite(cfg.dev.com_brake_decel):
-            return braked(cfg.com, r_ref, com, v, cfg.dev.com_brake_decel)
         return com_shifter_acceleration(cfg.com, r_ref, com, v)
 
     def _output(

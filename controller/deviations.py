@@ -201,6 +201,26 @@ class Deviations(RotatorDeviations, WorkspaceDeviations):
     ZMP room the robot lacks against the paper's robot (:func:`controller.config.size_rules`):
     off (inf) on the paper's robot, where it changes little and the tuned "desired" stays
     (with it, stairs seed 0 landed up to 2.8 cm off instead of 1.8).
+
+    ``ankle_roll_relief``: where the ankle roll's range is narrow, the support ankle is
+    spared in the transfer and single support by ``zmp_inset`` [m] (r_ref of (15a) in
+    TL/TR/SL/SR is the support sole's centre moved that far toward the other sole) and
+    ``torso_lean`` [rad] (R_B_ref of (17b) tipped toward the sole the COM moves onto, by
+    ``torso_lean`` times the COM's place between the sole centres, -1 .. 1:
+    :func:`controller.lean.lean_rotation`, continuous through every mode change; paper:
+    r_ref the sole centre, R_B_ref upright). Both are sized by the ankle roll's Chan-Dubey
+    threshold (:func:`controller.config.size_rules`): 0 where it is 0.3 rad or more (the
+    paper's robot's 0.5, the larger humanoid's of assets/robots/ 0.42), so nothing changes
+    there. With the base upright the COM over a sole asks the ankle roll for about atan(hip
+    roll axis to the base's centre / leg): on the smaller humanoid of assets/robots/ (0.116
+    m, threshold 0.209 of +-0.2618 rad) 0.21-0.24 rad in single support, the foot then
+    rolled onto its outer edge at the joint's end and the robot fell over it after the
+    touchdown (lift_hold_right: 3 of 5 seeds without either; the inset alone 0.005 m: 5 of
+    5; the lean alone 0.15 rad: 3 of 5; both: 5 of 5, landings within 0.1 cm). The lean
+    moves the upper body's weight over the support sole and the support hip toward the
+    base's centre; the inset keeps the COM 5 mm inside the sole's centre (of 29 mm of room).
+    Neither makes that robot's second transfer (a step onto the landed sole) stand:
+    walk_forward_6 and side_steps_2 still fall there (assets/robots/README.md).
     """
 
     grounded_foot_hard: bool = True
@@ -240,9 +260,9 @@ class Deviations(RotatorDeviations, WorkspaceDeviations):
     com_velocity_tau: float = 0.01
     com_velocity_follow_tau: float | None = math.inf
     com_rate_tau: float = 0.02
+    ankle_roll_relief: bool = True
     zmp_inset: float = 0.0
     torso_lean: float = 0.0
-    com_brake_decel: float | None = math.inf
 
     @classmethod
     def none(cls) -> Deviations:
@@ -284,4 +304,5 @@ class Deviations(RotatorDeviations, WorkspaceDeviations):
             abort_before_liftoff=False,
             lift_capture_point=False,
             com_velocity_follow_tau=None,
+            ankle_roll_relief=False,
         )

@@ -28,6 +28,7 @@ WALKED = (
     ("talos", "lift_hold_right", 1, 1),
     ("talos", "walk_forward_6", 6, 2),
     ("talos", "side_steps_2", 2, 3),
+    ("g1", "lift_hold_right", 1, 4),
 )
 
 
