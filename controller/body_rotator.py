@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from controller.config import BodyRotator, G
 from controller.deviations import Deviations
-from controller.rotations import clip
 
 
 def rotator_rate(mass: float, r_ref: np.ndarray, zmp: np.ndarray) -> np.ndarray:
@@ -15,8 +16,13 @@ def rotator_rate(mass: float, r_ref: np.ndarray, zmp: np.ndarray) -> np.ndarray:
     ``zmp`` is the CT-ZMP ``p_G - a_Gd/omega^2`` in the paper; the project's default feeds
     the measured ZMP (``Deviations.rotator_zmp``).
     """
+    return np.array(rotator_rate_xy(mass, r_ref, zmp))
+
+
+def rotator_rate_xy(mass: float, r_ref: Sequence[float], zmp: Sequence[float]) -> tuple[float, float]:
+    """:func:`rotator_rate` on plain floats."""
     mg = mass * G
-    return np.array([mg * (r_ref[1] - zmp[1]), -mg * (r_ref[0] - zmp[0])])
+    return mg * (r_ref[1] - zmp[1]), -mg * (r_ref[0] - zmp[0])
 
 
 def task_weights(
@@ -47,23 +53,23 @@ def task_weights(
         wl2 = cfg.w_l * zmp_error[0] ** 2 / cfg.foot_length**2
         if dev.w_l_cap is not None:
             wl1, wl2 = min(wl1, dev.w_l_cap), min(wl2, dev.w_l_cap)
-        out[0], out[1] = max(wl1, cfg.eps), max(wl2, cfg.eps)
+        w0, w1 = max(wl1, cfg.eps), max(wl2, cfg.eps)
         wb = cfg.eps if dev.torso_weight_single is None else dev.torso_weight_single
-        out[2:5] = wb
+        w3 = wb
         if rotating and dev.rotator_w_l_floor is not None:
-            out[0:2] = np.maximum(out[0:2], dev.rotator_w_l_floor)
+            w0, w1 = max(w0, dev.rotator_w_l_floor[0]), max(w1, dev.rotator_w_l_floor[1])
         if rotating and dev.rotator_torso_pitch_weight is not None:
-            out[3] = dev.rotator_torso_pitch_weight
+            w3 = dev.rotator_torso_pitch_weight
             if dev.rotator_pitch_free_tilt is not None:  # the torso is not let fold over
                 share = (tilt - dev.rotator_pitch_free_tilt) / dev.rotator_pitch_free_band
-                out[3] += (wb - out[3]) * min(max(share, 0.0), 1.0)
-        out[5:8] = cfg.w_s1 if dev.w_s1 is None else dev.w_s1
+                w3 += (wb - w3) * min(max(share, 0.0), 1.0)
+        w5 = w6 = w7 = cfg.w_s1 if dev.w_s1 is None else dev.w_s1
         if yielding and dev.rotator_swing_weight is not None:
-            out[5:7] = dev.rotator_swing_weight  # the swing foot's horizontal rows (x, y)
+            w5, w6 = dev.rotator_swing_weight  # the swing foot's horizontal rows (x, y)
+        out[:] = (w0, w1, wb, w3, wb, w5, w6, w7)
     else:
-        out[0:2] = cfg.eps
-        out[2:5] = cfg.w_b
-        out[5:8] = cfg.w_s2
+        eps, w_b, w_s2 = cfg.eps, cfg.w_b, cfg.w_s2
+        out[:] = (eps, eps, w_b, w_b, w_b, w_s2, w_s2, w_s2)
     return out
 
 
@@ -78,14 +84,20 @@ class AngularMomentumIntegrator:
     def reset(self) -> None:
         self.value[:] = 0.0
 
-    def update(self, rate: np.ndarray, dt: float) -> np.ndarray:
+    def update(self, rate: Sequence[float], dt: float) -> np.ndarray:
+        """``L_Gd`` after ``dt`` [s] at ``rate`` (x, y) [N m]; a new array."""
         d = self.dev
-        if d.rotator_ldot_max is not None:
-            rate = clip(rate, d.rotator_ldot_max)  # (18) per component
-        v = self.value + rate * dt
+        rx, ry = rate
+        if d.rotator_ldot_max is not None:  # (18) per component
+            lim = d.rotator_ldot_max
+            rx, ry = min(max(rx, -lim), lim), min(max(ry, -lim), lim)
+        vx, vy = self.value.tolist()
+        vx, vy = vx + rx * dt, vy + ry * dt
         if d.rotator_leak_tau is not None:
-            v -= v * (dt / d.rotator_leak_tau)
+            k = dt / d.rotator_leak_tau
+            vx, vy = vx - vx * k, vy - vy * k
         if d.rotator_l_max is not None:
-            v = clip(v, d.rotator_l_max)
-        self.value = v
-        return v
+            lim = d.rotator_l_max
+            vx, vy = min(max(vx, -lim), lim), min(max(vy, -lim), lim)
+        self.value = np.array([vx, vy])
+        return self.value

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from controller.config import ComShifter
@@ -15,13 +17,17 @@ def com_shifter_acceleration(
 
     ``k_d`` [1/s]: None takes eq. (38) (``cfg.k_d``); Fig. 6 compares other values.
     """
+    return np.array(com_shifter_xy(cfg, r_ref, p, v, cfg.k_d if k_d is None else k_d))
+
+
+def com_shifter_xy(
+    cfg: ComShifter, r_ref: Sequence[float], p: Sequence[float], v: Sequence[float], k_d: float
+) -> tuple[float, float]:
+    """:func:`com_shifter_acceleration` on plain floats, with the damping gain ``k_d`` [1/s] given."""
     kp, lim = cfg.k_p, cfg.a_lim
-    kd = cfg.k_d if k_d is None else k_d
-    return np.array(
-        [
-            sat_scalar(lim, kp * (r_ref[0] - p[0]) - kd * v[0]),
-            sat_scalar(lim, kp * (r_ref[1] - p[1]) - kd * v[1]),
-        ]
+    return (
+        sat_scalar(lim, kp * (r_ref[0] - p[0]) - k_d * v[0]),
+        sat_scalar(lim, kp * (r_ref[1] - p[1]) - k_d * v[1]),
     )
 
 

@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 
-from controller.body_rotator import AngularMomentumIntegrator, rotator_rate, task_weights
-from controller.com_shifter import com_shifter_acceleration, ct_zmp
+from controller.body_rotator import AngularMomentumIntegrator, rotator_rate_xy, task_weights
+from controller.com_shifter import com_shifter_xy
 from controller.config import ControllerConfig
 from controller.estimator import Estimate, Estimator
 from controller.ground import Footprint, GroundMap, SupportLevel
 from controller.headings import Headings
-from controller.jacobians import Kinematics
+from controller.jacobians import TASK_1, TASK_1_HARD, TASK_2, TASK_COM, Kinematics
 from controller.model import RobotModel
 from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.output import ControlOutput
@@ -24,9 +24,17 @@ from controller.references import (
     clamp_to_workspace,
     keep_feet_apart,
     swing_reference,
-    zmp_reference,
+    zmp_reference_xy,
 )
-from controller.rotations import log_rotation, low_pass_alpha, rot_z_shared, sat, sat_scalar, wrap_angle, yaw_of
+from controller.rotations import (
+    log_rotation_xyz,
+    low_pass_alpha,
+    rot_z_shared,
+    sat_scalar,
+    sat_xyz,
+    wrap_angle,
+    yaw_of,
+)
 from controller.sensors import SensorReading
 from controller.swing import SwingShaper
 
@@ -68,8 +76,11 @@ class Controller:
             if self.cfg.com_generator == "preview"
             else None
         )
-        self._w_a = np.zeros(8)
-        self._q_min, self._q_max = self.cfg.q_min, self.cfg.q_max  # arrays built once, not per step
+        self._w_a = np.zeros(8)  # W_A of task_weights, before the low-pass of W_A,1-2
+        self._w_l = (0.0, 0.0)  # W_A,1-2 of the last step, low-passed (Deviations.w_l_tau)
+        self._q_min, self._q_max = self.cfg.q_min, self.cfg.q_max  # built once, not per step
+        self._omega, self._k_d = self.cfg.com.omega, self.cfg.com.k_d
+        self._w_l_alpha = low_pass_alpha(self.cfg.dt, d.w_l_tau)
         self.reset()
 
     def reset(self, anchor: np.ndarray | None = None) -> None:
@@ -82,7 +93,7 @@ class Controller:
         self.u = np.zeros(12)
         self.h_lower = 0.0
         self.swing.reset()
-        self._w_bd = np.zeros(3)
+        self._w_bd = (0.0, 0.0, 0.0)
         self._behind_liftoff = 0.0
         self.t_single = -math.inf
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
@@ -114,32 +125,38 @@ class Controller:
             self.headings.ask(side, float(yaw))
 
     # ------------------------------------------------------------------ one control step
+    # The 2- and 3-vectors of a step are plain floats (``e.sole_xyz``, ``e.com.tolist()``): numpy's
+    # cost per call is many times their arithmetic. Matrix products stay numpy's (BLAS's sums).
     def step(self, s: SensorReading) -> ControlOutput:
         cfg, dev = self.cfg, self.cfg.dev
         e = self.est.update(s, self.mode.support if self.mode.single else None)
         self.estimate = e
         self._yaw = {"l": yaw_of(e.sole_R["l"]), "r": yaw_of(e.sole_R["r"])}  # the soles' headings [rad]
+        com = e.com.tolist()
         if not self.fell:
             tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
-            if tilt > cfg.fall_tilt or e.com[2] < cfg.fall_com_height:
-                self.declare_fall(f"torso tilt {tilt:.2f} rad or COM height {e.com[2]:.2f} m beyond the limits")
+            if tilt > cfg.fall_tilt or com[2] < cfg.fall_com_height:
+                self.declare_fall(f"torso tilt {tilt:.2f} rad or COM height {com[2]:.2f} m beyond the limits")
         if self.fell:
             self.u = np.zeros(12)
-            return self._output(s.t, e, None, "fallen: controller stopped", self._refs(e), np.zeros(2), 0.0)
+            return self._output(s.t, e, None, "fallen: controller stopped", self._refs(e), (0.0, 0.0), 0.0)
 
         # Events (14) and the mode machine (Fig. 4).
+        sole = e.sole_xyz
         r_lift = self._r_lift(e)
-        r_ref_now = zmp_reference(self.mode, e.sole["l"], e.sole["r"])
+        r_ref_now = zmp_reference_xy(self.mode, sole["l"], sole["r"])
         raised = {side: self._raised(side, e) for side in ("l", "r")}
         touchdown = {"l": False, "r": False}
         if self.mode.single:
             sw = self.mode.other
             touchdown[sw] = self.touchdown[sw].update(e.force[sw], cfg.dt)
-        zmp_error = math.hypot(*(e.zmp_filtered - r_ref_now).tolist())
+        zx, zy = e.zmp_filtered.tolist()
+        zmp_error = math.hypot(zx - r_ref_now[0], zy - r_ref_now[1])
         capture_error, grounded = 0.0, False
         if dev.lift_capture_point and self.mode in (Mode.TL, Mode.TR):  # xi = p_G + v_Gd / omega
-            xi = e.com[:2] + self.v_gd / cfg.com.omega
-            capture_error = math.hypot(*(xi - r_ref_now).tolist())
+            vx, vy = self.v_gd.tolist()
+            omega = self._omega
+            capture_error = math.hypot(com[0] + vx / omega - r_ref_now[0], com[1] + vy / omega - r_ref_now[1])
         if dev.abort_before_liftoff and self.mode.single:  # the swing sole has not been unloaded yet
             sw = self.mode.other
             grounded = not self.touchdown[sw].armed and e.force[sw] > dev.touchdown_fire_n
@@ -155,10 +172,10 @@ class Controller:
             self.swing.mode_changed()
             if tr.mode.single:
                 self.t_single = s.t
-                self.swing.lifted_off(float(e.sole[tr.mode.other][2]))
-                sup, lift = e.sole[tr.mode.support], e.sole[tr.mode.other]
+                self.swing.lifted_off(sole[tr.mode.other][2])
+                (sx, sy, _), (lx, ly, _) = sole[tr.mode.support], sole[tr.mode.other]
                 r_sup = e.sole_R[tr.mode.support]
-                behind = -(float(r_sup[0, 0]) * float(lift[0] - sup[0]) + float(r_sup[1, 0]) * float(lift[1] - sup[1]))
+                behind = -(float(r_sup[0, 0]) * (lx - sx) + float(r_sup[1, 0]) * (ly - sy))
                 self._behind_liftoff = max(0.0, behind)  # how far behind the support sole it lifted off [m]
                 self.touchdown[tr.mode.other].reset()
         if landed is not None:
@@ -166,84 +183,91 @@ class Controller:
         if dev.ground_map:
             self.ground.update(e.sole, self._yaw, landed, self.mode is Mode.D)
         refs = self._refs(e)
+        rx, ry = refs.r_ref.tolist()
 
-        # Constrained Jacobians (12)-(13) of this step's support foot.
-        kin, sw = self.kin, self.mode.other
-        k = kin.constraint_map(self.mode.support)
-        mom = kin.momentum_rows()
-        js = kin.frame_jacobian(f"{sw}_sole")
-        jb = kin.frame_jacobian("torso")
-        j_com = kin.constrained(mom[0:3], k)
-        com_vel = j_com @ e.qdot_legs  # measured COM velocity: encoders through (12)
+        # Constrained Jacobians (12)-(13) of this step's support foot: every task row in one product.
+        sw, sup = self.mode.other, self.mode.support
+        rows = self.kin.task_rows(sup, sw)
+        com_vel = rows[TASK_COM].dot(e.qdot_legs)  # measured COM velocity: encoders through (12)
 
         # COM shifter (37) or preview control, integrated into v_Gd.
-        a = self._com_acceleration(refs.r_ref, e.com, com_vel)
-        self.v_gd += a * cfg.dt
-        v_gz = sat_scalar(cfg.p.v_lim, cfg.p.k_v * (refs.p_gz_ref - e.com[2]))  # (17a)
+        dt = cfg.dt
+        ax, ay = self._com_acceleration(refs.r_ref, com, com_vel)
+        v_gd = self.v_gd
+        vx, vy = v_gd.tolist()
+        v_gd[0], v_gd[1] = vx + ax * dt, vy + ay * dt
+        v_gz = sat_scalar(cfg.p.v_lim, cfg.p.k_v * (refs.p_gz_ref - com[2]))  # (17a)
 
         # Body rotator (39) and the weights W_A.
         rot = cfg.rotator
-        rate = np.zeros(2)
-        saturated = dev.rotator_unsaturated_only and max(abs(a[0]), abs(a[1])) >= 0.999 * cfg.com.a_lim
+        rate = (0.0, 0.0)
+        saturated = dev.rotator_unsaturated_only and max(abs(ax), abs(ay)) >= 0.999 * cfg.com.a_lim
         rotating = rot.enabled and self.mode.single and s.t - self.t_single >= dev.rotator_delay
         if rotating and not saturated:
-            zmp_src = ct_zmp(e.com, a, cfg.com.omega) if dev.rotator_zmp == "ct" else e.zmp_filtered
-            rate = dev.rotator_gain * rotator_rate(self.robot.mass, refs.r_ref, zmp_src)
-        l_gd = self.momentum.update(rate, cfg.dt)
-        w_l_prev = self._w_a[0:2].copy()
+            w2 = self._omega * self._omega
+            zmp_src = (com[0] - ax / w2, com[1] - ay / w2) if dev.rotator_zmp == "ct" else (zx, zy)  # CT-ZMP (26)
+            r0, r1 = rotator_rate_xy(self.robot.mass, (rx, ry), zmp_src)
+            rate = (dev.rotator_gain * r0, dev.rotator_gain * r1)
+        l_gd = self.momentum.update(rate, dt)
         yielding = rotating and s.t - self.t_single >= dev.rotator_swing_delay
-        w_a = task_weights(rot, dev, self.mode.single, refs.r_ref - e.zmp_filtered, self._w_a, rotating, yielding, tilt)
-        w_a[0:2] = w_l_prev + low_pass_alpha(cfg.dt, dev.w_l_tau) * (w_a[0:2] - w_l_prev)
+        w_a = task_weights(rot, dev, self.mode.single, (rx - zx, ry - zy), self._w_a, rotating, yielding, tilt).tolist()
+        (w0, w1), alpha = self._w_l, self._w_l_alpha  # W_A,1-2 low-passed from the last step's
+        w_a[0], w_a[1] = w0 + alpha * (w_a[0] - w0), w1 + alpha * (w_a[1] - w1)
         if yielding and dev.rotator_swing_weight is not None and dev.rotator_swing_hold_height is not None:
             known = dev.ground_map and self.ground_target is not None
-            level = self.ground_target if known else float(e.sole[self.mode.support][2])
-            held = 1.0 - (float(e.sole[sw][2]) - level) / dev.rotator_swing_hold_height
+            level = self.ground_target if known else sole[sup][2]
+            held = 1.0 - (sole[sw][2] - level) / dev.rotator_swing_hold_height
             if held > 0.0:  # landing: the swing foot's x, y rows back toward w_S1
                 w_s1 = rot.w_s1 if dev.w_s1 is None else dev.w_s1
-                w_a[5:7] += min(held, 1.0) * (w_s1 - w_a[5:7])
+                k = min(held, 1.0)
+                w_a[5], w_a[6] = w_a[5] + k * (w_s1 - w_a[5]), w_a[6] + k * (w_s1 - w_a[6])
+        self._w_l = (w_a[0], w_a[1])
 
         # Saturated P controllers (17b-d): R_B_ref = Rz(yaw_b_ref), R_S_ref = Rz(yaw_s_ref) (paper: I).
         if dev.turning:
-            r_b_err, r_s_err = rot_z_shared(refs.yaw_b_ref) @ e.R_B.T, rot_z_shared(refs.yaw_s_ref) @ e.sole_R[sw].T
+            r_b_err = rot_z_shared(refs.yaw_b_ref).dot(e.R_B.T)  # .dot: the values of @, at less cost per call
+            r_s_err = rot_z_shared(refs.yaw_s_ref).dot(e.sole_R[sw].T)
         else:
             r_b_err, r_s_err = e.R_B.T, e.sole_R[sw].T
-        w_bd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(r_b_err))
+        k_w, w_lim = cfg.p.k_omega, cfg.p.omega_lim
+        bx, by, bz = log_rotation_xyz(r_b_err)
+        w_bd = sat_xyz(w_lim, k_w * bx, k_w * by, k_w * bz)
         if dev.torso_acc_max is not None:  # no jump when the torso weight returns at touchdown
-            w_bd = self._w_bd + sat(dev.torso_acc_max * cfg.dt, w_bd - self._w_bd)
+            px, py, pz = self._w_bd
+            dx, dy, dz = sat_xyz(dev.torso_acc_max * dt, w_bd[0] - px, w_bd[1] - py, w_bd[2] - pz)
+            w_bd = (px + dx, py + dy, pz + dz)
         self._w_bd = w_bd
-        z_sw, z_sup = float(e.sole[sw][2]), float(e.sole[self.mode.support][2])
+        (sx, sy, sz), z_sup = sole[sw], sole[sup][2]
+        (tx, ty, tz), k_v = refs.p_s_ref.tolist(), cfg.p.k_v
         v_sd = self.swing.shape(
-            sat(cfg.p.v_lim, cfg.p.k_v * (refs.p_s_ref - e.sole[sw])),  # (17c)
+            sat_xyz(cfg.p.v_lim, k_v * (tx - sx), k_v * (ty - sy), k_v * (tz - sz)),  # (17c)
             self.mode.single,
-            z_sw,
+            sz,
             z_sup,
             e.force[sw],
             self.touchdown[sw].armed,
             self.ground_target if dev.ground_map else z_sup,
         )
-        w_sd = sat(cfg.p.omega_lim, cfg.p.k_omega * log_rotation(r_s_err))
+        ox, oy, oz = log_rotation_xyz(r_s_err)
+        w_sd = sat_xyz(w_lim, k_w * ox, k_w * oy, k_w * oz)
         hard = dev.grounded_foot_hard and not self.mode.single
         if hard:  # a grounded foot is a contact: it keeps its position and attitude
-            v_sd, w_sd = np.zeros(3), np.zeros(3)
+            v_sd, w_sd = np.zeros(3), (0.0, 0.0, 0.0)
 
         # PDIK (19)-(23).
-        rows1 = [js[3:6]] + ([js[0:3]] if hard else [])
-        v1 = [self.v_gd, [v_gz], w_sd] + ([v_sd] if hard else [])
-        j1 = np.concatenate([j_com, kin.constrained(np.concatenate(rows1), k)])
-        j2 = kin.constrained(np.concatenate([mom[3:5], jb[3:6], js[0:3]]), k)
-        v2 = np.concatenate([l_gd, w_bd, v_sd])
-        w_a2 = w_a.copy()
-        if hard:
-            w_a2[5:8] = 0.0  # already a hard constraint
+        v_s = v_sd.tolist()
+        v1 = np.array([*v_gd.tolist(), v_gz, *w_sd, *(v_s if hard else ())])
+        v2 = np.array([*l_gd.tolist(), *w_bd, *v_s])
+        w_a2 = np.array([*w_a[:5], 0.0, 0.0, 0.0] if hard else w_a)  # the foot's rows: already a hard constraint
         q_legs = s.q[:12]
         w_b = chan_dubey_weights(
             q_legs, self.u, self._q_min, self._q_max, dev.limit_weight_outside, dev.limit_weight_max
         )
-        u = pdik(j1, np.concatenate(v1), j2, v2, w_a2, w_b, cfg.pdik.damping)
-        if not np.isfinite(u).all():
+        u = pdik(rows[TASK_1_HARD if hard else TASK_1], v1, rows[TASK_2], v2, w_a2, w_b, cfg.pdik.damping)
+        if not all(map(math.isfinite, u.tolist())):
             u = np.zeros(12)
         self.u = u
-        return self._output(s.t, e, tr.event, tr.status, refs, a, r_lift, l_gd, com_vel, v_sd)
+        return self._output(s.t, e, tr.event, tr.status, refs, (ax, ay), r_lift, l_gd, com_vel, v_sd)
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -257,13 +281,14 @@ class Controller:
 
     def _raised(self, side: str, e: Estimate) -> bool:
         p = self.pointer[side]
-        return p is not None and p[2] - e.sole[side][2] > self.cfg.modes.lift_height
+        return p is not None and float(p[2]) - e.sole_xyz[side][2] > self.cfg.modes.lift_height
 
     def _r_lift(self, e: Estimate) -> float:
         cfg = self.cfg
         if not cfg.dev.r_lift_from_stance:
             return cfg.modes.r_lift
-        d = 0.5 * math.hypot(*(e.sole["l"][:2] - e.sole["r"][:2]).tolist())
+        (lx, ly, _), (rx, ry, _) = e.sole_xyz["l"], e.sole_xyz["r"]
+        d = 0.5 * math.hypot(lx - rx, ly - ry)
         return min(cfg.rotator.foot_width / 2.0, cfg.dev.r_lift_fraction * d)
 
     def _refs(self, e: Estimate) -> References:
@@ -273,12 +298,13 @@ class Controller:
             self.headings.refs(mode, self._yaw, self.pointer_yaw[mode.other]) if cfg.dev.turning else (0.0, 0.0, 0.0)
         )
         self.yaw_b_ref, self.yaw_s_ref = yaw_b, yaw_s
-        clamped = False
+        clamped, sole = False, e.sole_xyz
         if mode.single and cfg.dev.reach_clamp:
-            hip = self.kin.placement(f"{mode.other}_hip").translation + e.offset
-            pointer_below = p_s_ref[2] < e.sole[mode.other][2] - 0.01
+            hip = self.kin.position(f"{mode.other}_hip") + e.offset
+            pointer_below = float(p_s_ref[2]) < sole[mode.other][2] - 0.01
             side = 1.0 if mode.other == "l" else -1.0
             rot = cfg.rotator
+            relative_yaw = wrap_angle(yaw_s - yaw_sup)
 
             def apart(p: np.ndarray) -> np.ndarray:
                 return keep_feet_apart(
@@ -289,7 +315,7 @@ class Controller:
                     rot.foot_width,
                     min_apart=cfg.dev.feet_min_apart,
                     support_yaw=yaw_sup,
-                    relative_yaw=wrap_angle(yaw_s - yaw_sup),
+                    relative_yaw=relative_yaw,
                 )
 
             p_s_ref = apart(p_s_ref)
@@ -313,7 +339,7 @@ class Controller:
                 if high and d.keep_apart_after_workspace:  # the clamp may have moved it beside the support sole
                     p_s_ref = apart(p_s_ref)
             drop = cfg.dev.reach_lower_max - self.h_lower if pointer_below else 0.0
-            floor = float(e.sole[mode.support][2])
+            floor = sole[mode.support][2]
             if cfg.dev.ground_map:
                 self.ground_target = self._ground(p_s_ref)
                 floor = floor if self.ground_target is None else self.ground_target
@@ -327,7 +353,7 @@ class Controller:
             self.h_lower = max(0.0, self.h_lower - cfg.dev.reach_lower_rate * cfg.dt)
         if mode.single and cfg.dev.ground_map and not cfg.dev.reach_clamp:
             self.ground_target = self._ground(p_s_ref)
-        r_ref = zmp_reference(mode, e.sole["l"], e.sole["r"])
+        r_ref = np.array(zmp_reference_xy(mode, sole["l"], sole["r"]))
         return References(r_ref, cfg.com.h_g - self.h_lower + self._ground_level(e), p_s_ref, clamped, yaw_b, yaw_s)
 
     def _ground_level(self, e: Estimate) -> float:
@@ -335,17 +361,18 @@ class Controller:
         ``Deviations.com_height_follows_ground``)."""
         if not self.cfg.dev.com_height_follows_ground:
             return 0.0
-        support = float(e.sole[self.mode.support][2]) if self.mode.single else None
-        return self.support_level.update(
-            float(e.sole["l"][2]), float(e.sole["r"][2]), support, self.swing.z_liftoff, self.cfg.dt
-        )
+        sole = e.sole_xyz
+        support = sole[self.mode.support][2] if self.mode.single else None
+        return self.support_level.update(sole["l"][2], sole["r"][2], support, self.swing.z_liftoff, self.cfg.dt)
 
-    def _com_acceleration(self, r_ref: np.ndarray, com: np.ndarray, com_vel: np.ndarray) -> np.ndarray:
+    def _com_acceleration(self, r_ref: np.ndarray, com: list[float], com_vel: np.ndarray) -> tuple[float, float]:
+        """The desired COM acceleration (x, y) [m/s^2]; ``com`` [m] as plain floats."""
         cfg = self.cfg
         v = com_vel[:2] if cfg.dev.com_velocity_source == "measured" else self.v_gd
         if self.preview is not None:
-            return self.preview.step(r_ref, com[:2], v)
-        return com_shifter_acceleration(cfg.com, r_ref, com, v)
+            ax, ay = self.preview.step(r_ref, np.array(com[:2]), v).tolist()
+            return ax, ay
+        return com_shifter_xy(cfg.com, r_ref.tolist(), com, v.tolist(), self._k_d)
 
     def _output(
         self,
@@ -354,13 +381,14 @@ class Controller:
         event: str | None,
         status: str,
         refs: References,
-        a: np.ndarray,
+        a: tuple[float, float],
         r_lift: float,
         l_gd: np.ndarray | None = None,
         com_vel: np.ndarray | None = None,
         v_sd: np.ndarray | None = None,
     ) -> ControlOutput:
         sw = self.mode.other
+        (cx, cy, _), (ax, ay), w2 = e.com.tolist(), a, self._omega * self._omega
         return ControlOutput(
             t=t,
             u=self.u,
@@ -370,10 +398,10 @@ class Controller:
             fell=self.fell,
             zmp=e.zmp,
             zmp_ref=refs.r_ref,
-            ct_zmp=ct_zmp(e.com, a, self.cfg.com.omega),
+            ct_zmp=np.array([cx - ax / w2, cy - ay / w2]),  # (26)
             com=e.com,
             com_vel=np.zeros(3) if com_vel is None else com_vel,
-            a_gd=a,
+            a_gd=np.array([ax, ay]),
             l_gd=np.zeros(2) if l_gd is None else l_gd.copy(),
             swing_ref=refs.p_s_ref,
             swing=e.sole[sw],  # the estimate's sole positions are new arrays every step

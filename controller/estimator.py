@@ -12,6 +12,7 @@ pressure of the load cells of the soles that carry weight, as on the real robot.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -39,6 +40,11 @@ class Estimate:
     zmp: np.ndarray  # measured ZMP (x, y) from the load cells
     zmp_filtered: np.ndarray
 
+    @cached_property
+    def sole_xyz(self) -> dict[str, list[float]]:
+        """``sole`` as plain floats (the controller's scalar arithmetic is faster on them)."""
+        return {side: p.tolist() for side, p in self.sole.items()}
+
 
 class Estimator:
     """Turns a :class:`SensorReading` into an :class:`Estimate`."""
@@ -51,75 +57,83 @@ class Estimator:
         self.vel_alpha = low_pass_alpha(dt, vel_tau)
         self.anchor_side = "l"
         self.anchor: np.ndarray | None = None
-        self._sole_frame = {side: robot.frame[f"{side}_sole"] for side in ("l", "r")}
-        self._cell_frames = {side: [robot.frame[f"{side}_cell_{c}"] for c in CELL_NAMES] for side in ("l", "r")}
-        self._prev_q: np.ndarray | None = None
-        self._qdot = np.zeros(12)
-        self._zmp = np.zeros(2)
-        self._zmp_f: np.ndarray | None = None
+        self._sole = {side: f"{side}_sole" for side in ("l", "r")}
+        self._cells = {side: [f"{side}_cell_{c}" for c in CELL_NAMES] for side in ("l", "r")}
+        self._prev_q: list[float] | None = None
+        self._qdot = [0.0] * 12
+        self._zmp = (0.0, 0.0)
+        self._zmp_f: tuple[float, float] | None = None
 
     def reset(self, anchor_side: str = "l", anchor: np.ndarray | None = None) -> None:
         """Forget the past; ``anchor`` is the world position of that sole (None: the first
         reading defines the world frame with the midpoint of the soles at the origin)."""
         self.anchor_side, self.anchor = anchor_side, anchor
         self._prev_q, self._zmp_f = None, None
-        self._qdot[:] = 0.0
+        self._qdot = [0.0] * 12
 
     def update(self, s: SensorReading, support: str | None) -> Estimate:
         """``support``: the anchor sole in single support, None in double support (the
         more loaded sole is then taken)."""
         robot, kin = self.robot, self.kin
-        force = {"l": float(s.cells_left.sum()), "r": float(s.cells_right.sum())}
+        # Plain floats for the 2- and 3-vectors: numpy's per-call cost is many times the arithmetic.
+        fl, fr = sum(s.cells_left.tolist()), sum(s.cells_right.tolist())  # numpy's order of the sum
+        force = {"l": fl, "r": fr}
         if support is None:
-            fl, fr = force["l"], force["r"]
             current = fl if self.anchor_side == "l" else fr
             other = fr if self.anchor_side == "l" else fl
             flip = other > ANCHOR_HYSTERESIS * max(current, MIN_FOOT_FORCE)
             support = ("r" if self.anchor_side == "l" else "l") if flip else self.anchor_side
         q = robot.q_from_sensors(s.q, s.imu_quat)
         kin.update(q)
-        oMf = robot.data.oMf
-        sole_M = {side: oMf[frame] for side, frame in self._sole_frame.items()}
-        sole_k = {side: M.translation for side, M in sole_M.items()}
+        at = {side: kin.position(name).tolist() for side, name in self._sole.items()}  # soles, Pinocchio's origin
         if self.anchor is None:
-            mid = 0.5 * (sole_k["l"] + sole_k["r"])
-            self.anchor = sole_k[self.anchor_side] - np.array([mid[0], mid[1], min(sole_k["l"][2], sole_k["r"][2])])
-        offset = self.anchor - sole_k[self.anchor_side]
+            (lx, ly, lz), (rx, ry, rz) = at["l"], at["r"]
+            mx, my = 0.5 * (lx + rx), 0.5 * (ly + ry)
+            ax, ay, az = at[self.anchor_side]
+            self.anchor = np.array([ax - mx, ay - my, az - min(lz, rz)])
+        (ax, ay, az), (kx, ky, kz) = self.anchor.tolist(), at[self.anchor_side]
+        ox, oy, oz = ax - kx, ay - ky, az - kz
         if support != self.anchor_side:  # re-anchor where the old anchor puts the new one
             self.anchor_side = support
-            self.anchor = sole_k[support] + offset
-        sole = {side: sole_k[side] + offset for side in ("l", "r")}
-        sole_R = {side: M.rotation for side, M in sole_M.items()}
-        com = kin.com + offset
+            kx, ky, kz = at[support]
+            self.anchor = np.array([kx + ox, ky + oy, kz + oz])
+        sole = {side: np.array([x + ox, y + oy, z + oz]) for side, (x, y, z) in at.items()}
+        sole_R = {side: kin.rotation(name) for side, name in self._sole.items()}
+        cx, cy, cz = kin.com.tolist()
 
-        q_legs = s.q[:12]
+        q_legs = s.q[:12].tolist()
         if self._prev_q is not None:
-            self._qdot += self.vel_alpha * ((q_legs - self._prev_q) / self.dt - self._qdot)
-        self._prev_q = q_legs.copy()
+            a, dt = self.vel_alpha, self.dt
+            self._qdot = [v + a * ((x - p) / dt - v) for v, x, p in zip(self._qdot, q_legs, self._prev_q, strict=True)]
+        self._prev_q = q_legs
 
-        num, den = np.zeros(2), 0.0
-        for side, cells in (("l", s.cells_left), ("r", s.cells_right)):
-            f = force[side]
+        num_x = num_y = den = 0.0
+        for side, cells, f in (("l", s.cells_left, fl), ("r", s.cells_right, fr)):
             if f < MIN_FOOT_FORCE:
                 continue
-            xy = np.array([oMf[i].translation[:2] for i in self._cell_frames[side]])
-            num += cells @ xy + f * offset[:2]
+            xy = np.array([kin.position(name)[:2] for name in self._cells[side]])
+            px, py = (cells @ xy).tolist()
+            num_x += px + f * ox
+            num_y += py + f * oy
             den += f
         if den > 0.0:
-            self._zmp = num / den
+            self._zmp = (num_x / den, num_y / den)
+        zx, zy = self._zmp
         if self._zmp_f is None:
-            self._zmp_f = self._zmp.copy()
+            self._zmp_f = self._zmp
         else:
-            self._zmp_f = self._zmp_f + self.zmp_alpha * (self._zmp - self._zmp_f)
+            fx, fy = self._zmp_f
+            a = self.zmp_alpha
+            self._zmp_f = (fx + a * (zx - fx), fy + a * (zy - fy))
         return Estimate(
             q=q,
-            offset=offset,
+            offset=np.array([ox, oy, oz]),
             R_B=quat_wxyz_to_matrix(s.imu_quat),
-            com=com,
-            qdot_legs=self._qdot.copy(),
+            com=np.array([cx + ox, cy + oy, cz + oz]),
+            qdot_legs=np.array(self._qdot),
             sole=sole,
             sole_R=sole_R,
             force=force,
-            zmp=self._zmp.copy(),
-            zmp_filtered=self._zmp_f.copy(),
+            zmp=np.array(self._zmp),
+            zmp_filtered=np.array(self._zmp_f),
         )

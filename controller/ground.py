@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -17,6 +18,13 @@ class Footprint:
     centre: np.ndarray
     yaw: float
 
+    @cached_property
+    def frame(self) -> tuple[float, float, float, float, float]:
+        """``(x, y, z, cos yaw, sin yaw)`` as plain floats, computed once (a long walk asks
+        every footprint about every swing target)."""
+        x, y, z = self.centre.tolist()
+        return x, y, z, math.cos(self.yaw), math.sin(self.yaw)
+
 
 def ground_under(
     point: np.ndarray, footprints: list[Footprint], length: float, width: float, margin: float
@@ -24,11 +32,13 @@ def ground_under(
     """Height [m] of the ground under ``point`` (x, y) as known from where the soles have
     stood: the level of the newest footprint whose ``length`` x ``width`` [m] rectangle,
     grown by ``margin`` [m] on every side, contains the point; None (unknown) if none does."""
+    px, py = float(point[0]), float(point[1])
+    half_length, half_width = 0.5 * length + margin, 0.5 * width + margin
     for f in reversed(footprints):
-        c, s = math.cos(f.yaw), math.sin(f.yaw)
-        dx, dy = float(point[0] - f.centre[0]), float(point[1] - f.centre[1])
-        if abs(c * dx + s * dy) <= 0.5 * length + margin and abs(-s * dx + c * dy) <= 0.5 * width + margin:
-            return float(f.centre[2])
+        x, y, z, c, s = f.frame
+        dx, dy = px - x, py - y
+        if abs(c * dx + s * dy) <= half_length and abs(-s * dx + c * dy) <= half_width:
+            return z
     return None
 
 

@@ -106,10 +106,9 @@ class RobotModel:
 
     def q_from_sensors(self, q_joints: np.ndarray, quat_wxyz: np.ndarray) -> np.ndarray:
         """Pinocchio configuration with the base at the origin and the IMU attitude."""
-        q = np.empty(self.model.nq)
-        q[:3] = 0.0
         w, x, y, z = quat_wxyz.tolist()  # plain floats: numpy scalars cost more than the arithmetic
         n = math.sqrt(w * w + x * x + y * y + z * z)
-        q[3:7] = (x / n, y / n, z / n, w / n)
+        q = np.empty(self.model.nq)
+        q[:7] = (0.0, 0.0, 0.0, x / n, y / n, z / n, w / n)
         q[7:] = q_joints
         return q

@@ -18,8 +18,8 @@ ignored.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 
 class Mode(enum.Enum):
@@ -44,9 +44,9 @@ class Mode(enum.Enum):
         return self in (Mode.SL, Mode.SR)
 
 
-@dataclass(frozen=True)
-class ModeInputs:
-    """What the mode machine looks at in one control step."""
+class ModeInputs(NamedTuple):
+    """What the mode machine looks at in one control step (a named tuple: one is built every
+    step, and a frozen dataclass costs several times more to build)."""
 
     left_raised: bool
     right_raised: bool
@@ -58,8 +58,7 @@ class ModeInputs:
     swing_grounded: bool = False  # SL/SR: the swing sole has not left the floor (Deviations.abort_before_liftoff)
 
 
-@dataclass(frozen=True)
-class Transition:
+class Transition(NamedTuple):
     mode: Mode
     event: str | None
     status: str

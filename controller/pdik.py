@@ -32,13 +32,18 @@ def chan_dubey_weights(
     paper gives 1; ``outside`` replaces that for a joint moving further out. ``cap`` bounds
     the weight.
     """
-    inside = (q > q_min) & (q < q_max)
-    away = (q - 0.5 * (q_min + q_max)) * qdot > 0.0
-    denom = 4.0 * (q_max - q) * (q - q_min)
-    rng = q_max - q_min
-    w_in = rng * rng / np.where(inside, denom, 1.0)
-    w = np.where(away, np.where(inside, w_in, outside), 1.0)
-    return np.minimum(w, cap)
+    w = []
+    for qi, vi, lo, hi in zip(q.tolist(), qdot.tolist(), q_min.tolist(), q_max.tolist(), strict=True):
+        if (qi - 0.5 * (lo + hi)) * vi > 0.0:  # moving away from the midpoint
+            if lo < qi < hi:
+                rng = hi - lo
+                wi = rng * rng / (4.0 * (hi - qi) * (qi - lo))
+            else:
+                wi = outside
+        else:
+            wi = 1.0
+        w.append(min(wi, cap))
+    return np.array(w, dtype=float)
 
 
 @cache
@@ -47,6 +52,14 @@ def _identity(n: int) -> np.ndarray:
     eye = np.eye(n)
     eye.flags.writeable = False
     return eye
+
+
+@cache
+def _scaled_identity(n: int, k: float) -> np.ndarray:
+    """``k I_n``, built once per size and factor (read only: it is shared)."""
+    m = k * np.eye(n)
+    m.flags.writeable = False
+    return m
 
 
 def pdik(
@@ -64,16 +77,17 @@ def pdik(
     low priority weighted by the diagonal ``w_a``; ``w_b`` the diagonal of W_B.
     ``damping`` regularises ``J_1W J_1W^T`` (0 is (22c) exactly).
     """
+    # ``a.dot(b)``: the values of ``a @ b`` (the same BLAS call) at less per-call cost.
     s = 1.0 / np.sqrt(w_b)  # W_B^-1/2
     j1w = j1 * s  # (22a)
     j2w = j2 * s  # (22b)
-    a = j1w @ j1w.T
+    a = j1w.dot(j1w.T)
     if damping:
-        a = a + damping * _identity(a.shape[0])
+        a = a + _scaled_identity(a.shape[0], damping)
     j1w_pinv = solve(a, j1w).T  # (22c): J^T (J J^T)^-1
-    x1 = j1w_pinv @ v1
+    x1 = j1w_pinv.dot(v1)
     n = j1w.shape[1]
-    jt = j2w - (j2w @ j1w_pinv) @ j1w  # (22d): J_2W (I - J_1W^+ J_1W)
+    jt = j2w - j2w.dot(j1w_pinv).dot(j1w)  # (22d): J_2W (I - J_1W^+ J_1W)
     jtw = jt.T * w_a  # J~^T W_A
-    x2 = solve(jtw @ jt + _identity(n), jtw @ (v2 - j2w @ x1))  # (22e)
+    x2 = solve(jtw.dot(jt) + _identity(n), jtw.dot(v2 - j2w.dot(x1)))  # (22e)
     return s * (x1 + x2)

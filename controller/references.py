@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,9 +28,15 @@ class References:
 
 def zmp_reference(mode: Mode, p_l: np.ndarray, p_r: np.ndarray) -> np.ndarray:
     """Eq. (15a): the midpoint of the soles in D, the support sole in TL/SL and TR/SR."""
+    return np.array(zmp_reference_xy(mode, p_l.tolist(), p_r.tolist()))
+
+
+def zmp_reference_xy(mode: Mode, p_l: Sequence[float], p_r: Sequence[float]) -> tuple[float, float]:
+    """:func:`zmp_reference` on plain floats: ``(x, y)`` from the soles' ``(x, y, ...)``."""
     if mode is Mode.D:
-        return 0.5 * (p_l[:2] + p_r[:2])
-    return (p_l if mode.support == "l" else p_r)[:2].copy()
+        return 0.5 * (p_l[0] + p_r[0]), 0.5 * (p_l[1] + p_r[1])
+    p = p_l if mode.support == "l" else p_r
+    return p[0], p[1]
 
 
 def swing_reference(
@@ -70,25 +77,29 @@ def clamp_to_reach(
     ``lateral`` is measured across ``yaw`` [rad], the heading of the support sole (the frame
     the hip's abduction turns with); the reach itself does not depend on the heading.
     """
-    lift = np.array([0.0, 0.0, ANKLE_HEIGHT])
-    d = target_sole + lift - hip
+    # Plain floats (numpy's per-call cost is many times the arithmetic); the rotations are
+    # numpy products, as BLAS computes them.
+    (tx, ty, tz), (hx, hy, hz) = target_sole.tolist(), hip.tolist()
+    d = [tx + 0.0 - hx, ty + 0.0 - hy, tz + ANKLE_HEIGHT - hz]  # target + (0, 0, ANKLE_HEIGHT) - hip
     if yaw != 0.0:
-        d = rot_z_shared(-yaw) @ d
+        d = rot_z_shared(-yaw).dot(d).tolist()
     sideways = bool(abs(d[1]) > lateral)
-    d[1] = min(max(float(d[1]), -lateral), lateral)
-    on_floor = max(float(d[2]), floor_z + ANKLE_HEIGHT - float(hip[2]))
+    d[1] = min(max(d[1], -lateral), lateral)
+    on_floor = max(d[2], floor_z + ANKLE_HEIGHT - hz)
     horizontal = math.hypot(d[0], d[1])
-    back = rot_z_shared(yaw) if yaw != 0.0 else None
-    if horizontal * horizontal + on_floor * on_floor <= reach * reach:
-        return hip + (d if back is None else back @ d) - lift, sideways, False
-    low = on_floor + drop  # the same spot seen from the lowered hip
-    if abs(low) >= reach:
-        d[:2] = 0.0
-    elif horizontal > 0.0:
-        d[:2] *= min(1.0, math.sqrt(reach * reach - low * low) / horizontal)
-    vertical = math.sqrt(max(reach * reach - float(d[0] ** 2 + d[1] ** 2), 0.0))
-    d[2] = -vertical if on_floor < -vertical else min(float(d[2]), vertical)
-    return hip + (d if back is None else back @ d) - lift, sideways, True
+    beyond = not horizontal * horizontal + on_floor * on_floor <= reach * reach
+    if beyond:
+        low = on_floor + drop  # the same spot seen from the lowered hip
+        if abs(low) >= reach:
+            d[0] = d[1] = 0.0
+        elif horizontal > 0.0:
+            k = min(1.0, math.sqrt(reach * reach - low * low) / horizontal)
+            d[0], d[1] = d[0] * k, d[1] * k
+        vertical = math.sqrt(max(reach * reach - (d[0] ** 2 + d[1] ** 2), 0.0))
+        d[2] = -vertical if on_floor < -vertical else min(d[2], vertical)
+    if yaw != 0.0:
+        d = rot_z_shared(yaw).dot(d).tolist()
+    return np.array([hx + d[0], hy + d[1], hz + d[2] - ANKLE_HEIGHT]), sideways, beyond
 
 
 def swing_height_bound(forward: float, h_max: float, back_slope: float, h_min: float) -> float:
@@ -126,22 +137,20 @@ def clamp_to_workspace(
     clip whose bound moves with the clipped height by at most (outward - outward_raised) /
     h_min per metre: still continuous)."""
     c, s = math.cos(support_yaw), math.sin(support_yaw)
-    dx, dy = float(target_sole[0] - support_sole[0]), float(target_sole[1] - support_sole[1])
+    (tx, ty, tz), (sx, sy, sz) = target_sole.tolist(), support_sole.tolist()
+    dx, dy = tx - sx, ty - sy
     forward, lateral = c * dx + s * dy, -s * dx + c * dy
     f = min(max(forward, -behind), ahead)
-    top = max(float(support_sole[2]) + swing_height_bound(f, h_max, back_slope, h_min), lowest_top)
+    top = max(sz + swing_height_bound(f, h_max, back_slope, h_min), lowest_top)
     if outward_raised is not None and side != 0.0:
-        raised = (min(float(target_sole[2]), top) - float(support_sole[2]) - h_min) / h_min
+        raised = (min(tz, top) - sz - h_min) / h_min
         outward += (outward_raised - outward) * min(max(raised, 0.0), 1.0)
     wide = side * lateral > outward
     if wide:
         lateral = side * outward
-    if f == forward and target_sole[2] <= top and not wide:
+    if f == forward and tz <= top and not wide:
         return target_sole, False
-    out = target_sole.copy()
-    out[0], out[1] = support_sole[0] + c * f - s * lateral, support_sole[1] + s * f + c * lateral
-    out[2] = min(float(out[2]), top)
-    return out, True
+    return np.array([sx + c * f - s * lateral, sy + s * f + c * lateral, min(tz, top)]), True
 
 
 def keep_feet_apart(
@@ -170,9 +179,9 @@ def keep_feet_apart(
     ``L/2 |cos| + W/2 |sin|``) in place of its own half width and half length. Both zero:
     the world's axes and parallel soles.
     """
-    out = target_sole.copy()
+    (tx, ty, tz), (sx, sy, _) = target_sole.tolist(), support_sole.tolist()
     c, s = math.cos(support_yaw), math.sin(support_yaw)
-    dx, dy = float(out[0] - support_sole[0]), float(out[1] - support_sole[1])
+    dx, dy = tx - sx, ty - sy
     along, across = c * dx + s * dy, -s * dx + c * dy
     ca, sa = abs(math.cos(relative_yaw)), abs(math.sin(relative_yaw))
     half_across = 0.5 * (length * sa + width * ca)  # the swing sole's extent across the support sole
@@ -186,7 +195,7 @@ def keep_feet_apart(
     if lateral < min_dy:
         across = side * min_dy
         if support_yaw == 0.0:
-            out[1] = support_sole[1] + across
+            ty = sy + across
         else:
-            out[0], out[1] = support_sole[0] + c * along - s * across, support_sole[1] + s * along + c * across
-    return out
+            tx, ty = sx + c * along - s * across, sy + s * along + c * across
+    return np.array([tx, ty, tz])

@@ -11,8 +11,18 @@ _IDENTITY = np.eye(3)
 
 def sat(limit: float, x: np.ndarray) -> np.ndarray:
     """Saturation, eq. (18): ``limit * x / max(limit, ||x||)``; keeps the direction of ``x``."""
-    n = math.sqrt(float(x @ x))
+    n = math.sqrt(float(x.dot(x)))
     return x if n <= limit else x * (limit / n)
+
+
+def sat_xyz(limit: float, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """:func:`sat` of a 3-vector as plain floats (the same values: a controller step saturates
+    several 3-vectors, and numpy's per-call cost is many times this arithmetic)."""
+    n = math.sqrt(x * x + y * y + z * z)
+    if n <= limit:
+        return x, y, z
+    k = limit / n
+    return x * k, y * k, z * k
 
 
 def sat_scalar(limit: float, x: float) -> float:
@@ -33,20 +43,26 @@ def log_rotation(R: np.ndarray, atol: float = 1e-12) -> np.ndarray:
     ``l = (R - R^T)^vee``. Near a half turn about another axis ``||l||`` vanishes; the axis
     is then taken from the diagonal of ``R`` (the general limit of (40)).
     """
+    return np.array(log_rotation_xyz(R, atol))
+
+
+def log_rotation_xyz(R: np.ndarray, atol: float = 1e-12) -> tuple[float, float, float]:
+    """:func:`log_rotation` as three plain floats."""
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
     lx, ly, lz = r21 - r12, r02 - r20, r10 - r01  # l = (R - R^T)^vee
     ln = math.sqrt(lx * lx + ly * ly + lz * lz)
     tr = r00 + r11 + r22
     if ln > 1e-9:
         k = math.atan2(ln, tr - 1.0) / ln
-        return np.array([k * lx, k * ly, k * lz])
+        return k * lx, k * ly, k * lz
     if tr > 0.0:  # R == I (up to rounding)
-        return np.zeros(3)
+        return 0.0, 0.0, 0.0
     # Half turn: R = 2 a a^T - I; a from the largest diagonal entry, sign from l if any.
     d = np.diag(R)
     k = int(np.argmax(d))
     a = (R[:, k] + _IDENTITY[:, k]) / math.sqrt(2.0 * (1.0 + d[k]))
-    return math.pi * a
+    x, y, z = (math.pi * a).tolist()
+    return x, y, z
 
 
 def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:

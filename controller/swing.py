@@ -4,10 +4,12 @@ ground a slow descent until touchdown."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from controller.deviations import Deviations
-from controller.rotations import sat
+from controller.rotations import sat_xyz
 
 
 class SwingShaper:
@@ -23,7 +25,7 @@ class SwingShaper:
         self.landing = False  # the landing latch: set at first load, held until the mode changes
         self._z_latched = 0.0  # swing sole height when the landing latch was set [m]
         self._cleared = True
-        self._v_sd = np.zeros(3)
+        self._v_sd = (0.0, 0.0, 0.0)
 
     def lifted_off(self, z: float) -> None:
         self.z_liftoff, self._cleared = z, False
@@ -33,7 +35,7 @@ class SwingShaper:
 
     def shape(
         self,
-        v_sd: np.ndarray,
+        v_sd: Sequence[float],
         single: bool,
         z_sw: float,
         z_sup: float,
@@ -41,21 +43,25 @@ class SwingShaper:
         armed: bool,
         ground: float | None,
     ) -> np.ndarray:
-        """``v_sd`` [m/s] of (17c) shaped (in place, and returned); unchanged in D/TL/TR
-        (``single`` false).
+        """``v_sd`` [m/s] of (17c) shaped, as a new array; unchanged in D/TL/TR (``single``
+        false).
         ``z_sw``, ``z_sup``: the swing and support soles' heights [m]; ``force_sw`` [N] the
         swing sole's load, ``armed`` its touchdown detector's state; ``ground`` [m] the
         level under the swing target (None: unknown ground)."""
         dev, dt = self.dev, self.dt
+        vx, vy, vz = v_sd  # plain floats: numpy's per-call cost is many times this arithmetic
         if not single:
-            self._v_sd = np.zeros(3)
-            return v_sd
+            self._v_sd = (0.0, 0.0, 0.0)
+            return np.array([vx, vy, vz])
         if dev.liftoff_clearance is not None and not self._cleared:
             risen = z_sw - self.z_liftoff
             self._cleared = risen >= dev.liftoff_clearance
-            v_sd[:2] *= min(1.0, max(0.0, risen / dev.liftoff_clearance))
+            k = min(1.0, max(0.0, risen / dev.liftoff_clearance))
+            vx, vy = vx * k, vy * k
         if dev.swing_acc_max is not None:
-            v_sd = self._v_sd + sat(dev.swing_acc_max * dt, v_sd - self._v_sd)
+            px, py, pz = self._v_sd
+            ax, ay, az = sat_xyz(dev.swing_acc_max * dt, vx - px, vy - py, vz - pz)
+            vx, vy, vz = px + ax, py + ay, pz + az
         approach = dev.landing_approach_gain is not None and dev.landing_speed is not None
         if ground is None:  # unknown ground: slowly until touchdown
             limit = dev.unknown_ground_speed
@@ -63,10 +69,10 @@ class SwingShaper:
                 limit = max(
                     limit, dev.landing_speed + dev.landing_approach_gain * (z_sw - z_sup - dev.unknown_ground_rise)
                 )
-            v_sd[2] = max(v_sd[2], -limit)
+            vz = max(vz, -limit)
         elif approach:
             height = max(0.0, z_sw - ground)
-            v_sd[2] = max(v_sd[2], -(dev.landing_speed + dev.landing_approach_gain * height))
+            vz = max(vz, -(dev.landing_speed + dev.landing_approach_gain * height))
         if dev.landing_speed is not None:
             if self.landing and dev.landing_unlatch_height is not None:  # lifted clear again: no longer landing
                 lifted = z_sw - self._z_latched > dev.landing_unlatch_height
@@ -74,6 +80,6 @@ class SwingShaper:
             if not self.landing and armed and force_sw > dev.landing_n:
                 self.landing, self._z_latched = True, z_sw
             if self.landing:  # latched until the mode changes: no slamming after a bounce
-                v_sd[2] = max(v_sd[2], -dev.landing_speed)
-        self._v_sd = v_sd  # what was commanded: the next acceleration limit starts here
-        return v_sd
+                vz = max(vz, -dev.landing_speed)
+        self._v_sd = (vx, vy, vz)  # what was commanded: the next acceleration limit starts here
+        return np.array([vx, vy, vz])
