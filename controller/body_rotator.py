@@ -8,6 +8,7 @@ import numpy as np
 
 from controller.config import BodyRotator, G
 from controller.deviations import Deviations
+from controller.rotations import max2, min2, sat_scalar
 
 
 def rotator_rate(mass: float, r_ref: np.ndarray, zmp: np.ndarray) -> np.ndarray:
@@ -52,17 +53,17 @@ def task_weights(
         wl1 = cfg.w_l * zmp_error[1] ** 2 / cfg.foot_width**2
         wl2 = cfg.w_l * zmp_error[0] ** 2 / cfg.foot_length**2
         if dev.w_l_cap is not None:
-            wl1, wl2 = min(wl1, dev.w_l_cap), min(wl2, dev.w_l_cap)
-        w0, w1 = max(wl1, cfg.eps), max(wl2, cfg.eps)
+            wl1, wl2 = min2(wl1, dev.w_l_cap), min2(wl2, dev.w_l_cap)
+        w0, w1 = max2(wl1, cfg.eps), max2(wl2, cfg.eps)
         wb = cfg.eps if dev.torso_weight_single is None else dev.torso_weight_single
         w3 = wb
         if rotating and dev.rotator_w_l_floor is not None:
-            w0, w1 = max(w0, dev.rotator_w_l_floor[0]), max(w1, dev.rotator_w_l_floor[1])
+            w0, w1 = max2(w0, dev.rotator_w_l_floor[0]), max2(w1, dev.rotator_w_l_floor[1])
         if rotating and dev.rotator_torso_pitch_weight is not None:
             w3 = dev.rotator_torso_pitch_weight
             if dev.rotator_pitch_free_tilt is not None:  # the torso is not let fold over
                 share = (tilt - dev.rotator_pitch_free_tilt) / dev.rotator_pitch_free_band
-                w3 += (wb - w3) * min(max(share, 0.0), 1.0)
+                w3 += (wb - w3) * min2(max2(share, 0.0), 1.0)
         w5 = w6 = w7 = cfg.w_s1 if dev.w_s1 is None else dev.w_s1
         if yielding and dev.rotator_swing_weight is not None:
             w5, w6 = dev.rotator_swing_weight  # the swing foot's horizontal rows (x, y)
@@ -90,7 +91,7 @@ class AngularMomentumIntegrator:
         rx, ry = rate
         if d.rotator_ldot_max is not None:  # (18) per component
             lim = d.rotator_ldot_max
-            rx, ry = min(max(rx, -lim), lim), min(max(ry, -lim), lim)
+            rx, ry = sat_scalar(lim, rx), sat_scalar(lim, ry)
         vx, vy = self.value.tolist()
         vx, vy = vx + rx * dt, vy + ry * dt
         if d.rotator_leak_tau is not None:
@@ -98,6 +99,6 @@ class AngularMomentumIntegrator:
             vx, vy = vx - vx * k, vy - vy * k
         if d.rotator_l_max is not None:
             lim = d.rotator_l_max
-            vx, vy = min(max(vx, -lim), lim), min(max(vy, -lim), lim)
+            vx, vy = sat_scalar(lim, vx), sat_scalar(lim, vy)
         self.value = np.array([vx, vy])
         return self.value

@@ -16,7 +16,7 @@ from controller.jacobians import TASK_1, TASK_1_HARD, TASK_2, TASK_COM, Kinemati
 from controller.model import RobotModel
 from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.output import ControlOutput
-from controller.pdik import chan_dubey_weights, pdik
+from controller.pdik import chan_dubey_weights, pdik_weighted
 from controller.preview import PreviewController
 from controller.references import (
     References,
@@ -29,6 +29,8 @@ from controller.references import (
 from controller.rotations import (
     log_rotation_xyz,
     low_pass_alpha,
+    max2,
+    min2,
     rot_z_shared,
     sat_scalar,
     sat_xyz,
@@ -134,7 +136,7 @@ class Controller:
         self._yaw = {"l": yaw_of(e.sole_R["l"]), "r": yaw_of(e.sole_R["r"])}  # the soles' headings [rad]
         com = e.com.tolist()
         if not self.fell:
-            tilt = math.acos(max(-1.0, min(1.0, float(e.R_B[2, 2]))))
+            tilt = math.acos(max2(-1.0, min2(1.0, float(e.R_B[2, 2]))))
             if tilt > cfg.fall_tilt or com[2] < cfg.fall_com_height:
                 self.declare_fall(f"torso tilt {tilt:.2f} rad or COM height {com[2]:.2f} m beyond the limits")
         if self.fell:
@@ -145,11 +147,11 @@ class Controller:
         sole = e.sole_xyz
         r_lift = self._r_lift(e)
         r_ref_now = zmp_reference_xy(self.mode, sole["l"], sole["r"])
-        raised = {side: self._raised(side, e) for side in ("l", "r")}
-        touchdown = {"l": False, "r": False}
+        touchdown_l = touchdown_r = False
         if self.mode.single:
             sw = self.mode.other
-            touchdown[sw] = self.touchdown[sw].update(e.force[sw], cfg.dt)
+            landing = self.touchdown[sw].update(e.force[sw], cfg.dt)
+            touchdown_l, touchdown_r = (landing, False) if sw == "l" else (False, landing)
         zx, zy = e.zmp_filtered.tolist()
         zmp_error = math.hypot(zx - r_ref_now[0], zy - r_ref_now[1])
         capture_error, grounded = 0.0, False
@@ -160,9 +162,8 @@ class Controller:
         if dev.abort_before_liftoff and self.mode.single:  # the swing sole has not been unloaded yet
             sw = self.mode.other
             grounded = not self.touchdown[sw].armed and e.force[sw] > dev.touchdown_fire_n
-        inputs = ModeInputs(
-            raised["l"], raised["r"], zmp_error, r_lift, touchdown["l"], touchdown["r"], capture_error, grounded
-        )
+        raised_l, raised_r = self._raised("l", e), self._raised("r", e)
+        inputs = ModeInputs(raised_l, raised_r, zmp_error, r_lift, touchdown_l, touchdown_r, capture_error, grounded)
         tr = next_mode(self.mode, inputs, dev.abort_transfer, dev.abort_before_liftoff)
         # Every way out of single support (e_SDL, e_SDR, an abort before lift-off) ends with the
         # swing sole down where it is now: it has just landed.
@@ -176,7 +177,7 @@ class Controller:
                 (sx, sy, _), (lx, ly, _) = sole[tr.mode.support], sole[tr.mode.other]
                 r_sup = e.sole_R[tr.mode.support]
                 behind = -(float(r_sup[0, 0]) * (lx - sx) + float(r_sup[1, 0]) * (ly - sy))
-                self._behind_liftoff = max(0.0, behind)  # how far behind the support sole it lifted off [m]
+                self._behind_liftoff = max2(0.0, behind)  # how far behind the support sole it lifted off [m]
                 self.touchdown[tr.mode.other].reset()
         if landed is not None:
             self.headings.touched_down(landed, self._yaw[landed])
@@ -201,7 +202,7 @@ class Controller:
         # Body rotator (39) and the weights W_A.
         rot = cfg.rotator
         rate = (0.0, 0.0)
-        saturated = dev.rotator_unsaturated_only and max(abs(ax), abs(ay)) >= 0.999 * cfg.com.a_lim
+        saturated = dev.rotator_unsaturated_only and max2(abs(ax), abs(ay)) >= 0.999 * cfg.com.a_lim
         rotating = rot.enabled and self.mode.single and s.t - self.t_single >= dev.rotator_delay
         if rotating and not saturated:
             w2 = self._omega * self._omega
@@ -219,7 +220,7 @@ class Controller:
             held = 1.0 - (sole[sw][2] - level) / dev.rotator_swing_hold_height
             if held > 0.0:  # landing: the swing foot's x, y rows back toward w_S1
                 w_s1 = rot.w_s1 if dev.w_s1 is None else dev.w_s1
-                k = min(held, 1.0)
+                k = min2(held, 1.0)
                 w_a[5], w_a[6] = w_a[5] + k * (w_s1 - w_a[5]), w_a[6] + k * (w_s1 - w_a[6])
         self._w_l = (w_a[0], w_a[1])
 
@@ -263,7 +264,9 @@ class Controller:
         w_b = chan_dubey_weights(
             q_legs, self.u, self._q_min, self._q_max, dev.limit_weight_outside, dev.limit_weight_max
         )
-        u = pdik(rows[TASK_1_HARD if hard else TASK_1], v1, rows[TASK_2], v2, w_a2, w_b, cfg.pdik.damping)
+        s_b = 1.0 / np.sqrt(w_b)  # W_B^-1/2
+        rows_w = rows * s_b  # (22a-b) for every task row at once
+        u = pdik_weighted(rows_w[TASK_1_HARD if hard else TASK_1], v1, rows_w[TASK_2], v2, w_a2, s_b, cfg.pdik.damping)
         if not all(map(math.isfinite, u.tolist())):
             u = np.zeros(12)
         self.u = u
@@ -289,7 +292,7 @@ class Controller:
             return cfg.modes.r_lift
         (lx, ly, _), (rx, ry, _) = e.sole_xyz["l"], e.sole_xyz["r"]
         d = 0.5 * math.hypot(lx - rx, ly - ry)
-        return min(cfg.rotator.foot_width / 2.0, cfg.dev.r_lift_fraction * d)
+        return min2(cfg.rotator.foot_width / 2.0, cfg.dev.r_lift_fraction * d)
 
     def _refs(self, e: Estimate) -> References:
         cfg, mode = self.cfg, self.mode
@@ -330,7 +333,7 @@ class Controller:
                     d.swing_height_back_slope,
                     d.swing_height_min,
                     d.swing_reach_ahead,
-                    max(d.swing_reach_behind, self._behind_liftoff if d.swing_reach_behind_liftoff else 0.0),
+                    max2(d.swing_reach_behind, self._behind_liftoff if d.swing_reach_behind_liftoff else 0.0),
                     self.swing.z_liftoff + d.swing_height_min if d.ground_map else -math.inf,
                     side,
                     math.inf if d.swing_reach_out is None else d.swing_reach_out,
@@ -348,9 +351,9 @@ class Controller:
             )
             clamped = sideways or beyond or high
             if beyond and pointer_below:  # lowering the COM lengthens the reach, not the abduction
-                self.h_lower = min(cfg.dev.reach_lower_max, self.h_lower + cfg.dev.reach_lower_rate * cfg.dt)
+                self.h_lower = min2(cfg.dev.reach_lower_max, self.h_lower + cfg.dev.reach_lower_rate * cfg.dt)
         elif mode is Mode.D:
-            self.h_lower = max(0.0, self.h_lower - cfg.dev.reach_lower_rate * cfg.dt)
+            self.h_lower = max2(0.0, self.h_lower - cfg.dev.reach_lower_rate * cfg.dt)
         if mode.single and cfg.dev.ground_map and not cfg.dev.reach_clamp:
             self.ground_target = self._ground(p_s_ref)
         r_ref = np.array(zmp_reference_xy(mode, sole["l"], sole["r"]))

@@ -12,13 +12,12 @@ pressure of the load cells of the soles that carry weight, as on the real robot.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
 from controller.jacobians import Kinematics
 from controller.model import CELL_NAMES, RobotModel
-from controller.rotations import low_pass_alpha, quat_wxyz_to_matrix
+from controller.rotations import low_pass_alpha, max2, min2, quat_wxyz_to_matrix
 from controller.sensors import SensorReading
 
 MIN_FOOT_FORCE = 20.0  # a sole carrying less than this [N] is left out of the ZMP
@@ -39,11 +38,7 @@ class Estimate:
     force: dict[str, float]  # "l"/"r" -> total normal force of the sole [N]
     zmp: np.ndarray  # measured ZMP (x, y) from the load cells
     zmp_filtered: np.ndarray
-
-    @cached_property
-    def sole_xyz(self) -> dict[str, list[float]]:
-        """``sole`` as plain floats (the controller's scalar arithmetic is faster on them)."""
-        return {side: p.tolist() for side, p in self.sole.items()}
+    sole_xyz: dict[str, list[float]]  # ``sole`` as plain floats (scalar arithmetic is faster on them)
 
 
 class Estimator:
@@ -58,7 +53,7 @@ class Estimator:
         self.anchor_side = "l"
         self.anchor: np.ndarray | None = None
         self._sole = {side: f"{side}_sole" for side in ("l", "r")}
-        self._cells = {side: [f"{side}_cell_{c}" for c in CELL_NAMES] for side in ("l", "r")}
+        self._cells = {side: tuple(f"{side}_cell_{c}" for c in CELL_NAMES) for side in ("l", "r")}
         self._prev_q: list[float] | None = None
         self._qdot = [0.0] * 12
         self._zmp = (0.0, 0.0)
@@ -81,7 +76,7 @@ class Estimator:
         if support is None:
             current = fl if self.anchor_side == "l" else fr
             other = fr if self.anchor_side == "l" else fl
-            flip = other > ANCHOR_HYSTERESIS * max(current, MIN_FOOT_FORCE)
+            flip = other > ANCHOR_HYSTERESIS * max2(current, MIN_FOOT_FORCE)
             support = ("r" if self.anchor_side == "l" else "l") if flip else self.anchor_side
         q = robot.q_from_sensors(s.q, s.imu_quat)
         kin.update(q)
@@ -90,14 +85,15 @@ class Estimator:
             (lx, ly, lz), (rx, ry, rz) = at["l"], at["r"]
             mx, my = 0.5 * (lx + rx), 0.5 * (ly + ry)
             ax, ay, az = at[self.anchor_side]
-            self.anchor = np.array([ax - mx, ay - my, az - min(lz, rz)])
+            self.anchor = np.array([ax - mx, ay - my, az - min2(lz, rz)])
         (ax, ay, az), (kx, ky, kz) = self.anchor.tolist(), at[self.anchor_side]
         ox, oy, oz = ax - kx, ay - ky, az - kz
         if support != self.anchor_side:  # re-anchor where the old anchor puts the new one
             self.anchor_side = support
             kx, ky, kz = at[support]
             self.anchor = np.array([kx + ox, ky + oy, kz + oz])
-        sole = {side: np.array([x + ox, y + oy, z + oz]) for side, (x, y, z) in at.items()}
+        sole_xyz = {side: [x + ox, y + oy, z + oz] for side, (x, y, z) in at.items()}
+        sole = {side: np.array(p) for side, p in sole_xyz.items()}
         sole_R = {side: kin.rotation(name) for side, name in self._sole.items()}
         cx, cy, cz = kin.com.tolist()
 
@@ -111,8 +107,7 @@ class Estimator:
         for side, cells, f in (("l", s.cells_left, fl), ("r", s.cells_right, fr)):
             if f < MIN_FOOT_FORCE:
                 continue
-            xy = np.array([kin.position(name)[:2] for name in self._cells[side]])
-            px, py = (cells @ xy).tolist()
+            px, py = cells.dot(kin.positions(self._cells[side])[:, :2]).tolist()  # .dot: the values of @
             num_x += px + f * ox
             num_y += py + f * oy
             den += f
@@ -136,4 +131,5 @@ class Estimator:
             force=force,
             zmp=np.array(self._zmp),
             zmp_filtered=np.array(self._zmp_f),
+            sole_xyz=sole_xyz,
         )

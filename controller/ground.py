@@ -10,6 +10,8 @@ from functools import cached_property
 
 import numpy as np
 
+from controller.rotations import max2, min2
+
 
 @dataclass(frozen=True)
 class Footprint:
@@ -112,9 +114,9 @@ class SupportLevel:
         if self.level is None:
             self.level = self._target = 0.5 * (z_l + z_r)
         if support_z is not None:  # not below where the swing sole lifted off: stepping down, the COM stays up
-            self._target = max(support_z, z_liftoff)
+            self._target = max2(support_z, z_liftoff)
         else:  # held, but within the levels of the two soles (both on one tread: that tread's)
-            self._target = min(max(self._target, min(z_l, z_r)), max(z_l, z_r))
+            self._target = min2(max2(self._target, min2(z_l, z_r)), max2(z_l, z_r))
         step = self.rate * dt
-        self.level += min(max(self._target - self.level, -step), step)
+        self.level += min2(max2(self._target - self.level, -step), step)
         return self.level

@@ -13,8 +13,11 @@ does not grow with the number of arm joints beyond Pinocchio's own passes.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pinocchio as pin
+from numpy.lib.stride_tricks import as_strided
 
 from controller.linalg import solve
 from controller.model import RobotModel
@@ -37,6 +40,7 @@ class Kinematics:
         self._legs = slice(int(robot.leg_v[0]), int(robot.leg_v[-1]) + 1)
         self._placements: dict[str, pin.SE3] = {}  # data.oMf[i] once per frame: it follows data.oMf
         self._views: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._rows: dict[tuple[str, ...], np.ndarray | None] = {}
         self._live = _views_follow_data(robot)
 
     def update(self, q: np.ndarray) -> None:
@@ -65,6 +69,26 @@ class Kinematics:
     def rotation(self, frame: str) -> np.ndarray:
         """The frame's world attitude as of the last :meth:`update` (a view, as :meth:`position`)."""
         return self._view(frame)[1]
+
+    def positions(self, frames: tuple[str, ...]) -> np.ndarray:
+        """World positions (n x 3) of ``frames`` as of the last :meth:`update`. Frames that lie
+        evenly spaced in ``data.oMf`` (a sole's load cells) get one strided, read-only view into
+        it, made once and checked against :meth:`position`; others a new array each call."""
+        rows = self._rows.get(frames, False)
+        if rows is False:
+            rows = self._rows[frames] = self._strided(frames)
+        return np.array([self.position(f) for f in frames]) if rows is None else rows
+
+    def _strided(self, frames: tuple[str, ...]) -> np.ndarray | None:
+        if not self._live or len(frames) < 2:
+            return None
+        views = [self.position(f) for f in frames]
+        address = [v.__array_interface__["data"][0] for v in views]
+        step = address[1] - address[0]
+        if step <= 0 or any(b - a != step for a, b in itertools.pairwise(address)):
+            return None
+        rows = as_strided(views[0], shape=(len(views), 3), strides=(step, views[0].strides[0]), writeable=False)
+        return rows if np.array_equal(rows, np.array(views)) else None
 
     def _view(self, frame: str) -> tuple[np.ndarray, np.ndarray]:
         v = self._views.get(frame)

@@ -14,6 +14,7 @@ from functools import cache
 import numpy as np
 
 from controller.linalg import solve
+from controller.rotations import min2
 
 
 def chan_dubey_weights(
@@ -42,7 +43,7 @@ def chan_dubey_weights(
                 wi = outside
         else:
             wi = 1.0
-        w.append(min(wi, cap))
+        w.append(min2(wi, cap))
     return np.array(w, dtype=float)
 
 
@@ -77,17 +78,28 @@ def pdik(
     low priority weighted by the diagonal ``w_a``; ``w_b`` the diagonal of W_B.
     ``damping`` regularises ``J_1W J_1W^T`` (0 is (22c) exactly).
     """
-    # ``a.dot(b)``: the values of ``a @ b`` (the same BLAS call) at less per-call cost.
     s = 1.0 / np.sqrt(w_b)  # W_B^-1/2
-    j1w = j1 * s  # (22a)
-    j2w = j2 * s  # (22b)
+    return pdik_weighted(j1 * s, v1, j2 * s, v2, w_a, s, damping)  # (22a), (22b)
+
+
+def pdik_weighted(
+    j1w: np.ndarray,
+    v1: np.ndarray,
+    j2w: np.ndarray,
+    v2: np.ndarray,
+    w_a: np.ndarray,
+    s: np.ndarray,
+    damping: float = 0.0,
+) -> np.ndarray:
+    """:func:`pdik` from ``J_1W = J_1 W_B^-1/2`` and ``J_2W`` (22a-b), ``s`` the diagonal of
+    ``W_B^-1/2``: the controller weights all its task rows in one product."""
+    # ``a.dot(b)``: the values of ``a @ b`` (the same BLAS call) at less per-call cost.
     a = j1w.dot(j1w.T)
     if damping:
         a = a + _scaled_identity(a.shape[0], damping)
     j1w_pinv = solve(a, j1w).T  # (22c): J^T (J J^T)^-1
     x1 = j1w_pinv.dot(v1)
-    n = j1w.shape[1]
     jt = j2w - j2w.dot(j1w_pinv).dot(j1w)  # (22d): J_2W (I - J_1W^+ J_1W)
     jtw = jt.T * w_a  # J~^T W_A
-    x2 = solve(jtw.dot(jt) + _identity(n), jtw.dot(v2 - j2w.dot(x1)))  # (22e)
+    x2 = solve(jtw.dot(jt) + _identity(j1w.shape[1]), jtw.dot(v2 - j2w.dot(x1)))  # (22e)
     return s * (x1 + x2)

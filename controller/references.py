@@ -4,19 +4,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from controller.modes import Mode
-from controller.rotations import rot_z_shared
+from controller.rotations import max2, min2, rot_z_shared
 
 ANKLE_HEIGHT = 0.08  # ankle axes above the sole [m] (assets/biped.xml)
 
 
-@dataclass(frozen=True)
-class References:
-    """The five reference quantities of section III-C (world frame)."""
+class References(NamedTuple):
+    """The five reference quantities of section III-C (world frame); a named tuple, one is
+    built every control step."""
 
     r_ref: np.ndarray  # reference ZMP (x, y) [m], (15a)
     p_gz_ref: float  # reference COM height [m], (15b)
@@ -84,8 +84,8 @@ def clamp_to_reach(
     if yaw != 0.0:
         d = rot_z_shared(-yaw).dot(d).tolist()
     sideways = bool(abs(d[1]) > lateral)
-    d[1] = min(max(d[1], -lateral), lateral)
-    on_floor = max(d[2], floor_z + ANKLE_HEIGHT - hz)
+    d[1] = min2(max2(d[1], -lateral), lateral)
+    on_floor = max2(d[2], floor_z + ANKLE_HEIGHT - hz)
     horizontal = math.hypot(d[0], d[1])
     beyond = not horizontal * horizontal + on_floor * on_floor <= reach * reach
     if beyond:
@@ -93,10 +93,10 @@ def clamp_to_reach(
         if abs(low) >= reach:
             d[0] = d[1] = 0.0
         elif horizontal > 0.0:
-            k = min(1.0, math.sqrt(reach * reach - low * low) / horizontal)
+            k = min2(1.0, math.sqrt(reach * reach - low * low) / horizontal)
             d[0], d[1] = d[0] * k, d[1] * k
-        vertical = math.sqrt(max(reach * reach - (d[0] ** 2 + d[1] ** 2), 0.0))
-        d[2] = -vertical if on_floor < -vertical else min(d[2], vertical)
+        vertical = math.sqrt(max2(reach * reach - (d[0] ** 2 + d[1] ** 2), 0.0))
+        d[2] = -vertical if on_floor < -vertical else min2(d[2], vertical)
     if yaw != 0.0:
         d = rot_z_shared(yaw).dot(d).tolist()
     return np.array([hx + d[0], hy + d[1], hz + d[2] - ANKLE_HEIGHT]), sideways, beyond
@@ -107,7 +107,7 @@ def swing_height_bound(forward: float, h_max: float, back_slope: float, h_min: f
     the support sole (along its heading; negative behind): ``h_max`` ahead and beside it,
     falling by ``back_slope`` [m/m] behind it, never below ``h_min``. Continuous in
     ``forward``; ``Deviations.swing_height_max`` says why each number."""
-    return max(h_min, h_max + back_slope * min(forward, 0.0))
+    return max2(h_min, h_max + back_slope * min2(forward, 0.0))
 
 
 def clamp_to_workspace(
@@ -140,17 +140,17 @@ def clamp_to_workspace(
     (tx, ty, tz), (sx, sy, sz) = target_sole.tolist(), support_sole.tolist()
     dx, dy = tx - sx, ty - sy
     forward, lateral = c * dx + s * dy, -s * dx + c * dy
-    f = min(max(forward, -behind), ahead)
-    top = max(sz + swing_height_bound(f, h_max, back_slope, h_min), lowest_top)
+    f = min2(max2(forward, -behind), ahead)
+    top = max2(sz + swing_height_bound(f, h_max, back_slope, h_min), lowest_top)
     if outward_raised is not None and side != 0.0:
-        raised = (min(tz, top) - sz - h_min) / h_min
-        outward += (outward_raised - outward) * min(max(raised, 0.0), 1.0)
+        raised = (min2(tz, top) - sz - h_min) / h_min
+        outward += (outward_raised - outward) * min2(max2(raised, 0.0), 1.0)
     wide = side * lateral > outward
     if wide:
         lateral = side * outward
     if f == forward and tz <= top and not wide:
         return target_sole, False
-    return np.array([sx + c * f - s * lateral, sy + s * f + c * lateral, min(tz, top)]), True
+    return np.array([sx + c * f - s * lateral, sy + s * f + c * lateral, min2(tz, top)]), True
 
 
 def keep_feet_apart(
@@ -190,7 +190,7 @@ def keep_feet_apart(
     ends = 0.5 * length + half_along + gap  # = length + gap for parallel soles
     lateral = side * across  # lateral distance toward the swing side
     beyond = abs(along) - ends  # past the toe or heel [m]
-    share = 1.0 if beyond <= 0.0 else max(0.0, 1.0 - beyond / taper) if taper > 0.0 else 0.0
+    share = 1.0 if beyond <= 0.0 else max2(0.0, 1.0 - beyond / taper) if taper > 0.0 else 0.0
     min_dy = min_apart + (beside - min_apart) * share
     if lateral < min_dy:
         across = side * min_dy

@@ -30,6 +30,17 @@ def sat_scalar(limit: float, x: float) -> float:
     return limit if x > limit else -limit if x < -limit else x
 
 
+def min2(a: float, b: float) -> float:
+    """``min(a, b)``, the same result (``a`` unless ``b < a``) at a fraction of the builtin's
+    cost per call: a control step takes dozens of them."""
+    return b if b < a else a
+
+
+def max2(a: float, b: float) -> float:
+    """``max(a, b)``, the same result (``a`` unless ``b > a``), cheaper (see :func:`min2`)."""
+    return b if b > a else a
+
+
 def clip(x: np.ndarray, limit: float) -> np.ndarray:
     """``np.clip(x, -limit, limit)``, the same values without ``np.clip``'s Python overhead."""
     return np.minimum(np.maximum(x, -limit), limit)
@@ -72,11 +83,11 @@ def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
     w, x, y, z = w / n, x / n, y / n, z / n
     return np.array(
         [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+            *(1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+            *(2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+            *(2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
         ]
-    )
+    ).reshape(3, 3)  # from a flat list: numpy reads it faster than nested ones
 
 
 def low_pass_alpha(dt: float, tau: float) -> float:
@@ -92,7 +103,7 @@ def wrap_angle(a: float) -> float:
 def yaw_of(R: np.ndarray) -> float:
     """Heading [rad] of a rotation matrix: the angle of its x axis projected on the ground,
     ``atan2(R_10, R_00)`` (exact for ``R = Rz(yaw) Ry(pitch) Rx(roll)`` with |pitch| < pi/2)."""
-    return math.atan2(float(R[1, 0]), float(R[0, 0]))
+    return math.atan2(R.item(1, 0), R.item(0, 0))
 
 
 def rot_z(yaw: float) -> np.ndarray:

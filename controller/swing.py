@@ -9,7 +9,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from controller.deviations import Deviations
-from controller.rotations import sat_xyz
+from controller.rotations import max2, min2, sat_xyz
 
 
 class SwingShaper:
@@ -56,7 +56,7 @@ class SwingShaper:
         if dev.liftoff_clearance is not None and not self._cleared:
             risen = z_sw - self.z_liftoff
             self._cleared = risen >= dev.liftoff_clearance
-            k = min(1.0, max(0.0, risen / dev.liftoff_clearance))
+            k = min2(1.0, max2(0.0, risen / dev.liftoff_clearance))
             vx, vy = vx * k, vy * k
         if dev.swing_acc_max is not None:
             px, py, pz = self._v_sd
@@ -66,13 +66,13 @@ class SwingShaper:
         if ground is None:  # unknown ground: slowly until touchdown
             limit = dev.unknown_ground_speed
             if approach:  # fast while high above
-                limit = max(
+                limit = max2(
                     limit, dev.landing_speed + dev.landing_approach_gain * (z_sw - z_sup - dev.unknown_ground_rise)
                 )
-            vz = max(vz, -limit)
+            vz = max2(vz, -limit)
         elif approach:
-            height = max(0.0, z_sw - ground)
-            vz = max(vz, -(dev.landing_speed + dev.landing_approach_gain * height))
+            height = max2(0.0, z_sw - ground)
+            vz = max2(vz, -(dev.landing_speed + dev.landing_approach_gain * height))
         if dev.landing_speed is not None:
             if self.landing and dev.landing_unlatch_height is not None:  # lifted clear again: no longer landing
                 lifted = z_sw - self._z_latched > dev.landing_unlatch_height
@@ -80,6 +80,6 @@ class SwingShaper:
             if not self.landing and armed and force_sw > dev.landing_n:
                 self.landing, self._z_latched = True, z_sw
             if self.landing:  # latched until the mode changes: no slamming after a bounce
-                vz = max(vz, -dev.landing_speed)
+                vz = max2(vz, -dev.landing_speed)
         self._v_sd = (vx, vy, vz)  # what was commanded: the next acceleration limit starts here
         return np.array([vx, vy, vz])
