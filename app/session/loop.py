@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.paths import ROBOT_XML
-from app.session.metrics import RunMetrics, convex_hull
+from app.session.metrics import RunMetrics, convex_hull_xy
 from app.session.sources import PointerSource
 from app.sim.simulation import SimConfig, Simulation
 from controller import Controller, ControllerConfig
@@ -71,7 +71,7 @@ class Session:
             ctl.set_pointer(side, p, yaws.get(side))
         prev_mode = ctl.mode
         reading = self.reading = sim.sensors()
-        loaded = {side: sim.mean_wrench(side)[0] > SOLE_CONTACT_N for side in ("l", "r")}
+        loaded = {side: sim.mean_normal_force(side) > SOLE_CONTACT_N for side in ("l", "r")}
         support = self._support(reading, loaded)  # at the instant the controller senses
         out = ctl.step(reading)
         sim.step(out.u)
@@ -98,47 +98,49 @@ class Session:
                 progress(self.sim.time, t_end)
                 next_report += 1.0
 
-    def _support(self, reading: SensorReading, loaded: dict[str, bool]) -> tuple[np.ndarray | None, np.ndarray | None]:
+    def _support(self, reading: SensorReading, loaded: dict[str, bool]) -> tuple[list | None, np.ndarray | None]:
         """True support polygon (the ``loaded`` soles: mean force over the last period above
         ``SOLE_CONTACT_N``) and the load-cell ZMP placed with the true cell positions, so
         the margin measures the sensors against the real feet, not the estimator's drift."""
         sides = tuple(s for s in ("l", "r") if loaded[s])
         if not sides:
             return None, None
-        cells = {"l": reading.cells_left, "r": reading.cells_right}
-        pts = self.sim.cell_xy(sides)
-        forces = np.concatenate([cells[s] for s in sides])
+        pts = self.sim.cell_xy_view(sides)
+        if len(sides) == 1:
+            forces = reading.cells_left if sides[0] == "l" else reading.cells_right
+        else:
+            forces = np.concatenate([reading.cells_left, reading.cells_right])
         total = forces.sum()
-        zmp = forces @ pts / total if total > ZMP_MIN_LOAD_N else None
-        return convex_hull(pts), zmp
+        zmp = forces.dot(pts) / total if total > ZMP_MIN_LOAD_N else None  # .dot: the values of @
+        return convex_hull_xy(pts.tolist()), zmp
 
     RISER_DEPTH = 0.005  # a sole contact this far [m] below a block's top is on its side (a riser, an edge)
 
-    def _riser_contacts(self) -> int:
+    def _riser_contacts(self, pairs: list[list[int]]) -> int:
         """Soles touching a block below its top face: a toe or heel struck a riser or an edge."""
         sim, top = self.sim, self._block_top
         soles = set(sim.sole_geom.values())
-        n, con = sim.data.ncon, sim.data.contact
-        hit = 0
-        for i in range(n):
-            g1, g2 = int(con.geom1[i]), int(con.geom2[i])
+        hit, pos = 0, None
+        for i, (g1, g2) in enumerate(pairs):
             block = g1 if g1 in top else g2 if g2 in top else None
             if block is not None and (g2 if block == g1 else g1) in soles:
-                hit += bool(con.pos[i][2] < top[block] - self.RISER_DEPTH)
+                pos = sim.data.contact.pos if pos is None else pos
+                hit += bool(pos[i][2] < top[block] - self.RISER_DEPTH)
         return hit
 
     def _measure(
         self,
         out: ControlOutput,
         prev_mode: Mode,
-        poly: np.ndarray | None,
+        poly: list | None,
         zmp: np.ndarray | None,
         loaded: dict[str, bool],
     ) -> None:
         """Falls, support margin, single-support ZMP error, obstacle contacts, landings, and
         where the soles and the torso's heading are."""
         sim, m = self.sim, self.metrics
-        foreign = sim.foreign_contacts()
+        pairs = sim.contact_pairs()
+        foreign = sim.foreign_contacts(pairs)
         if foreign and not m.fell:
             self.controller.declare_fall("a link other than the soles touched the ground")
             m.record_fall(sim.time, f"contact {foreign[0][0]}/{foreign[0][1]}")
@@ -146,8 +148,8 @@ class Session:
             m.record_fall(sim.time, "torso tilt or COM height beyond the fall limits")
         hits = risers = 0
         if self._block_names:
-            hits = sum(bool(sim.sole_touches(s) & self._block_names) for s in ("l", "r"))
-            risers = self._riser_contacts()
+            hits = sum(bool(sim.sole_touches(s, pairs) & self._block_names) for s in ("l", "r"))
+            risers = self._riser_contacts(pairs)
         m.update(
             out, poly, zmp, hits, single_support=prev_mode.single and out.mode.single and not loaded[out.mode.other]
         )

@@ -21,9 +21,15 @@ def _cross(o: list[float], a: list[float], p: list[float]) -> float:
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain)."""
-    pts = sorted(np.asarray(points).tolist())  # plain floats: numpy scalars cost more than the arithmetic
+    return np.array(convex_hull_xy(np.asarray(points).tolist()))
+
+
+def convex_hull_xy(points: list[list[float]]) -> list[list[float]]:
+    """:func:`convex_hull` of points given and returned as plain floats (numpy scalars cost
+    more than the arithmetic)."""
+    pts = sorted(points)
     if len(pts) <= 2:
-        return np.array(pts)
+        return pts
 
     def half(seq: list) -> list:
         h: list = []
@@ -34,25 +40,22 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
         return h
 
     lower, upper = half(pts), half(pts[::-1])
-    return np.array(lower[:-1] + upper[:-1])
+    return lower[:-1] + upper[:-1]
 
 
-def _norm(x: np.ndarray) -> float:
-    """``np.linalg.norm`` of a real vector, as it computes it, without its Python overhead."""
-    return math.sqrt(x.dot(x))
-
-
-def signed_margin(point: np.ndarray, hull: np.ndarray) -> float:
-    """Signed distance [m] from ``point`` to the edges of a CCW convex polygon, positive
-    inside (the distance to the nearest edge line; outside, minus the largest violation)."""
+def signed_margin(point: np.ndarray, hull: np.ndarray | list[list[float]]) -> float:
+    """Signed distance [m] from ``point`` to the edges of a CCW convex polygon (an array or
+    :func:`convex_hull_xy`'s lists), positive inside (the distance to the nearest edge line;
+    outside, minus the largest violation)."""
     if len(hull) < 3:
         return -math.inf
-    px, py = float(point[0]), float(point[1])
-    corners = np.asarray(hull).tolist()  # plain floats: numpy scalars cost more than the arithmetic
+    px, py = point.tolist() if isinstance(point, np.ndarray) else point
+    corners = hull.tolist() if isinstance(hull, np.ndarray) else hull  # plain floats: numpy scalars cost more
     d = math.inf
     for (ax, ay), (bx, by) in zip(corners, corners[1:] + corners[:1], strict=True):
         ex, ey = bx - ax, by - ay
-        d = min(d, (ex * (py - ay) - ey * (px - ax)) / math.hypot(ex, ey))
+        e = (ex * (py - ay) - ey * (px - ax)) / math.hypot(ex, ey)
+        d = e if e < d else d  # min(d, e), cheaper than the builtin
     return np.float64(d)  # a numpy scalar as before, so the summary rounds it the same way
 
 
@@ -76,6 +79,7 @@ class RunMetrics:
     feet: dict[str, np.ndarray] = field(default_factory=dict)  # where the soles are (true) [m]
     heading_rad: float = 0.0  # the torso's heading (yaw about z, true) [rad]
     _t_request: float | None = None
+    _mode: object = None  # the mode of the last entry of ``modes``
 
     def update(
         self,
@@ -87,7 +91,8 @@ class RunMetrics:
     ) -> None:
         """One control step: ``zmp`` is the load-cell ZMP against the true ``support_polygon``;
         ``single_support`` is true while the swing sole really carries no load."""
-        if not self.modes or self.modes[-1][1] != out.mode.value:
+        if out.mode is not self._mode:
+            self._mode = out.mode
             self.modes.append([round(out.t, 4), out.mode.value])
         if out.event in ("e_DTL", "e_DTR"):
             self._t_request = out.t
@@ -100,9 +105,14 @@ class RunMetrics:
             self.steps += 1
         measurable = support_polygon is not None and zmp is not None and len(support_polygon) >= 3
         if measurable and not self.fell and out.t >= self.settle_s:
-            self.min_zmp_margin_m = min(self.min_zmp_margin_m, signed_margin(zmp, support_polygon))
+            margin = signed_margin(zmp, support_polygon)
+            if margin < self.min_zmp_margin_m:  # min(), cheaper than the builtin
+                self.min_zmp_margin_m = margin
         if single_support and not self.fell:
-            self.max_zmp_error_single_support_m = max(self.max_zmp_error_single_support_m, _norm(out.zmp - out.zmp_ref))
+            (zx, zy), (rx, ry) = out.zmp.tolist(), out.zmp_ref.tolist()
+            error = math.sqrt((zx - rx) * (zx - rx) + (zy - ry) * (zy - ry))  # the values of np.linalg.norm
+            if error > self.max_zmp_error_single_support_m:
+                self.max_zmp_error_single_support_m = error
         self.swing_obstacle_contacts += swing_hits
 
     def record_pose(self, left: np.ndarray, right: np.ndarray, heading: float) -> None:

@@ -27,7 +27,6 @@ import numpy as np
 from app.paths import ROBOT_XML
 from app.sim.terrain import Block, add_terrain
 from controller.model import ARM_JOINT_NAMES, CELL_NAMES, LEG_JOINT_NAMES
-from controller.rotations import clip, yaw_of
 from controller.sensors import SensorReading
 
 
@@ -50,16 +49,26 @@ class SimConfig:
 
 
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    w1, x1, y1, z1 = a.tolist()
-    w2, x2, y2, z2 = b.tolist()
-    return np.array(
-        [
-            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-        ]
+    return np.array(_quat_mul_floats(a.tolist(), b.tolist()))
+
+
+def _quat_mul_floats(a: list[float], b: list[float]) -> tuple[float, float, float, float]:
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return (
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
     )
+
+
+def _index(ids: np.ndarray) -> slice | np.ndarray:
+    """``ids`` as a slice when evenly spaced (basic indexing costs a fraction of fancy indexing)."""
+    steps = np.diff(ids)
+    if len(ids) > 1 and steps[0] > 0 and np.all(steps == steps[0]):
+        return slice(int(ids[0]), int(ids[-1]) + 1, int(steps[0]))
+    return ids
 
 
 class Simulation:
@@ -100,13 +109,30 @@ class Simulation:
         self.imu_site = m.site("imu").id
         self._gyro_adr = m.sensor_adr[m.sensor("imu_gyro").id]
         self._quat_adr = m.sensor_adr[m.sensor("imu_quat").id]
+        # What every tick reads, bound once: MjData's arrays never move, so rows of them are
+        # live views (a view costs a fraction of MjData's attribute access and indexing).
+        d = self.data
+        self._q_index, self._pos_index, self._vel_index = _index(self.q_adr), _index(self.pos_act), _index(self.vel_act)
+        self._root_com = d.subtree_com[self._root]
+        self._wrench_rows = [
+            (d.cfrc_ext[self.foot_body[s]], d.site_xpos[self.sole_site[s]], d.site_xmat[self.sole_site[s]])
+            for s in ("l", "r")
+        ]
+        self._gyro = d.sensordata[self._gyro_adr : self._gyro_adr + 3]
+        self._quat = d.sensordata[self._quat_adr : self._quat_adr + 4]
+        self._sole_xpos = {s: d.site_xpos[self.sole_site[s]] for s in ("l", "r")}
+        self._site_xmat = d.site_xmat
+        slices = {side: _index(np.array(ids)) for side, ids in self.cell_site.items()}
+        self._cell_xy_rows = {side: d.site_xpos[i, :2] for side, i in slices.items() if isinstance(i, slice)}
+        self._cell_xl, self._cell_yl = self._cell_x.tolist(), self._cell_y.tolist()
         self.reset()
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("nominal").id)
         mujoco.mj_forward(self.model, self.data)
-        self._mean_wrench = self.sole_wrenches()
+        w = self._wrench_floats()
+        self._mean_wrench = {"l": w[:3], "r": w[3:]}  # plain floats: numpy costs more than the arithmetic
         self.rng = np.random.default_rng(self.cfg.seed)
         self.attitude_error = self.rng.normal(0.0, self.cfg.attitude_noise, 3) if self.cfg.noise else np.zeros(3)
 
@@ -125,16 +151,18 @@ class Simulation:
     # ------------------------------------------------------------------ actuation
     def step(self, u: np.ndarray) -> None:
         """Send leg joint velocity commands ``u`` (12) [rad/s] and advance one control period."""
-        d = self.data
-        d.ctrl[self.pos_act] = u
-        d.ctrl[self.vel_act] = u
+        m, d = self.model, self.data
+        d.ctrl[self._pos_index] = u
+        d.ctrl[self._vel_index] = u
         n = self.cfg.substeps
-        acc = [0.0] * 6  # both soles' wrenches summed over the substeps, as plain floats
+        step, wrench = mujoco.mj_step, self._wrench_floats
+        # Both soles' wrenches summed over the substeps (from 0.0, in order), as plain floats.
+        a0 = a1 = a2 = a3 = a4 = a5 = 0.0
         for _ in range(n):
-            mujoco.mj_step(self.model, d)
-            w = self._wrench_floats()
-            acc = [a + b for a, b in zip(acc, w, strict=True)]
-        self._mean_wrench = {"l": np.array(acc[:3]) / n, "r": np.array(acc[3:]) / n}
+            step(m, d)
+            w0, w1, w2, w3, w4, w5 = wrench()
+            a0, a1, a2, a3, a4, a5 = a0 + w0, a1 + w1, a2 + w2, a3 + w3, a4 + w4, a5 + w5
+        self._mean_wrench = {"l": (a0 / n, a1 / n, a2 / n), "r": (a3 / n, a4 / n, a5 / n)}
 
     # ------------------------------------------------------------------ sensing
     def sole_wrenches(self) -> dict[str, np.ndarray]:
@@ -147,16 +175,15 @@ class Simulation:
         """:meth:`sole_wrenches` as six plain floats, left sole then right: numpy costs more
         than the arithmetic here. ``cfrc_ext`` (filled by ``mj_rnePostConstraint``) is the
         contact wrench on each foot body about the root subtree's COM; only the soles collide."""
-        m, d = self.model, self.data
-        mujoco.mj_rnePostConstraint(m, d)
-        cx, cy, cz = d.subtree_com[self._root].tolist()
+        mujoco.mj_rnePostConstraint(self.model, self.data)
+        cx, cy, cz = self._root_com.tolist()
         out: list[float] = []
-        for side in ("l", "r"):
-            tx, ty, tz, fx, fy, fz = d.cfrc_ext[self.foot_body[side]].tolist()
-            px, py, pz = d.site_xpos[self.sole_site[side]].tolist()
+        for cfrc, xpos, xmat in self._wrench_rows:
+            tx, ty, tz, fx, fy, fz = cfrc.tolist()
+            px, py, pz = xpos.tolist()
             rx, ry, rz = cx - px, cy - py, cz - pz
             mx, my, mz = tx + ry * fz - rz * fy, ty + rz * fx - rx * fz, tz + rx * fy - ry * fx
-            r = d.site_xmat[self.sole_site[side]].tolist()  # row-major 3x3; local = R^T world
+            r = xmat.tolist()  # row-major 3x3; local = R^T world
             out += (
                 r[2] * fx + r[5] * fy + r[8] * fz,
                 r[0] * mx + r[3] * my + r[6] * mz,
@@ -171,35 +198,50 @@ class Simulation:
 
     def mean_wrench(self, side: str) -> np.ndarray:
         """The sole's [normal force, moment x, moment y] averaged over the last period."""
-        return self._mean_wrench[side]
+        return np.array(self._mean_wrench[side])
+
+    def mean_normal_force(self, side: str) -> float:
+        """The sole's normal force [N] averaged over the last period (``mean_wrench(side)[0]``)."""
+        return self._mean_wrench[side][0]
 
     def load_cells(self, side: str, noisy: bool = True, noise: np.ndarray | None = None) -> np.ndarray:
         """The four cell forces [N] (fl, fr, rl, rr) of a rigid sole plate on equal cells,
         averaged over the last control period; ``noise``: four standard normal draws (drawn
         here when None and ``noisy``)."""
-        fz, mx, my = self._mean_wrench[side]
-        cells = fz * 0.25 - my * self._cell_x + mx * self._cell_y
+        z = None
         if noisy and self.cfg.noise:
-            z = self.rng.standard_normal(4) if noise is None else noise
-            cells = cells + z * (self.cfg.cell_noise * self.cfg.cell_full_scale)
-        return clip(cells, self.cfg.cell_full_scale)
+            z = (self.rng.standard_normal(4) if noise is None else noise).tolist()
+        return np.array(self._cells(side, z))
+
+    def _cells(self, side: str, z: list[float] | None) -> list[float]:
+        """:meth:`load_cells` as plain floats, with the normal draws ``z`` (None: exact)."""
+        fz, mx, my = self._mean_wrench[side]
+        cells = [fz * 0.25 - my * x + mx * y for x, y in zip(self._cell_xl, self._cell_yl, strict=True)]
+        if z is not None:
+            sigma = self.cfg.cell_noise * self.cfg.cell_full_scale
+            cells = [c + k * sigma for c, k in zip(cells, z, strict=True)]
+        full = self.cfg.cell_full_scale  # clipped to full scale
+        return [full if c > full else -full if c < -full else c for c in cells]
 
     def sensors(self) -> SensorReading:
         d, c = self.data, self.cfg
-        z = self.rng.standard_normal(14) if c.noise else None  # cells 8, gyro 3, attitude 3
-        left = self.load_cells("l", noise=None if z is None else z[0:4])
-        right = self.load_cells("r", noise=None if z is None else z[4:8])
-        gyro = d.sensordata[self._gyro_adr : self._gyro_adr + 3].copy()
-        quat = d.sensordata[self._quat_adr : self._quat_adr + 4].copy()
-        if z is not None:
-            gyro += z[8:11] * c.gyro_noise
-            self.attitude_error = self._att_phi * self.attitude_error + z[11:14] * self._att_drive
-            ex, ey, ez = (0.5 * self.attitude_error).tolist()
+        z = self.rng.standard_normal(14).tolist() if c.noise else None  # cells 8, gyro 3, attitude 3
+        left = np.array(self._cells("l", None if z is None else z[0:4]))
+        right = np.array(self._cells("r", None if z is None else z[4:8]))
+        if z is None:
+            gyro, quat = self._gyro.copy(), self._quat.copy()
+        else:
+            gn = c.gyro_noise
+            gyro = np.array([g + k * gn for g, k in zip(self._gyro.tolist(), z[8:11], strict=True)])
+            phi, drive = self._att_phi, self._att_drive
+            ae = [phi * e + k * drive for e, k in zip(self.attitude_error.tolist(), z[11:14], strict=True)]
+            self.attitude_error = np.array(ae)
+            ex, ey, ez = 0.5 * ae[0], 0.5 * ae[1], 0.5 * ae[2]
             n = math.sqrt(1.0 + ex * ex + ey * ey + ez * ez)
-            quat = _quat_mul(quat, np.array([1.0 / n, ex / n, ey / n, ez / n]))
+            quat = np.array(_quat_mul_floats(self._quat.tolist(), [1.0 / n, ex / n, ey / n, ez / n]))
         return SensorReading(
-            t=self.time,
-            q=d.qpos[self.q_adr],  # indexing by an array copies
+            t=float(d.time),
+            q=d.qpos[self._q_index].copy(),
             cells_left=left,
             cells_right=right,
             imu_quat=quat,
@@ -214,33 +256,43 @@ class Simulation:
         """True world (x, y) of the load cells of ``sides`` (``("l",)``, ``("r",)`` or both), one row each."""
         return self.data.site_xpos[self._cell_sites_of[sides], :2]
 
+    def cell_xy_view(self, sides: tuple[str, ...]) -> np.ndarray:
+        """The values of :meth:`cell_xy`, for one side a view into MjData where its cells'
+        sites are evenly spaced (it follows the simulation: copy it to keep it)."""
+        rows = self._cell_xy_rows
+        if not all(s in rows for s in sides):
+            return self.cell_xy(sides)
+        return rows[sides[0]] if len(sides) == 1 else np.concatenate([rows[s] for s in sides])
+
     def sole_position(self, side: str) -> np.ndarray:
-        return self.data.site_xpos[self.sole_site[side]].copy()
+        return self._sole_xpos[side].copy()
 
     def heading(self, site: int) -> float:
-        """True heading [rad] of a site (a sole's, the IMU's) about the world's z axis."""
-        return yaw_of(self.data.site_xmat[site].reshape(3, 3))
+        """True heading [rad] of a site (a sole's, the IMU's) about the world's z axis:
+        ``yaw_of`` of its attitude (row-major in MjData: R_10, R_00 are items 3 and 0)."""
+        r = self._site_xmat[site]
+        return math.atan2(r.item(3), r.item(0))
 
-    def _contact_pairs(self) -> list[tuple[int, int]]:
-        n = self.data.ncon
-        con = self.data.contact
-        return list(zip(con.geom1[:n].tolist(), con.geom2[:n].tolist(), strict=True))
+    def contact_pairs(self) -> list[list[int]]:
+        """The geoms ``[geom1, geom2]`` of each contact now."""
+        return self.data.contact.geom.tolist() if self.data.ncon else []
 
-    def foreign_contacts(self) -> list[tuple[str, str]]:
-        """Contacts between the world and a robot geom other than the soles (a fall)."""
+    def foreign_contacts(self, pairs: list[list[int]] | None = None) -> list[tuple[str, str]]:
+        """Contacts between the world and a robot geom other than the soles (a fall);
+        ``pairs``: :meth:`contact_pairs`, if the caller has them already."""
         m, world, soles = self.model, self.world_geoms, self._sole_ids
         out = []
-        for g1, g2 in self._contact_pairs():
+        for g1, g2 in self.contact_pairs() if pairs is None else pairs:
             if (g1 in world) == (g2 in world):
                 continue
             if (g2 if g1 in world else g1) not in soles:
                 out.append((m.geom(g1).name, m.geom(g2).name))
         return out
 
-    def sole_touches(self, side: str) -> set[str]:
-        """Names of the world geoms this sole touches."""
+    def sole_touches(self, side: str, pairs: list[list[int]] | None = None) -> set[str]:
+        """Names of the world geoms this sole touches (``pairs`` as in :meth:`foreign_contacts`)."""
         gid, out = self.sole_geom[side], set()
-        for g1, g2 in self._contact_pairs():
+        for g1, g2 in self.contact_pairs() if pairs is None else pairs:
             if gid in (g1, g2):
                 other = g2 if g1 == gid else g1
                 if other in self.world_geoms:
