@@ -1,14 +1,54 @@
-"""``biped-teleop bench``: where the time goes. A benchmark that prints figures, not a test."""
+"""``biped-teleop bench``: where the time goes. A benchmark that prints figures, not a test.
+
+Machines differ, so what it reports are ratios measured side by side in one run, on one
+track (``lift_hold_right``: double support, a transfer and a long single support), in
+``rounds`` alternated rounds of four passes each:
+
+- *timed*: the headless replay with the control step (``Controller.step``), the simulation
+  step and the whole tick timed call by call; it also records the commands ``u``;
+- *replay*: the same replay untouched (``Session.run_until``, as ``replay`` runs it);
+- *physics only*: the recorded commands played into a fresh simulation with nothing but
+  ``mj_step`` (five per tick): the same trajectory (its final state hash is checked against
+  the replay's), so its speed is the bound that physics alone allows;
+- *parts*: the replay with the parts of a step timed (every part wrapped, so the sum is a
+  little above an untouched step): where a control step and a tick spend their time.
+
+The control step is quoted in physics steps (its median over the median ``mj_step`` of the
+same robot) and the replay as a fraction of the physics-only bound (medians of the rounds).
+"""
 
 from __future__ import annotations
 
 import platform
 import time
+from collections.abc import Callable
+from contextlib import contextmanager
+from typing import Any
 
+import mujoco
 import numpy as np
 
+import controller.controller as controller_module
 from app.paths import RECORDINGS
 from app.replay.replay import session_from_track
+from app.session.loop import Session
+from app.sim.simulation import Simulation
+
+CONTROL_PARTS = {  # label: what it times
+    "model": "Pinocchio: kinematics, frame Jacobians, centroidal map, constrained task rows (Kinematics)",
+    "pdik": "prioritized IK and its Chan-Dubey weights (pdik_weighted, chan_dubey_weights)",
+    "references_and_modes": "references, reach and workspace rules, ground map, mode machine (_refs, next_mode)",
+    "estimator": "state estimation from the sensors, without its Pinocchio calls (Estimator.update)",
+    "rest": "the rest of Controller.step: P controllers, COM shifter, body rotator, weights, output",
+}
+TICK_PARTS = {
+    "physics": "mj_step, five per tick",
+    "sole_wrench": "the soles' contact wrenches after each physics step (the load cells' input)",
+    "sensors": "load cells, IMU, encoders (Simulation.sensors)",
+    "controller": "Controller.step",
+    "metrics": "support polygon, measured ZMP, falls, landings (Session._support, Session._measure)",
+    "rest": "pointer samples and the rest of Session.tick",
+}
 
 
 def _stats(us: list[float]) -> dict[str, float]:
@@ -16,42 +56,184 @@ def _stats(us: list[float]) -> dict[str, float]:
     return {"median": round(float(np.median(a)), 1), "p99": round(float(np.percentile(a, 99)), 1)}
 
 
-def run_bench(seconds: float = 6.0, track: str | None = None) -> dict:
-    """Time the control step (sensing to u_d), the physics period and a whole replay."""
-    track = track or RECORDINGS / "lift_hold_right.mcap"
-    session = session_from_track(track)
-    sim, ctl, source = session.sim, session.controller, session.source
-    control, physics = [], []
-    while sim.time < seconds:
-        for side, p in source.poll(sim.time).items():
-            ctl.set_pointer(side, p)
-        reading = sim.sensors()
-        t0 = time.perf_counter()
-        out = ctl.step(reading)
-        t1 = time.perf_counter()
-        sim.step(out.u)
-        t2 = time.perf_counter()
-        control.append((t1 - t0) * 1e6)
-        physics.append((t2 - t1) * 1e6 / sim.cfg.substeps)
-    replay = session_from_track(track)
+_MISSING = object()
+
+
+@contextmanager
+def _timing(patches: list[tuple[Any, str, Callable]], spent: dict[str, list[float]], keys: list[str]):
+    """Replace ``getattr(obj, name)`` by a wrapper that appends each call's duration [s] to
+    ``spent[key]``; restored on exit."""
+    saved = []
+    for (obj, name, fn), key in zip(patches, keys, strict=True):
+        bucket = spent.setdefault(key, [])
+
+        def timed(*args, _fn=fn, _bucket=bucket, **kwargs):
+            t0 = time.perf_counter()
+            out = _fn(*args, **kwargs)
+            _bucket.append(time.perf_counter() - t0)
+            return out
+
+        saved.append((obj, name, vars(obj).get(name, _MISSING)))
+        setattr(obj, name, timed)
+    try:
+        yield
+    finally:
+        for obj, name, old in reversed(saved):
+            if old is _MISSING:
+                delattr(obj, name)
+            else:
+                setattr(obj, name, old)
+
+
+def _timed_pass(track, seconds: float) -> tuple[dict[str, list[float]], list[np.ndarray], str]:
+    """Control step, simulation step and tick, call by call; the commands; the final hash."""
+    s = session_from_track(track)
+    spent: dict[str, list[float]] = {}
+    commands: list[np.ndarray] = []
+    s.listeners.append(lambda _s, out: commands.append(out.u))
+    patches = [(s, "tick", s.tick), (s.controller, "step", s.controller.step), (s.sim, "step", s.sim.step)]
+    with _timing(patches, spent, ["tick", "control", "sim_step"]):
+        s.run_until(seconds)
+    return spent, commands, s.sim.state_sha256()
+
+
+def _replay_pass(track, seconds: float) -> float:
+    """Wall time [s] of the untouched headless replay."""
+    s = session_from_track(track)
     t0 = time.perf_counter()
-    replay.run_until(seconds)
-    wall = time.perf_counter() - t0
+    s.run_until(seconds)
+    return time.perf_counter() - t0
+
+
+def _physics_pass(session: Session, commands: list[np.ndarray]) -> tuple[float, list[float], str]:
+    """Wall time [s] of ``commands`` played with ``mj_step`` alone, per-tick times, final hash."""
+    sim = Simulation(session.sim.cfg)
+    m, d, n = sim.model, sim.data, sim.cfg.substeps
+    pos, vel, step = sim.pos_act, sim.vel_act, mujoco.mj_step
+    ticks = []
+    t0 = time.perf_counter()
+    for u in commands:
+        t1 = time.perf_counter()
+        d.ctrl[pos] = u
+        d.ctrl[vel] = u
+        for _ in range(n):
+            step(m, d)
+        ticks.append(time.perf_counter() - t1)
+    return time.perf_counter() - t0, ticks, sim.state_sha256()
+
+
+def _parts_pass(track, seconds: float) -> tuple[dict[str, float], dict[str, float]]:
+    """Mean time per tick [us] of the parts of a control step and of a tick."""
+    s = session_from_track(track)
+    ctl, sim = s.controller, s.sim
+    spent: dict[str, list[float]] = {}
+    hooks = {  # name: (object, attribute); a revision without one of them times it as zero
+        "tick": (s, "tick"),
+        "control": (ctl, "step"),
+        "estimator": (ctl.est, "update"),
+        "kinematics": (ctl.kin, "update"),
+        "task_rows": (ctl.kin, "task_rows"),
+        "refs": (ctl, "_refs"),
+        "modes": (controller_module, "next_mode"),
+        "chan_dubey": (controller_module, "chan_dubey_weights"),
+        "pdik": (controller_module, "pdik_weighted"),
+        "sim_step": (sim, "step"),
+        "sole_wrench": (sim, "_wrench_floats"),
+        "sensors": (sim, "sensors"),
+        "support": (s, "_support"),
+        "measure": (s, "_measure"),
+    }
+    patches = {k: (obj, name, getattr(obj, name)) for k, (obj, name) in hooks.items() if hasattr(obj, name)}
+    with _timing(list(patches.values()), spent, list(patches)):
+        s.run_until(seconds)
+    n = len(spent["tick"])
+    mean = {k: sum(spent.get(k, ())) / n * 1e6 for k in hooks}
+    control = {
+        "model": mean["kinematics"] + mean["task_rows"],
+        "pdik": mean["pdik"] + mean["chan_dubey"],
+        "references_and_modes": mean["refs"] + mean["modes"],
+        "estimator": mean["estimator"] - mean["kinematics"],
+    }
+    control["rest"] = mean["control"] - sum(control.values())
+    wrench = mean["sole_wrench"]
+    tick = {
+        "physics": mean["sim_step"] - wrench,
+        "sole_wrench": wrench,
+        "sensors": mean["sensors"],
+        "controller": mean["control"],
+        "metrics": mean["support"] + mean["measure"],
+    }
+    tick["rest"] = mean["tick"] - sum(tick.values())
+    return {k: round(v, 1) for k, v in control.items()}, {k: round(v, 1) for k, v in tick.items()}
+
+
+def run_bench(seconds: float = 6.0, track: str | None = None, rounds: int = 3, parts: bool = True) -> dict:
+    """Time the control step and its parts, the physics step, the headless replay and the
+    physics-only bound, alternated ``rounds`` times (see the module's docstring); ``parts``
+    False leaves out the parts pass."""
+    track = track or RECORDINGS / "lift_hold_right.mcap"
+    control, sim_step, physics, replay_wall, physics_wall = [], [], [], [], []
+    split: list[tuple[dict, dict]] = []
+    substeps = None
+    for _ in range(rounds):
+        spent, commands, final_hash = _timed_pass(track, seconds)
+        control += spent["control"]
+        replay_wall.append(_replay_pass(track, seconds))
+        session = session_from_track(track)
+        substeps = session.sim.cfg.substeps
+        sim_step += [t / substeps for t in spent["sim_step"]]
+        wall, ticks, physics_hash = _physics_pass(session, commands)
+        if physics_hash != final_hash:
+            raise RuntimeError("the physics-only pass did not reproduce the replay's trajectory: bench is broken")
+        physics_wall.append(wall)
+        physics += [t / substeps for t in ticks]
+        if parts:
+            split.append(_parts_pass(track, seconds))
+    simulated = len(commands) * session.sim.dt
+    control_us, physics_us, sim_us = (_stats([t * 1e6 for t in x]) for x in (control, physics, sim_step))
+    replay_rt, physics_rt = simulated / float(np.median(replay_wall)), simulated / float(np.median(physics_wall))
     return {
-        "control_step_us": _stats(control),
-        "physics_step_us": _stats(physics),
-        "headless_realtime_factor": round(seconds / wall, 2),
-        "simulated_s": seconds,
+        "control_step_us": control_us,
+        "physics_step_us": physics_us,
+        "sim_step_us": sim_us,
+        "headless_realtime_factor": round(replay_rt, 2),
+        "physics_only_realtime_factor": round(physics_rt, 2),
+        "ratios": {
+            "control_step_in_physics_steps": round(control_us["median"] / physics_us["median"], 2),
+            "replay_fraction_of_physics_bound": round(replay_rt / physics_rt, 3),
+            "control_step_in_sim_steps": round(control_us["median"] / sim_us["median"], 2),
+        },
+        "control_step_parts_us": _median_parts([p[0] for p in split]),
+        "tick_parts_us": _median_parts([p[1] for p in split]),
+        "simulated_s": round(simulated, 3),
+        "rounds": rounds,
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip()
-        + f", python {platform.python_version()}",
+        + f", python {platform.python_version()}, mujoco {mujoco.__version__}",
     }
 
 
+def _median_parts(rounds: list[dict[str, float]]) -> dict[str, float]:
+    return {k: round(float(np.median([r[k] for r in rounds])), 1) for k in rounds[0]} if rounds else {}
+
+
 def format_bench(r: dict) -> str:
-    c, p = r["control_step_us"], r["physics_step_us"]
-    return (
-        f"control step  median {c['median']} us, p99 {c['p99']} us (sensing to u_d)\n"
-        f"physics step  median {p['median']} us, p99 {p['p99']} us (1 ms of MuJoCo)\n"
-        f"replay        {r['headless_realtime_factor']}x realtime over {r['simulated_s']} s\n"
-        f"machine       {r['machine']}"
-    )
+    c, p, s, q = r["control_step_us"], r["physics_step_us"], r["sim_step_us"], r["ratios"]
+    lines = [
+        f"control step  median {c['median']} us, p99 {c['p99']} us (sensing to u_d) "
+        f"= {q['control_step_in_physics_steps']} physics steps",
+        f"physics step  median {p['median']} us, p99 {p['p99']} us (1 ms of MuJoCo: mj_step)",
+        f"  with the sole wrench  median {s['median']} us (Simulation.step per physics step; "
+        f"control step = {q['control_step_in_sim_steps']} of these)",
+        f"replay        {r['headless_realtime_factor']}x realtime, {100 * q['replay_fraction_of_physics_bound']:.0f} % "
+        f"of the physics-only {r['physics_only_realtime_factor']}x ({r['simulated_s']:g} s simulated, "
+        f"medians of {r['rounds']} alternated rounds)",
+    ]
+    if r["control_step_parts_us"]:
+        lines += [
+            "control step, mean per step [us] (each part timed):",
+            *(f"  {k:22s} {v:7.1f}  {CONTROL_PARTS[k]}" for k, v in r["control_step_parts_us"].items()),
+            "tick (5 ms simulated), mean [us] (each part timed):",
+            *(f"  {k:22s} {v:7.1f}  {TICK_PARTS[k]}" for k, v in r["tick_parts_us"].items()),
+        ]
+    lines.append(f"machine       {r['machine']}")
+    return "\n".join(lines)
