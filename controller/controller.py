@@ -16,13 +16,13 @@ from controller.jacobians import TASK_1, TASK_1_HARD, TASK_2, TASK_COM, Kinemati
 from controller.model import RobotModel
 from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.output import ControlOutput
-from controller.pdik import chan_dubey_weights, pdik_weighted
+from controller.pdik import ChanDubey, pdik_weighted
 from controller.preview import PreviewController
 from controller.references import (
     References,
-    clamp_to_reach,
-    clamp_to_workspace,
-    keep_feet_apart,
+    clamp_to_reach_xyz,
+    clamp_to_workspace_xyz,
+    keep_feet_apart_xyz,
     swing_reference,
     zmp_reference_xy,
 )
@@ -80,7 +80,7 @@ class Controller:
         )
         self._w_a = np.zeros(8)  # W_A of task_weights, before the low-pass of W_A,1-2
         self._w_l = (0.0, 0.0)  # W_A,1-2 of the last step, low-passed (Deviations.w_l_tau)
-        self._q_min, self._q_max = self.cfg.q_min, self.cfg.q_max  # built once, not per step
+        self._chan_dubey = ChanDubey(self.cfg.q_min, self.cfg.q_max, d.limit_weight_outside, d.limit_weight_max)
         self._omega, self._k_d = self.cfg.com.omega, self.cfg.com.k_d
         self._w_l_alpha = low_pass_alpha(self.cfg.dt, d.w_l_tau)
         self.reset()
@@ -225,11 +225,8 @@ class Controller:
         self._w_l = (w_a[0], w_a[1])
 
         # Saturated P controllers (17b-d): R_B_ref = Rz(yaw_b_ref), R_S_ref = Rz(yaw_s_ref) (paper: I).
-        if dev.turning:
-            r_b_err = rot_z_shared(refs.yaw_b_ref).dot(e.R_B.T)  # .dot: the values of @, at less cost per call
-            r_s_err = rot_z_shared(refs.yaw_s_ref).dot(e.sole_R[sw].T)
-        else:
-            r_b_err, r_s_err = e.R_B.T, e.sole_R[sw].T
+        # .dot: the values of @, at less cost per call.
+        r_b_err = rot_z_shared(refs.yaw_b_ref).dot(e.R_B.T) if dev.turning else e.R_B.T
         k_w, w_lim = cfg.p.k_omega, cfg.p.omega_lim
         bx, by, bz = log_rotation_xyz(r_b_err)
         w_bd = sat_xyz(w_lim, k_w * bx, k_w * by, k_w * bz)
@@ -238,22 +235,25 @@ class Controller:
             dx, dy, dz = sat_xyz(dev.torso_acc_max * dt, w_bd[0] - px, w_bd[1] - py, w_bd[2] - pz)
             w_bd = (px + dx, py + dy, pz + dz)
         self._w_bd = w_bd
-        (sx, sy, sz), z_sup = sole[sw], sole[sup][2]
-        (tx, ty, tz), k_v = refs.p_s_ref.tolist(), cfg.p.k_v
-        v_sd = self.swing.shape(
-            sat_xyz(cfg.p.v_lim, k_v * (tx - sx), k_v * (ty - sy), k_v * (tz - sz)),  # (17c)
-            self.mode.single,
-            sz,
-            z_sup,
-            e.force[sw],
-            self.touchdown[sw].armed,
-            self.ground_target if dev.ground_map else z_sup,
-        )
-        ox, oy, oz = log_rotation_xyz(r_s_err)
-        w_sd = sat_xyz(w_lim, k_w * ox, k_w * oy, k_w * oz)
         hard = dev.grounded_foot_hard and not self.mode.single
-        if hard:  # a grounded foot is a contact: it keeps its position and attitude
+        if hard:  # a grounded foot is a contact: it keeps its position and attitude (17c-d unused)
+            self.swing.idle()
             v_sd, w_sd = np.zeros(3), (0.0, 0.0, 0.0)
+        else:
+            (sx, sy, sz), z_sup = sole[sw], sole[sup][2]
+            (tx, ty, tz), k_v = refs.p_s_ref.tolist(), cfg.p.k_v
+            v_sd = self.swing.shape(
+                sat_xyz(cfg.p.v_lim, k_v * (tx - sx), k_v * (ty - sy), k_v * (tz - sz)),  # (17c)
+                self.mode.single,
+                sz,
+                z_sup,
+                e.force[sw],
+                self.touchdown[sw].armed,
+                self.ground_target if dev.ground_map else z_sup,
+            )
+            r_s_err = rot_z_shared(refs.yaw_s_ref).dot(e.sole_R[sw].T) if dev.turning else e.sole_R[sw].T
+            ox, oy, oz = log_rotation_xyz(r_s_err)
+            w_sd = sat_xyz(w_lim, k_w * ox, k_w * oy, k_w * oz)  # (17d)
 
         # PDIK (19)-(23).
         v_s = v_sd.tolist()
@@ -261,9 +261,7 @@ class Controller:
         v2 = np.array([*l_gd.tolist(), *w_bd, *v_s])
         w_a2 = np.array([*w_a[:5], 0.0, 0.0, 0.0] if hard else w_a)  # the foot's rows: already a hard constraint
         q_legs = s.q[:12]
-        w_b = chan_dubey_weights(
-            q_legs, self.u, self._q_min, self._q_max, dev.limit_weight_outside, dev.limit_weight_max
-        )
+        w_b = self._chan_dubey.weights(q_legs, self.u)
         s_b = 1.0 / np.sqrt(w_b)  # W_B^-1/2
         rows_w = rows * s_b  # (22a-b) for every task row at once
         u = pdik_weighted(rows_w[TASK_1_HARD if hard else TASK_1], v1, rows_w[TASK_2], v2, w_a2, s_b, cfg.pdik.damping)
@@ -278,7 +276,7 @@ class Controller:
         """Where the soles have stood (``Deviations.ground_map``), oldest first."""
         return self.ground.footprints
 
-    def _ground(self, p: np.ndarray) -> float | None:
+    def _ground(self, p: np.ndarray | list[float]) -> float | None:
         rot = self.cfg.rotator
         return self.ground.ground_under(p, rot.foot_length, rot.foot_width, self.cfg.dev.ground_known_margin)
 
@@ -302,32 +300,34 @@ class Controller:
         )
         self.yaw_b_ref, self.yaw_s_ref = yaw_b, yaw_s
         clamped, sole = False, e.sole_xyz
-        if mode.single and cfg.dev.reach_clamp:
-            hip = self.kin.position(f"{mode.other}_hip") + e.offset
-            pointer_below = float(p_s_ref[2]) < sole[mode.other][2] - 0.01
+        if mode.single and cfg.dev.reach_clamp:  # the swing workspace, on plain floats
+            d = cfg.dev
+            (hx, hy, hz), (ox, oy, oz) = self.kin.position(f"{mode.other}_hip").tolist(), e.offset.tolist()
+            hip = [hx + ox, hy + oy, hz + oz]
+            target, support = p_s_ref.tolist(), sole[mode.support]
+            pointer_below = target[2] < sole[mode.other][2] - 0.01
             side = 1.0 if mode.other == "l" else -1.0
             rot = cfg.rotator
             relative_yaw = wrap_angle(yaw_s - yaw_sup)
 
-            def apart(p: np.ndarray) -> np.ndarray:
-                return keep_feet_apart(
+            def apart(p: list[float]) -> list[float]:
+                return keep_feet_apart_xyz(
                     p,
-                    e.sole[mode.support],
+                    support,
                     side,
                     rot.foot_length,
                     rot.foot_width,
-                    min_apart=cfg.dev.feet_min_apart,
+                    min_apart=d.feet_min_apart,
                     support_yaw=yaw_sup,
                     relative_yaw=relative_yaw,
                 )
 
-            p_s_ref = apart(p_s_ref)
+            target = apart(target)
             high = False
-            if cfg.dev.swing_height_max is not None:
-                d = cfg.dev
-                p_s_ref, high = clamp_to_workspace(
-                    p_s_ref,
-                    e.sole[mode.support],
+            if d.swing_height_max is not None:
+                target, high = clamp_to_workspace_xyz(
+                    target,
+                    support,
                     self._yaw[mode.support],
                     d.swing_height_max,
                     d.swing_height_back_slope,
@@ -340,18 +340,18 @@ class Controller:
                     d.swing_reach_out_raised,
                 )
                 if high and d.keep_apart_after_workspace:  # the clamp may have moved it beside the support sole
-                    p_s_ref = apart(p_s_ref)
-            drop = cfg.dev.reach_lower_max - self.h_lower if pointer_below else 0.0
-            floor = sole[mode.support][2]
-            if cfg.dev.ground_map:
-                self.ground_target = self._ground(p_s_ref)
+                    target = apart(target)
+            drop = d.reach_lower_max - self.h_lower if pointer_below else 0.0
+            floor = support[2]
+            if d.ground_map:
+                self.ground_target = self._ground(target)
                 floor = floor if self.ground_target is None else self.ground_target
-            p_s_ref, sideways, beyond = clamp_to_reach(
-                p_s_ref, hip, cfg.dev.reach_max, cfg.dev.reach_lateral, drop, floor, yaw_sup
-            )
+            reach = clamp_to_reach_xyz(target, hip, d.reach_max, d.reach_lateral, drop, floor, yaw_sup)
+            target, sideways, beyond = reach
+            p_s_ref = np.array(target)
             clamped = sideways or beyond or high
             if beyond and pointer_below:  # lowering the COM lengthens the reach, not the abduction
-                self.h_lower = min2(cfg.dev.reach_lower_max, self.h_lower + cfg.dev.reach_lower_rate * cfg.dt)
+                self.h_lower = min2(d.reach_lower_max, self.h_lower + d.reach_lower_rate * cfg.dt)
         elif mode is Mode.D:
             self.h_lower = max2(0.0, self.h_lower - cfg.dev.reach_lower_rate * cfg.dt)
         if mode.single and cfg.dev.ground_map and not cfg.dev.reach_clamp:

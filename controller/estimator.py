@@ -17,7 +17,7 @@ import numpy as np
 
 from controller.jacobians import Kinematics
 from controller.model import CELL_NAMES, RobotModel
-from controller.rotations import low_pass_alpha, max2, min2, quat_wxyz_to_matrix
+from controller.rotations import low_pass_alpha, min2, quat_wxyz_to_matrix
 from controller.sensors import SensorReading
 
 MIN_FOOT_FORCE = 20.0  # a sole carrying less than this [N] is left out of the ZMP
@@ -52,7 +52,6 @@ class Estimator:
         self.vel_alpha = low_pass_alpha(dt, vel_tau)
         self.anchor_side = "l"
         self.anchor: np.ndarray | None = None
-        self._sole = {side: f"{side}_sole" for side in ("l", "r")}
         self._cells = {side: tuple(f"{side}_cell_{c}" for c in CELL_NAMES) for side in ("l", "r")}
         self._prev_q: list[float] | None = None
         self._qdot = [0.0] * 12
@@ -72,15 +71,13 @@ class Estimator:
         robot, kin = self.robot, self.kin
         # Plain floats for the 2- and 3-vectors: numpy's per-call cost is many times the arithmetic.
         fl, fr = sum(s.cells_left.tolist()), sum(s.cells_right.tolist())  # numpy's order of the sum
-        force = {"l": fl, "r": fr}
         if support is None:
-            current = fl if self.anchor_side == "l" else fr
-            other = fr if self.anchor_side == "l" else fl
-            flip = other > ANCHOR_HYSTERESIS * max2(current, MIN_FOOT_FORCE)
+            current, other = (fl, fr) if self.anchor_side == "l" else (fr, fl)
+            flip = other > ANCHOR_HYSTERESIS * (MIN_FOOT_FORCE if current < MIN_FOOT_FORCE else current)
             support = ("r" if self.anchor_side == "l" else "l") if flip else self.anchor_side
         q = robot.q_from_sensors(s.q, s.imu_quat)
         kin.update(q)
-        at = {side: kin.position(name).tolist() for side, name in self._sole.items()}  # soles, Pinocchio's origin
+        at = {"l": kin.position("l_sole").tolist(), "r": kin.position("r_sole").tolist()}  # Pinocchio's origin
         if self.anchor is None:
             (lx, ly, lz), (rx, ry, rz) = at["l"], at["r"]
             mx, my = 0.5 * (lx + rx), 0.5 * (ly + ry)
@@ -92,9 +89,8 @@ class Estimator:
             self.anchor_side = support
             kx, ky, kz = at[support]
             self.anchor = np.array([kx + ox, ky + oy, kz + oz])
-        sole_xyz = {side: [x + ox, y + oy, z + oz] for side, (x, y, z) in at.items()}
-        sole = {side: np.array(p) for side, p in sole_xyz.items()}
-        sole_R = {side: kin.rotation(name) for side, name in self._sole.items()}
+        (lx, ly, lz), (rx, ry, rz) = at["l"], at["r"]
+        left, right = [lx + ox, ly + oy, lz + oz], [rx + ox, ry + oy, rz + oz]
         cx, cy, cz = kin.com.tolist()
 
         q_legs = s.q[:12].tolist()
@@ -104,10 +100,10 @@ class Estimator:
         self._prev_q = q_legs
 
         num_x = num_y = den = 0.0
-        for side, cells, f in (("l", s.cells_left, fl), ("r", s.cells_right, fr)):
+        for cells, names, f in ((s.cells_left, self._cells["l"], fl), (s.cells_right, self._cells["r"], fr)):
             if f < MIN_FOOT_FORCE:
                 continue
-            px, py = cells.dot(kin.positions(self._cells[side])[:, :2]).tolist()  # .dot: the values of @
+            px, py = cells.dot(kin.positions(names, xy=True)).tolist()  # .dot: the values of @
             num_x += px + f * ox
             num_y += py + f * oy
             den += f
@@ -126,10 +122,10 @@ class Estimator:
             R_B=quat_wxyz_to_matrix(s.imu_quat),
             com=np.array([cx + ox, cy + oy, cz + oz]),
             qdot_legs=np.array(self._qdot),
-            sole=sole,
-            sole_R=sole_R,
-            force=force,
+            sole={"l": np.array(left), "r": np.array(right)},
+            sole_R={"l": kin.rotation("l_sole"), "r": kin.rotation("r_sole")},
+            force={"l": fl, "r": fr},
             zmp=np.array(self._zmp),
             zmp_filtered=np.array(self._zmp_f),
-            sole_xyz=sole_xyz,
+            sole_xyz={"l": left, "r": right},
         )

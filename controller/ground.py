@@ -10,7 +10,7 @@ from functools import cached_property
 
 import numpy as np
 
-from controller.rotations import max2, min2
+from controller.rotations import max2, min2, sat_scalar
 
 
 @dataclass(frozen=True)
@@ -118,5 +118,5 @@ class SupportLevel:
         else:  # held, but within the levels of the two soles (both on one tread: that tread's)
             self._target = min2(max2(self._target, min2(z_l, z_r)), max2(z_l, z_r))
         step = self.rate * dt
-        self.level += min2(max2(self._target - self.level, -step), step)
+        self.level += sat_scalar(step, self._target - self.level)  # clipped to +-step
         return self.level

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from controller.modes import Mode
-from controller.rotations import max2, mean_yaw, min2, wrap_angle
+from controller.rotations import mean_yaw, sat_scalar, wrap_angle
 
 
 class Headings:
@@ -43,7 +43,6 @@ class Headings:
         yaw_sup = landed[mode.support]
         if mode.single:
             rel = wrap_angle((kept[mode.other] if asked is None else asked) - yaw_sup)
-            bound = self.swing_yaw_max
-            yaw_s = wrap_angle(yaw_sup + min2(max2(rel, -bound), bound))
+            yaw_s = wrap_angle(yaw_sup + sat_scalar(self.swing_yaw_max, rel))  # within +-swing_yaw_max
             return mean_yaw(yaw_sup, yaw[mode.other]), yaw_s, yaw_sup  # the torso follows the turning sole
         return mean_yaw(landed["l"], landed["r"]), yaw[mode.other], yaw_sup

@@ -40,7 +40,7 @@ class Kinematics:
         self._legs = slice(int(robot.leg_v[0]), int(robot.leg_v[-1]) + 1)
         self._placements: dict[str, pin.SE3] = {}  # data.oMf[i] once per frame: it follows data.oMf
         self._views: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-        self._rows: dict[tuple[str, ...], np.ndarray | None] = {}
+        self._rows: dict[tuple[tuple[str, ...], bool], np.ndarray | None] = {}
         self._live = _views_follow_data(robot)
 
     def update(self, q: np.ndarray) -> None:
@@ -70,14 +70,19 @@ class Kinematics:
         """The frame's world attitude as of the last :meth:`update` (a view, as :meth:`position`)."""
         return self._view(frame)[1]
 
-    def positions(self, frames: tuple[str, ...]) -> np.ndarray:
-        """World positions (n x 3) of ``frames`` as of the last :meth:`update`. Frames that lie
-        evenly spaced in ``data.oMf`` (a sole's load cells) get one strided, read-only view into
-        it, made once and checked against :meth:`position`; others a new array each call."""
-        rows = self._rows.get(frames, False)
+    def positions(self, frames: tuple[str, ...], xy: bool = False) -> np.ndarray:
+        """World positions (n x 3, or n x 2 with ``xy``) of ``frames`` as of the last
+        :meth:`update`. Frames that lie evenly spaced in ``data.oMf`` (a sole's load cells) get
+        one strided, read-only view into it, made once and checked against :meth:`position`;
+        others a new array each call."""
+        rows = self._rows.get((frames, xy), False)
         if rows is False:
-            rows = self._rows[frames] = self._strided(frames)
-        return np.array([self.position(f) for f in frames]) if rows is None else rows
+            rows = self._strided(frames)
+            rows = self._rows[frames, xy] = rows if rows is None or not xy else rows[:, :2]
+        if rows is None:
+            rows = np.array([self.position(f) for f in frames])
+            return rows[:, :2] if xy else rows
+        return rows
 
     def _strided(self, frames: tuple[str, ...]) -> np.ndarray | None:
         if not self._live or len(frames) < 2:

@@ -14,7 +14,6 @@ from functools import cache
 import numpy as np
 
 from controller.linalg import solve
-from controller.rotations import min2
 
 
 def chan_dubey_weights(
@@ -33,18 +32,29 @@ def chan_dubey_weights(
     paper gives 1; ``outside`` replaces that for a joint moving further out. ``cap`` bounds
     the weight.
     """
-    w = []
-    for qi, vi, lo, hi in zip(q.tolist(), qdot.tolist(), q_min.tolist(), q_max.tolist(), strict=True):
-        if (qi - 0.5 * (lo + hi)) * vi > 0.0:  # moving away from the midpoint
-            if lo < qi < hi:
-                rng = hi - lo
-                wi = rng * rng / (4.0 * (hi - qi) * (qi - lo))
+    return ChanDubey(q_min, q_max, outside, cap).weights(q, qdot)
+
+
+class ChanDubey:
+    """:func:`chan_dubey_weights` with its thresholds' midpoints and squared ranges computed
+    once: the controller asks every step, joint by joint in plain floats (twelve of them cost
+    less than the dozen numpy calls of the vector form, with the same values)."""
+
+    def __init__(self, q_min: np.ndarray, q_max: np.ndarray, outside: float = 1.0, cap: float = np.inf) -> None:
+        lo, hi = np.asarray(q_min, dtype=float).tolist(), np.asarray(q_max, dtype=float).tolist()
+        self._joints = [(a, b, 0.5 * (a + b), (b - a) * (b - a)) for a, b in zip(lo, hi, strict=True)]
+        self.outside, self.cap = float(outside), float(cap)
+
+    def weights(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        """Diagonal of W_B at joint angles ``q`` [rad] moving at ``qdot`` [rad/s]."""
+        outside, cap, w = self.outside, self.cap, []
+        for (lo, hi, mid, range2), qi, vi in zip(self._joints, q.tolist(), qdot.tolist(), strict=True):
+            if (qi - mid) * vi > 0.0:  # moving away from the midpoint
+                wi = range2 / (4.0 * (hi - qi) * (qi - lo)) if lo < qi < hi else outside
+                w.append(cap if cap < wi else wi)  # min(wi, cap)
             else:
-                wi = outside
-        else:
-            wi = 1.0
-        w.append(min2(wi, cap))
-    return np.array(w, dtype=float)
+                w.append(1.0 if cap >= 1.0 else cap)
+        return np.array(w)
 
 
 @cache

@@ -77,9 +77,22 @@ def clamp_to_reach(
     ``lateral`` is measured across ``yaw`` [rad], the heading of the support sole (the frame
     the hip's abduction turns with); the reach itself does not depend on the heading.
     """
-    # Plain floats (numpy's per-call cost is many times the arithmetic); the rotations are
-    # numpy products, as BLAS computes them.
-    (tx, ty, tz), (hx, hy, hz) = target_sole.tolist(), hip.tolist()
+    out, sideways, beyond = clamp_to_reach_xyz(target_sole.tolist(), hip.tolist(), reach, lateral, drop, floor_z, yaw)
+    return np.array(out), sideways, beyond
+
+
+def clamp_to_reach_xyz(
+    target_sole: list[float],
+    hip: list[float],
+    reach: float,
+    lateral: float = np.inf,
+    drop: float = 0.0,
+    floor_z: float = -np.inf,
+    yaw: float = 0.0,
+) -> tuple[list[float], bool, bool]:
+    """:func:`clamp_to_reach` on plain floats (numpy's per-call cost is many times the
+    arithmetic); the rotations stay numpy products, as BLAS computes them."""
+    (tx, ty, tz), (hx, hy, hz) = target_sole, hip
     d = [tx + 0.0 - hx, ty + 0.0 - hy, tz + ANKLE_HEIGHT - hz]  # target + (0, 0, ANKLE_HEIGHT) - hip
     if yaw != 0.0:
         d = rot_z_shared(-yaw).dot(d).tolist()
@@ -99,7 +112,7 @@ def clamp_to_reach(
         d[2] = -vertical if on_floor < -vertical else min2(d[2], vertical)
     if yaw != 0.0:
         d = rot_z_shared(yaw).dot(d).tolist()
-    return np.array([hx + d[0], hy + d[1], hz + d[2] - ANKLE_HEIGHT]), sideways, beyond
+    return [hx + d[0], hy + d[1], hz + d[2] - ANKLE_HEIGHT], sideways, beyond
 
 
 def swing_height_bound(forward: float, h_max: float, back_slope: float, h_min: float) -> float:
@@ -136,8 +149,40 @@ def clamp_to_workspace(
     ``outward_raised`` [m] (default: the same) from ``2 h_min`` up, linearly between (a
     clip whose bound moves with the clipped height by at most (outward - outward_raised) /
     h_min per metre: still continuous)."""
+    out, acted = clamp_to_workspace_xyz(
+        target_sole.tolist(),
+        support_sole.tolist(),
+        support_yaw,
+        h_max,
+        back_slope,
+        h_min,
+        ahead,
+        behind,
+        lowest_top,
+        side,
+        outward,
+        outward_raised,
+    )
+    return (np.array(out) if acted else target_sole), acted
+
+
+def clamp_to_workspace_xyz(
+    target_sole: list[float],
+    support_sole: list[float],
+    support_yaw: float,
+    h_max: float,
+    back_slope: float,
+    h_min: float,
+    ahead: float = math.inf,
+    behind: float = math.inf,
+    lowest_top: float = -math.inf,
+    side: float = 0.0,
+    outward: float = math.inf,
+    outward_raised: float | None = None,
+) -> tuple[list[float], bool]:
+    """:func:`clamp_to_workspace` on plain floats; an unchanged target is returned as it came."""
     c, s = math.cos(support_yaw), math.sin(support_yaw)
-    (tx, ty, tz), (sx, sy, sz) = target_sole.tolist(), support_sole.tolist()
+    (tx, ty, tz), (sx, sy, sz) = target_sole, support_sole
     dx, dy = tx - sx, ty - sy
     forward, lateral = c * dx + s * dy, -s * dx + c * dy
     f = min2(max2(forward, -behind), ahead)
@@ -150,7 +195,7 @@ def clamp_to_workspace(
         lateral = side * outward
     if f == forward and tz <= top and not wide:
         return target_sole, False
-    return np.array([sx + c * f - s * lateral, sy + s * f + c * lateral, min2(tz, top)]), True
+    return [sx + c * f - s * lateral, sy + s * f + c * lateral, min2(tz, top)], True
 
 
 def keep_feet_apart(
@@ -179,7 +224,36 @@ def keep_feet_apart(
     ``L/2 |cos| + W/2 |sin|``) in place of its own half width and half length. Both zero:
     the world's axes and parallel soles.
     """
-    (tx, ty, tz), (sx, sy, _) = target_sole.tolist(), support_sole.tolist()
+    return np.array(
+        keep_feet_apart_xyz(
+            target_sole.tolist(),
+            support_sole.tolist(),
+            side,
+            length,
+            width,
+            gap,
+            taper,
+            min_apart,
+            support_yaw,
+            relative_yaw,
+        )
+    )
+
+
+def keep_feet_apart_xyz(
+    target_sole: list[float],
+    support_sole: list[float],
+    side: float,
+    length: float,
+    width: float,
+    gap: float = 0.02,
+    taper: float = 0.10,
+    min_apart: float = 0.0,
+    support_yaw: float = 0.0,
+    relative_yaw: float = 0.0,
+) -> list[float]:
+    """:func:`keep_feet_apart` on plain floats."""
+    (tx, ty, tz), (sx, sy, _) = target_sole, support_sole
     c, s = math.cos(support_yaw), math.sin(support_yaw)
     dx, dy = tx - sx, ty - sy
     along, across = c * dx + s * dy, -s * dx + c * dy
@@ -198,4 +272,4 @@ def keep_feet_apart(
             ty = sy + across
         else:
             tx, ty = sx + c * along - s * across, sy + s * along + c * across
-    return np.array([tx, ty, tz])
+    return [tx, ty, tz]

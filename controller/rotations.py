@@ -81,11 +81,12 @@ def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
     w, x, y, z = q.tolist()
     n = math.sqrt(w * w + x * x + y * y + z * z)
     w, x, y, z = w / n, x / n, y / n, z / n
+    xx, yy, zz, xy, xz, yz, wx, wy, wz = x * x, y * y, z * z, x * y, x * z, y * z, w * x, w * y, w * z
     return np.array(
         [
-            *(1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
-            *(2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
-            *(2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
+            *(1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy)),
+            *(2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx)),
+            *(2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy)),
         ]
     ).reshape(3, 3)  # from a flat list: numpy reads it faster than nested ones
 

@@ -33,6 +33,10 @@ class SwingShaper:
     def mode_changed(self) -> None:
         self.landing = False
 
+    def idle(self) -> None:
+        """D/TL/TR: nothing to shape; the next swing's acceleration limit starts from rest."""
+        self._v_sd = (0.0, 0.0, 0.0)
+
     def shape(
         self,
         v_sd: Sequence[float],
@@ -51,7 +55,7 @@ class SwingShaper:
         dev, dt = self.dev, self.dt
         vx, vy, vz = v_sd  # plain floats: numpy's per-call cost is many times this arithmetic
         if not single:
-            self._v_sd = (0.0, 0.0, 0.0)
+            self.idle()
             return np.array([vx, vy, vz])
         if dev.liftoff_clearance is not None and not self._cleared:
             risen = z_sw - self.z_liftoff
