@@ -49,6 +49,20 @@ def task_weights(
     from ``Deviations.rotator_pitch_free_tilt`` on, the free pitch weight returns to the
     torso's over ``rotator_pitch_free_band`` [rad] (linearly: no jump).
     """
+    out[:] = task_weights_floats(cfg, dev, single, zmp_error, rotating, yielding, tilt)
+    return out
+
+
+def task_weights_floats(
+    cfg: BodyRotator,
+    dev: Deviations,
+    single: bool,
+    zmp_error: Sequence[float],
+    rotating: bool = False,
+    yielding: bool = False,
+    tilt: float = 0.0,
+) -> tuple[float, ...]:
+    """:func:`task_weights` as eight plain floats."""
     if single or not cfg.enabled:  # disabled rotator: W_A always as (39b), section V-E
         wl1 = cfg.w_l * zmp_error[1] ** 2 / cfg.foot_width**2
         wl2 = cfg.w_l * zmp_error[0] ** 2 / cfg.foot_length**2
@@ -67,11 +81,9 @@ def task_weights(
         w5 = w6 = w7 = cfg.w_s1 if dev.w_s1 is None else dev.w_s1
         if yielding and dev.rotator_swing_weight is not None:
             w5, w6 = dev.rotator_swing_weight  # the swing foot's horizontal rows (x, y)
-        out[:] = (w0, w1, wb, w3, wb, w5, w6, w7)
-    else:
-        eps, w_b, w_s2 = cfg.eps, cfg.w_b, cfg.w_s2
-        out[:] = (eps, eps, w_b, w_b, w_b, w_s2, w_s2, w_s2)
-    return out
+        return w0, w1, wb, w3, wb, w5, w6, w7
+    eps, w_b, w_s2 = cfg.eps, cfg.w_b, cfg.w_s2
+    return eps, eps, w_b, w_b, w_b, w_s2, w_s2, w_s2
 
 
 class AngularMomentumIntegrator:
@@ -87,6 +99,11 @@ class AngularMomentumIntegrator:
 
     def update(self, rate: Sequence[float], dt: float) -> np.ndarray:
         """``L_Gd`` after ``dt`` [s] at ``rate`` (x, y) [N m]; a new array."""
+        self.update_xy(rate, dt)
+        return self.value
+
+    def update_xy(self, rate: Sequence[float], dt: float) -> tuple[float, float]:
+        """:meth:`update`, returning ``L_Gd`` as plain floats too."""
         d = self.dev
         rx, ry = rate
         if d.rotator_ldot_max is not None:  # (18) per component
@@ -101,4 +118,4 @@ class AngularMomentumIntegrator:
             lim = d.rotator_l_max
             vx, vy = sat_scalar(lim, vx), sat_scalar(lim, vy)
         self.value = np.array([vx, vy])
-        return self.value
+        return vx, vy

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from controller.body_rotator import AngularMomentumIntegrator, rotator_rate_xy, task_weights
+from controller.body_rotator import AngularMomentumIntegrator, rotator_rate_xy, task_weights_floats
 from controller.com_shifter import com_shifter_xy
 from controller.config import ControllerConfig
 from controller.estimator import Estimate, Estimator
@@ -78,7 +78,6 @@ class Controller:
             if self.cfg.com_generator == "preview"
             else None
         )
-        self._w_a = np.zeros(8)  # W_A of task_weights, before the low-pass of W_A,1-2
         self._w_l = (0.0, 0.0)  # W_A,1-2 of the last step, low-passed (Deviations.w_l_tau)
         self._chan_dubey = ChanDubey(self.cfg.q_min, self.cfg.q_max, d.limit_weight_outside, d.limit_weight_max)
         self._omega, self._k_d = self.cfg.com.omega, self.cfg.com.k_d
@@ -209,9 +208,9 @@ class Controller:
             zmp_src = (com[0] - ax / w2, com[1] - ay / w2) if dev.rotator_zmp == "ct" else (zx, zy)  # CT-ZMP (26)
             r0, r1 = rotator_rate_xy(self.robot.mass, (rx, ry), zmp_src)
             rate = (dev.rotator_gain * r0, dev.rotator_gain * r1)
-        l_gd = self.momentum.update(rate, dt)
+        l_x, l_y = self.momentum.update_xy(rate, dt)
         yielding = rotating and s.t - self.t_single >= dev.rotator_swing_delay
-        w_a = task_weights(rot, dev, self.mode.single, (rx - zx, ry - zy), self._w_a, rotating, yielding, tilt).tolist()
+        w_a = list(task_weights_floats(rot, dev, self.mode.single, (rx - zx, ry - zy), rotating, yielding, tilt))
         (w0, w1), alpha = self._w_l, self._w_l_alpha  # W_A,1-2 low-passed from the last step's
         w_a[0], w_a[1] = w0 + alpha * (w_a[0] - w0), w1 + alpha * (w_a[1] - w1)
         if yielding and dev.rotator_swing_weight is not None and dev.rotator_swing_hold_height is not None:
@@ -258,7 +257,7 @@ class Controller:
         # PDIK (19)-(23).
         v_s = v_sd.tolist()
         v1 = np.array([*v_gd.tolist(), v_gz, *w_sd, *(v_s if hard else ())])
-        v2 = np.array([*l_gd.tolist(), *w_bd, *v_s])
+        v2 = np.array([l_x, l_y, *w_bd, *v_s])
         w_a2 = np.array([*w_a[:5], 0.0, 0.0, 0.0] if hard else w_a)  # the foot's rows: already a hard constraint
         q_legs = s.q[:12]
         w_b = self._chan_dubey.weights(q_legs, self.u)
@@ -268,7 +267,7 @@ class Controller:
         if not all(map(math.isfinite, u.tolist())):
             u = np.zeros(12)
         self.u = u
-        return self._output(s.t, e, tr.event, tr.status, refs, (ax, ay), r_lift, l_gd, com_vel, v_sd)
+        return self._output(s.t, e, tr.event, tr.status, refs, (ax, ay), r_lift, self.momentum.value, com_vel, v_sd)
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -392,26 +391,26 @@ class Controller:
     ) -> ControlOutput:
         sw = self.mode.other
         (cx, cy, _), (ax, ay), w2 = e.com.tolist(), a, self._omega * self._omega
-        return ControlOutput(
-            t=t,
-            u=self.u,
-            mode=self.mode,
-            event=event,
-            status=status,
-            fell=self.fell,
-            zmp=e.zmp,
-            zmp_ref=refs.r_ref,
-            ct_zmp=np.array([cx - ax / w2, cy - ay / w2]),  # (26)
-            com=e.com,
-            com_vel=np.zeros(3) if com_vel is None else com_vel,
-            a_gd=np.array([ax, ay]),
-            l_gd=np.zeros(2) if l_gd is None else l_gd.copy(),
-            swing_ref=refs.p_s_ref,
-            swing=e.sole[sw],  # the estimate's sole positions are new arrays every step
-            sole=dict(e.sole),
-            r_lift=r_lift,
-            clamped=refs.clamped,
-            v_sd=np.zeros(3) if v_sd is None else v_sd,
-            yaw_b_ref=refs.yaw_b_ref,
-            yaw_s_ref=refs.yaw_s_ref,
+        return ControlOutput(  # positional: 21 keywords would cost more than the rest of this method
+            t,
+            self.u,
+            self.mode,
+            event,
+            status,
+            self.fell,
+            e.zmp,
+            refs.r_ref,  # zmp_ref
+            np.array([cx - ax / w2, cy - ay / w2]),  # ct_zmp (26)
+            e.com,
+            np.zeros(3) if com_vel is None else com_vel,
+            np.array([ax, ay]),  # a_gd
+            np.zeros(2) if l_gd is None else l_gd.copy(),
+            refs.p_s_ref,  # swing_ref
+            e.sole[sw],  # swing: the estimate's sole positions are new arrays every step
+            dict(e.sole),
+            r_lift,
+            refs.clamped,
+            np.zeros(3) if v_sd is None else v_sd,
+            refs.yaw_b_ref,
+            refs.yaw_s_ref,
         )

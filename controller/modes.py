@@ -18,30 +18,34 @@ ignored.
 from __future__ import annotations
 
 import enum
-from functools import cached_property
 from typing import NamedTuple
 
 
 class Mode(enum.Enum):
+    """A mode of Fig. 4. Each has plain attributes, set once below (the controller asks many
+    times a step, and a plain attribute costs a fraction of a property):
+
+    - ``support``: the support foot of (15d) and the constraint (10), "l" in D, TL, SL;
+    - ``other``: the "S" foot of (15d): the swing foot in SL/SR, the other grounded foot else;
+    - ``single``: single support (SL, SR).
+    """
+
     D = "D"
     TL = "TL"
     TR = "TR"
     SL = "SL"
     SR = "SR"
 
-    @cached_property  # computed once per mode: the controller asks many times a step
-    def support(self) -> str:
-        """The support foot of (15d) and the constraint (10): left in D, TL, SL."""
-        return "r" if self in (Mode.TR, Mode.SR) else "l"
+    support: str
+    other: str
+    single: bool
 
-    @cached_property
-    def other(self) -> str:
-        """The "S" foot of (15d): the swing foot in SL/SR, the other grounded foot else."""
-        return "l" if self.support == "r" else "r"
 
-    @cached_property
-    def single(self) -> bool:
-        return self in (Mode.SL, Mode.SR)
+for _mode in Mode:
+    _mode.support = "r" if _mode in (Mode.TR, Mode.SR) else "l"
+    _mode.other = "l" if _mode.support == "r" else "r"
+    _mode.single = _mode in (Mode.SL, Mode.SR)
+del _mode
 
 
 class ModeInputs(NamedTuple):

@@ -11,7 +11,10 @@ from controller.modes import Mode
 
 @dataclass
 class ControlOutput:
-    """One control step's command and what a person or a plot wants to see of it."""
+    """One control step's command and what a person or a plot wants to see of it.
+
+    ``Controller._output`` builds it with positional arguments (keywords cost more than the
+    rest of that method): add a new field at the end."""
 
     t: float
     u: np.ndarray  # leg joint velocity commands [rad/s] (12)
