@@ -135,7 +135,9 @@ def _parts_pass(track, seconds: float) -> tuple[dict[str, float], dict[str, floa
         "task_rows": (ctl.kin, "task_rows"),
         "refs": (ctl, "_refs"),
         "modes": (controller_module, "next_mode"),
-        "chan_dubey": (controller_module, "chan_dubey_weights"),
+        "chan_dubey": (ctl._chan_dubey, "weights")
+        if hasattr(ctl, "_chan_dubey")
+        else (controller_module, "chan_dubey_weights"),
         "pdik": (controller_module, "pdik_weighted"),
         "sim_step": (sim, "step"),
         "sole_wrench": (sim, "_wrench_floats"),
