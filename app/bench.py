@@ -29,7 +29,7 @@ import mujoco
 import numpy as np
 
 import controller.controller as controller_module
-from app.paths import RECORDINGS
+from app.paths import shipped_tracks
 from app.replay.replay import session_from_track
 from app.session.loop import Session
 from app.sim.simulation import Simulation
@@ -107,7 +107,7 @@ def _replay_pass(track, seconds: float) -> float:
 
 def _physics_pass(session: Session, commands: list[np.ndarray]) -> tuple[float, list[float], str]:
     """Wall time [s] of ``commands`` played with ``mj_step`` alone, per-tick times, final hash."""
-    sim = Simulation(session.sim.cfg)
+    sim = Simulation(session.sim.cfg, session.sim.robot)
     m, d, n = sim.model, sim.data, sim.cfg.substeps
     pos, vel, step = sim.pos_act, sim.vel_act, mujoco.mj_step
     ticks = []
@@ -169,11 +169,13 @@ def _parts_pass(track, seconds: float) -> tuple[dict[str, float], dict[str, floa
     return {k: round(v, 1) for k, v in control.items()}, {k: round(v, 1) for k, v in tick.items()}
 
 
-def run_bench(seconds: float = 6.0, track: str | None = None, rounds: int = 3, parts: bool = True) -> dict:
+def run_bench(
+    seconds: float = 6.0, track: str | None = None, robot: str = "biped", rounds: int = 3, parts: bool = True
+) -> dict:
     """Time the control step and its parts, the physics step, the headless replay and the
-    physics-only bound, alternated ``rounds`` times (see the module's docstring); ``parts``
-    False leaves out the parts pass."""
-    track = track or RECORDINGS / "lift_hold_right.mcap"
+    physics-only bound of ``robot``'s ``lift_hold_right`` (or ``track``), alternated
+    ``rounds`` times (see the module's docstring); ``parts`` False leaves out the parts pass."""
+    track = track or shipped_tracks(robot) / "lift_hold_right.mcap"
     control, sim_step, physics, replay_wall, physics_wall = [], [], [], [], []
     split: list[tuple[dict, dict]] = []
     substeps = None
@@ -209,6 +211,7 @@ def run_bench(seconds: float = 6.0, track: str | None = None, rounds: int = 3, p
         "tick_parts_us": _median_parts([p[1] for p in split]),
         "simulated_s": round(simulated, 3),
         "rounds": rounds,
+        "robot": robot,
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip()
         + f", python {platform.python_version()}, mujoco {mujoco.__version__}",
     }

@@ -345,7 +345,7 @@ class Controller:
             if d.ground_map:
                 self.ground_target = self._ground(target)
                 floor = floor if self.ground_target is None else self.ground_target
-            reach = clamp_to_reach_xyz(target, hip, d.reach_max, d.reach_lateral, drop, floor, yaw_sup)
+            reach = clamp_to_reach_xyz(target, hip, d.reach_max, d.reach_lateral, drop, floor, yaw_sup, d.ankle_height)
             target, sideways, beyond = reach
             p_s_ref = np.array(target)
             clamped = sideways or beyond or high

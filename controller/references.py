@@ -11,8 +11,6 @@ import numpy as np
 from controller.modes import Mode
 from controller.rotations import max2, min2, rot_z_shared
 
-ANKLE_HEIGHT = 0.08  # ankle axes above the sole [m] (assets/biped.xml)
-
 
 class References(NamedTuple):
     """The five reference quantities of section III-C (world frame); a named tuple, one is
@@ -61,6 +59,7 @@ def clamp_to_reach(
     drop: float = 0.0,
     floor_z: float = -np.inf,
     yaw: float = 0.0,
+    ankle_height: float = 0.0,
 ) -> tuple[np.ndarray, bool, bool]:
     """Clamp a sole target so that its ankle lies within ``lateral`` [m] of the hip joint
     sideways (the hip's abduction range) and within ``reach`` [m] of it; returns the target
@@ -76,8 +75,11 @@ def clamp_to_reach(
 
     ``lateral`` is measured across ``yaw`` [rad], the heading of the support sole (the frame
     the hip's abduction turns with); the reach itself does not depend on the heading.
+    ``ankle_height`` [m]: the ankle axes above the sole (the reach is the hip's to the ankle).
     """
-    out, sideways, beyond = clamp_to_reach_xyz(target_sole.tolist(), hip.tolist(), reach, lateral, drop, floor_z, yaw)
+    out, sideways, beyond = clamp_to_reach_xyz(
+        target_sole.tolist(), hip.tolist(), reach, lateral, drop, floor_z, yaw, ankle_height
+    )
     return np.array(out), sideways, beyond
 
 
@@ -89,16 +91,17 @@ def clamp_to_reach_xyz(
     drop: float = 0.0,
     floor_z: float = -np.inf,
     yaw: float = 0.0,
+    ankle_height: float = 0.0,
 ) -> tuple[list[float], bool, bool]:
     """:func:`clamp_to_reach` on plain floats (numpy's per-call cost is many times the
     arithmetic); the rotations stay numpy products, as BLAS computes them."""
     (tx, ty, tz), (hx, hy, hz) = target_sole, hip
-    d = [tx + 0.0 - hx, ty + 0.0 - hy, tz + ANKLE_HEIGHT - hz]  # target + (0, 0, ANKLE_HEIGHT) - hip
+    d = [tx + 0.0 - hx, ty + 0.0 - hy, tz + ankle_height - hz]  # target + (0, 0, ankle_height) - hip
     if yaw != 0.0:
         d = rot_z_shared(-yaw).dot(d).tolist()
     sideways = bool(abs(d[1]) > lateral)
     d[1] = min2(max2(d[1], -lateral), lateral)
-    on_floor = max2(d[2], floor_z + ANKLE_HEIGHT - hz)
+    on_floor = max2(d[2], floor_z + ankle_height - hz)
     horizontal = math.hypot(d[0], d[1])
     beyond = not horizontal * horizontal + on_floor * on_floor <= reach * reach
     if beyond:
@@ -112,7 +115,7 @@ def clamp_to_reach_xyz(
         d[2] = -vertical if on_floor < -vertical else min2(d[2], vertical)
     if yaw != 0.0:
         d = rot_z_shared(yaw).dot(d).tolist()
-    return [hx + d[0], hy + d[1], hz + d[2] - ANKLE_HEIGHT], sideways, beyond
+    return [hx + d[0], hy + d[1], hz + d[2] - ankle_height], sideways, beyond
 
 
 def swing_height_bound(forward: float, h_max: float, back_slope: float, h_min: float) -> float:
