@@ -15,10 +15,14 @@ track (``lift_hold_right``: double support, a transfer and a long single support
 
 The control step is quoted in physics steps (its median over the median ``mj_step`` of the
 same robot) and the replay as a fraction of the physics-only bound (medians of the rounds).
+A robot that falls on the track is timed up to its fall. ``--robot biped,g1`` (or ``all``)
+runs the rounds of several robots in turn and quotes each robot's control step over the
+first's, so that those ratios too are measured side by side.
 """
 
 from __future__ import annotations
 
+import pathlib
 import platform
 import time
 from collections.abc import Callable
@@ -29,6 +33,7 @@ import mujoco
 import numpy as np
 
 import controller.controller as controller_module
+from app.errors import AppError
 from app.paths import shipped_tracks
 from app.replay.replay import session_from_track
 from app.session.loop import Session
@@ -49,6 +54,9 @@ TICK_PARTS = {
     "metrics": "support polygon, measured ZMP, falls, landings (Session._support, Session._measure)",
     "rest": "pointer samples and the rest of Session.tick",
 }
+
+
+BENCH_TRACK = "lift_hold_right.mcap"  # each robot's own (app.paths.shipped_tracks)
 
 
 def _stats(us: list[float]) -> dict[str, float]:
@@ -85,23 +93,24 @@ def _timing(patches: list[tuple[Any, str, Callable]], spent: dict[str, list[floa
                 setattr(obj, name, old)
 
 
-def _timed_pass(track, seconds: float) -> tuple[dict[str, list[float]], list[np.ndarray], str]:
-    """Control step, simulation step and tick, call by call; the commands; the final hash."""
+def _timed_pass(track, seconds: float) -> tuple[dict[str, list[float]], list[np.ndarray], str, float | None]:
+    """Control step, simulation step and tick, call by call; the commands; the final hash;
+    the fall time [s] (None: no fall)."""
     s = session_from_track(track)
     spent: dict[str, list[float]] = {}
     commands: list[np.ndarray] = []
     s.listeners.append(lambda _s, out: commands.append(out.u))
     patches = [(s, "tick", s.tick), (s.controller, "step", s.controller.step), (s.sim, "step", s.sim.step)]
     with _timing(patches, spent, ["tick", "control", "sim_step"]):
-        s.run_until(seconds)
-    return spent, commands, s.sim.state_sha256()
+        s.run_until(seconds, stop_after_fall=0.0)
+    return spent, commands, s.sim.state_sha256(), s.metrics.fall_time_s
 
 
 def _replay_pass(track, seconds: float) -> float:
     """Wall time [s] of the untouched headless replay."""
     s = session_from_track(track)
     t0 = time.perf_counter()
-    s.run_until(seconds)
+    s.run_until(seconds, stop_after_fall=0.0)
     return time.perf_counter() - t0
 
 
@@ -122,8 +131,20 @@ def _physics_pass(session: Session, commands: list[np.ndarray]) -> tuple[float, 
     return time.perf_counter() - t0, ticks, sim.state_sha256()
 
 
+TRIM = 0.02  # the slowest 2 % of each part's calls (another process had the core) are left out of its mean
+
+
+def _per_tick(calls: list[float], ticks: int) -> float:
+    """Time [s] a part takes per tick: the mean of its calls but the slowest ``TRIM``, times
+    its calls per tick (a part need not run every tick)."""
+    if not calls:
+        return 0.0
+    kept = sorted(calls)[: max(1, round(len(calls) * (1.0 - TRIM)))]
+    return sum(kept) / len(kept) * len(calls) / ticks
+
+
 def _parts_pass(track, seconds: float) -> tuple[dict[str, float], dict[str, float]]:
-    """Mean time per tick [us] of the parts of a control step and of a tick."""
+    """Time per tick [us] of the parts of a control step and of a tick (:func:`_per_tick`)."""
     s = session_from_track(track)
     ctl, sim = s.controller, s.sim
     spent: dict[str, list[float]] = {}
@@ -147,9 +168,9 @@ def _parts_pass(track, seconds: float) -> tuple[dict[str, float], dict[str, floa
     }
     patches = {k: (obj, name, getattr(obj, name)) for k, (obj, name) in hooks.items() if hasattr(obj, name)}
     with _timing(list(patches.values()), spent, list(patches)):
-        s.run_until(seconds)
+        s.run_until(seconds, stop_after_fall=0.0)
     n = len(spent["tick"])
-    mean = {k: sum(spent.get(k, ())) / n * 1e6 for k in hooks}
+    mean = {k: _per_tick(spent.get(k, []), n) * 1e6 for k in hooks}
     control = {
         "model": mean["kinematics"] + mean["task_rows"],
         "pdik": mean["pdik"] + mean["chan_dubey"],
@@ -169,51 +190,105 @@ def _parts_pass(track, seconds: float) -> tuple[dict[str, float], dict[str, floa
     return {k: round(v, 1) for k, v in control.items()}, {k: round(v, 1) for k, v in tick.items()}
 
 
+class _Runs:
+    """What the rounds of one robot (or track) measured, pooled."""
+
+    def __init__(self, track, robot: str) -> None:
+        self.track, self.robot = track, robot
+        self.control: list[float] = []
+        self.sim_step: list[float] = []
+        self.physics: list[float] = []
+        self.replay_wall: list[float] = []
+        self.physics_wall: list[float] = []
+        self.split: list[tuple[dict, dict]] = []
+        self.ticks, self.dt, self.nv, self.fall = 0, 0.0, 0, None
+
+    def round(self, seconds: float, parts: bool) -> None:
+        """One round of the four passes (see the module's docstring)."""
+        spent, commands, final_hash, self.fall = _timed_pass(self.track, seconds)
+        self.control += spent["control"]
+        self.replay_wall.append(_replay_pass(self.track, seconds))
+        session = session_from_track(self.track)
+        n = session.sim.cfg.substeps
+        self.sim_step += [t / n for t in spent["sim_step"]]
+        wall, ticks, physics_hash = _physics_pass(session, commands)
+        if physics_hash != final_hash:
+            raise RuntimeError("the physics-only pass did not reproduce the replay's trajectory: bench is broken")
+        self.physics_wall.append(wall)
+        self.physics += [t / n for t in ticks]
+        self.ticks, self.dt, self.nv = len(commands), session.sim.dt, session.robot.model.nv
+        if parts:
+            self.split.append(_parts_pass(self.track, seconds))
+
+    def result(self, rounds: int) -> dict:
+        simulated = self.ticks * self.dt
+        control_us, physics_us, sim_us = (
+            _stats([t * 1e6 for t in x]) for x in (self.control, self.physics, self.sim_step)
+        )
+        replay_rt = simulated / float(np.median(self.replay_wall))
+        physics_rt = simulated / float(np.median(self.physics_wall))
+        return {
+            "control_step_us": control_us,
+            "physics_step_us": physics_us,
+            "sim_step_us": sim_us,
+            "headless_realtime_factor": round(replay_rt, 2),
+            "physics_only_realtime_factor": round(physics_rt, 2),
+            "ratios": {
+                "control_step_in_physics_steps": round(control_us["median"] / physics_us["median"], 2),
+                "replay_fraction_of_physics_bound": round(replay_rt / physics_rt, 3),
+                "control_step_in_sim_steps": round(control_us["median"] / sim_us["median"], 2),
+            },
+            "control_step_parts_us": _median_parts([p[0] for p in self.split]),
+            "tick_parts_us": _median_parts([p[1] for p in self.split]),
+            "simulated_s": round(simulated, 3),
+            "fall_time_s": self.fall,
+            "rounds": rounds,
+            "robot": self.robot,
+            "velocity_dof": self.nv,
+            "track": pathlib.Path(self.track).stem,
+            "machine": f"{platform.machine()} {platform.processor() or ''}".strip()
+            + f", python {platform.python_version()}, mujoco {mujoco.__version__}",
+        }
+
+
 def run_bench(
     seconds: float = 6.0, track: str | None = None, robot: str = "biped", rounds: int = 3, parts: bool = True
 ) -> dict:
     """Time the control step and its parts, the physics step, the headless replay and the
     physics-only bound of ``robot``'s ``lift_hold_right`` (or ``track``), alternated
-    ``rounds`` times (see the module's docstring); ``parts`` False leaves out the parts pass."""
-    track = track or shipped_tracks(robot) / "lift_hold_right.mcap"
-    control, sim_step, physics, replay_wall, physics_wall = [], [], [], [], []
-    split: list[tuple[dict, dict]] = []
-    substeps = None
+    ``rounds`` times (see the module's docstring); ``parts`` False leaves out the parts pass.
+    A run that falls is timed up to the fall (after it the controller commands nothing)."""
+    runs = _Runs(track or shipped_tracks(robot) / BENCH_TRACK, robot)
     for _ in range(rounds):
-        spent, commands, final_hash = _timed_pass(track, seconds)
-        control += spent["control"]
-        replay_wall.append(_replay_pass(track, seconds))
-        session = session_from_track(track)
-        substeps = session.sim.cfg.substeps
-        sim_step += [t / substeps for t in spent["sim_step"]]
-        wall, ticks, physics_hash = _physics_pass(session, commands)
-        if physics_hash != final_hash:
-            raise RuntimeError("the physics-only pass did not reproduce the replay's trajectory: bench is broken")
-        physics_wall.append(wall)
-        physics += [t / substeps for t in ticks]
-        if parts:
-            split.append(_parts_pass(track, seconds))
-    simulated = len(commands) * session.sim.dt
-    control_us, physics_us, sim_us = (_stats([t * 1e6 for t in x]) for x in (control, physics, sim_step))
-    replay_rt, physics_rt = simulated / float(np.median(replay_wall)), simulated / float(np.median(physics_wall))
+        runs.round(seconds, parts)
+    return runs.result(rounds)
+
+
+def bench_robots(names: str) -> list[str]:
+    """``--robot``'s robots: one name, names separated by commas, or ``all``."""
+    from app.robots import available_robots
+
+    known = list(available_robots())
+    robots = known if names == "all" else [n.strip() for n in names.split(",") if n.strip()]
+    unknown = [n for n in robots if n not in known]
+    if unknown or not robots:
+        raise AppError(f"bench --robot {names!r}: unknown robot {unknown}; choose from {known}, or all")
+    return robots
+
+
+def run_bench_robots(robots: list[str], seconds: float = 6.0, rounds: int = 3, parts: bool = True) -> dict:
+    """:func:`run_bench` of several robots side by side: each round runs every robot's passes
+    in turn, so that their ratios see the same machine; ``control_step_vs_first`` is each
+    robot's median control step over the first robot's."""
+    runs = [_Runs(shipped_tracks(r) / BENCH_TRACK, r) for r in robots]
+    for _ in range(rounds):
+        for r in runs:
+            r.round(seconds, parts)
+    results = [r.result(rounds) for r in runs]
+    first = results[0]["control_step_us"]["median"]
     return {
-        "control_step_us": control_us,
-        "physics_step_us": physics_us,
-        "sim_step_us": sim_us,
-        "headless_realtime_factor": round(replay_rt, 2),
-        "physics_only_realtime_factor": round(physics_rt, 2),
-        "ratios": {
-            "control_step_in_physics_steps": round(control_us["median"] / physics_us["median"], 2),
-            "replay_fraction_of_physics_bound": round(replay_rt / physics_rt, 3),
-            "control_step_in_sim_steps": round(control_us["median"] / sim_us["median"], 2),
-        },
-        "control_step_parts_us": _median_parts([p[0] for p in split]),
-        "tick_parts_us": _median_parts([p[1] for p in split]),
-        "simulated_s": round(simulated, 3),
-        "rounds": rounds,
-        "robot": robot,
-        "machine": f"{platform.machine()} {platform.processor() or ''}".strip()
-        + f", python {platform.python_version()}, mujoco {mujoco.__version__}",
+        "robots": results,
+        "control_step_vs_first": {r["robot"]: round(r["control_step_us"]["median"] / first, 2) for r in results},
     }
 
 
@@ -223,7 +298,9 @@ def _median_parts(rounds: list[dict[str, float]]) -> dict[str, float]:
 
 def format_bench(r: dict) -> str:
     c, p, s, q = r["control_step_us"], r["physics_step_us"], r["sim_step_us"], r["ratios"]
+    fall = f", fell at {r['fall_time_s']:g} s: timed up to the fall" if r.get("fall_time_s") is not None else ""
     lines = [
+        f"robot         {r['robot']} ({r['velocity_dof']} velocity DOF), track {r['track']}{fall}",
         f"control step  median {c['median']} us, p99 {c['p99']} us (sensing to u_d) "
         f"= {q['control_step_in_physics_steps']} physics steps",
         f"physics step  median {p['median']} us, p99 {p['p99']} us (1 ms of MuJoCo: mj_step)",
@@ -235,10 +312,26 @@ def format_bench(r: dict) -> str:
     ]
     if r["control_step_parts_us"]:
         lines += [
-            "control step, mean per step [us] (each part timed):",
+            f"control step, mean per step [us] (each part timed, its slowest {TRIM:.0%} of calls left out):",
             *(f"  {k:22s} {v:7.1f}  {CONTROL_PARTS[k]}" for k, v in r["control_step_parts_us"].items()),
-            "tick (5 ms simulated), mean [us] (each part timed):",
+            "tick (5 ms simulated), mean [us] (each part timed, as above):",
             *(f"  {k:22s} {v:7.1f}  {TICK_PARTS[k]}" for k, v in r["tick_parts_us"].items()),
         ]
     lines.append(f"machine       {r['machine']}")
+    return "\n".join(lines)
+
+
+def format_bench_robots(r: dict) -> str:
+    """:func:`format_bench` of each robot, then the ratios side by side."""
+    runs = r["robots"]
+    first = runs[0]["robot"]
+    lines = [format_bench(x) + "\n" for x in runs]
+    lines.append(f"side by side ({runs[0]['rounds']} alternated rounds):")
+    lines.append(f"  {'robot':8s} {'DOF':>4s} {'control/physics':>16s} {'replay/bound':>13s} {'control/' + first:>16s}")
+    for x in runs:
+        q = x["ratios"]
+        lines.append(
+            f"  {x['robot']:8s} {x['velocity_dof']:4d} {q['control_step_in_physics_steps']:16.2f} "
+            f"{q['replay_fraction_of_physics_bound']:13.1%} {r['control_step_vs_first'][x['robot']]:16.2f}"
+        )
     return "\n".join(lines)

@@ -38,12 +38,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from app.bench import format_bench, run_bench
+    from app.bench import bench_robots, format_bench, format_bench_robots, run_bench, run_bench_robots
     from app.live.zenoh_bench import format_latency, zenoh_latency_bench
 
-    result = run_bench(seconds=args.seconds, robot=args.robot)
-    result.update(zenoh_latency_bench())
-    text = format_bench(result) + "\n" + format_latency(result)
+    robots = bench_robots(args.robot)
+    if len(robots) == 1:
+        result = run_bench(seconds=args.seconds, robot=robots[0], rounds=args.rounds)
+        text = format_bench(result)
+    else:
+        result = run_bench_robots(robots, seconds=args.seconds, rounds=args.rounds)
+        text = format_bench_robots(result)
+    if not args.no_latency:
+        result.update(zenoh_latency_bench())
+        text += "\n" + format_latency(result)
     if args.live is not None:
         from app.live.bench import format_live, live_bench
 
@@ -217,7 +224,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_scenario)
     p = sub.add_parser("bench", help="time a control step, a physics step and a headless replay")
     p.add_argument("--seconds", type=float, default=6.0, help="simulated seconds to time")
-    add_robot_arg(p, "the robot (default biped)", "biped")
+    p.add_argument(
+        "--robot",
+        default="biped",
+        metavar="NAMES",
+        help="the robot (default biped), or several side by side: biped,g1 or all (the ratios of each "
+        "and each control step over the first's)",
+    )
+    p.add_argument("--rounds", type=int, default=3, help="alternated rounds (default 3)")
+    p.add_argument("--no-latency", action="store_true", help="leave out the Zenoh latency bench")
     p.add_argument(
         "--live",
         type=float,
