@@ -42,6 +42,7 @@ class Kinematics:
         self._views: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._rows: dict[tuple[tuple[str, ...], bool], np.ndarray | None] = {}
         self._live = _views_follow_data(robot)
+        self._sole = {side: f"{side}_sole" for side in ("l", "r")}
 
     def update(self, q: np.ndarray) -> None:
         """Forward kinematics, frame Jacobians and the centroidal map at ``q`` (base at 0)."""
@@ -130,10 +131,17 @@ class Kinematics:
         product (17 x 12, laid out as :data:`TASK_1`, :data:`TASK_2`): row by row the values of
         :meth:`constrained` of :meth:`momentum_rows` and of the ``swing`` sole's and the
         torso's :meth:`frame_jacobian`."""
-        ag, js, jb = self.ag, self.frame_jacobian(f"{swing}_sole"), self.frame_jacobian("torso")
+        r = self.robot
+        m, d, frame, legs = r.model, r.data, r.frame, self._legs
+        ag = self.ag
+        js = pin.getFrameJacobian(m, d, frame[self._sole[swing]], LWA)
+        jb = pin.getFrameJacobian(m, d, frame["torso"], LWA)
+        jc = pin.getFrameJacobian(m, d, frame[self._sole[support]], LWA)
         rows = np.concatenate([ag[0:3], js[3:6], js[0:3], ag[3:5], jb[3:6], js[0:3]])
-        rows[0:3] /= self.robot.mass
-        return self.constrained(rows, self.constraint_map(support))
+        rows[0:3] /= r.mass
+        # constrained(rows, constraint_map(support)) with the minus of K folded into the sum:
+        # a + B (-S) and a - B S are the same floats (negation is exact, so is each rounding's).
+        return rows[:, legs] - rows[:, :6].dot(solve(jc[:, :6], jc[:, legs]))
 
 
 def _views_follow_data(robot: RobotModel) -> bool:

@@ -100,6 +100,7 @@ class RobotModel:
         w, x, y, z = quat_wxyz.tolist()  # plain floats: numpy scalars cost more than the arithmetic
         n = math.sqrt(w * w + x * x + y * y + z * z)
         q = np.empty(self.model.nq)
-        q[:7] = (0.0, 0.0, 0.0, x / n, y / n, z / n, w / n)
         q[7:] = q_joints
+        q[0] = q[1] = q[2] = 0.0  # item by item: a slice from a tuple costs more than four of these
+        q[3], q[4], q[5], q[6] = x / n, y / n, z / n, w / n
         return q

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 
-@dataclass(frozen=True)
-class SensorReading:
-    """One sample of the robot's sensors at simulation (or hardware) time ``t`` [s].
+class SensorReading(NamedTuple):
+    """One sample of the robot's sensors at simulation (or hardware) time ``t`` [s] (a named
+    tuple: one is built every control step, and a frozen dataclass costs several times more).
 
     ``q``: all joint angles in model order (12 leg joints, then the 8 arm joints) [rad].
     ``cells_left``, ``cells_right``: normal forces of the four load cells of each sole,

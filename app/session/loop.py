@@ -118,15 +118,18 @@ class Session:
         """True support polygon (the ``loaded`` soles: mean force over the last period above
         ``SOLE_CONTACT_N``) and the load-cell ZMP placed with the true cell positions, so
         the margin measures the sensors against the real feet, not the estimator's drift."""
-        sides = tuple(s for s in ("l", "r") if loaded[s])
-        if not sides:
+        left, right = loaded["l"], loaded["r"]
+        if not (left or right):
             return None, None
+        sides = ("l", "r") if left and right else ("l",) if left else ("r",)
         pts = self.sim.cell_xy_view(sides)
         if len(sides) == 1:
-            forces = reading.cells_left if sides[0] == "l" else reading.cells_right
+            forces = reading.cells_left if left else reading.cells_right
+            f0, f1, f2, f3 = forces.tolist()
+            total = f0 + f1 + f2 + f3  # numpy's sum of fewer than 8 items: in order
         else:
             forces = np.concatenate([reading.cells_left, reading.cells_right])
-        total = forces.sum()
+            total = forces.sum()
         zmp = forces.dot(pts) / total if total > ZMP_MIN_LOAD_N else None  # .dot: the values of @
         return convex_hull_xy(pts.tolist()), zmp
 

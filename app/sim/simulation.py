@@ -221,14 +221,16 @@ class Simulation:
         return np.array(self._cells(side, z))
 
     def _cells(self, side: str, z: list[float] | None) -> list[float]:
-        """:meth:`load_cells` as plain floats, with the normal draws ``z`` (None: exact)."""
+        """:meth:`load_cells` as plain floats, with the normal draws ``z`` (None: exact); the
+        four cells written out (a comprehension's frame costs more than their arithmetic)."""
         fz, mx, my = self._mean_wrench[side]
-        cells = [fz * 0.25 - my * x + mx * y for x, y in zip(self._cell_xl, self._cell_yl, strict=True)]
+        (x0, x1, x2, x3), (y0, y1, y2, y3), f = self._cell_xl, self._cell_yl, fz * 0.25
+        c0, c1, c2, c3 = f - my * x0 + mx * y0, f - my * x1 + mx * y1, f - my * x2 + mx * y2, f - my * x3 + mx * y3
         if z is not None:
             sigma = self.cfg.cell_noise * self.cfg.cell_full_scale
-            cells = [c + k * sigma for c, k in zip(cells, z, strict=True)]
+            c0, c1, c2, c3 = c0 + z[0] * sigma, c1 + z[1] * sigma, c2 + z[2] * sigma, c3 + z[3] * sigma
         full = self.cfg.cell_full_scale  # clipped to full scale
-        return [full if c > full else -full if c < -full else c for c in cells]
+        return [full if c > full else -full if c < -full else c for c in (c0, c1, c2, c3)]
 
     def sensors(self) -> SensorReading:
         d, c = self.data, self.cfg
