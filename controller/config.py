@@ -179,8 +179,9 @@ class ControllerConfig:
     def sized_for(self, body: BodyDimensions, robot: str) -> ControllerConfig:
         """This configuration with every size-tied parameter set for ``body``, the dimensions
         of ``robot``, by :func:`size_rules` (the deviations' only where they are on: a rule
-        switched off, None or 0 as :meth:`Deviations.none` has them, stays off). A configuration already sized stays as it is (a
-        recording's, with its ``--set`` changes); one sized for another robot is refused."""
+        switched off, None or 0 as :meth:`Deviations.none` has them, stays off). A configuration
+        already sized stays as it is (a recording's, with its ``--set`` changes); one sized for
+        another robot is refused."""
         if self.robot:
             if self.robot != robot:
                 raise ConfigError(
