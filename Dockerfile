@@ -2,7 +2,9 @@
 #   docker build -t biped-teleop .
 #   docker run --rm -p 127.0.0.1:8080:8080 -p 127.0.0.1:7447:7447 biped-teleop
 # Inside, serve listens on every interface of the container; publish the ports on the host's
-# loopback as above unless other machines should reach them.
+# loopback as above unless other machines should reach them (Zenoh then needs authentication:
+# docs/zenoh.md). The page's URL, with its token, is in the container's log
+# (`-e BIPED_TELEOP_TOKEN=...` fixes the token).
 FROM python:3.11.11-slim-bookworm AS build
 WORKDIR /src
 COPY pyproject.toml README.md ./
@@ -27,6 +29,6 @@ USER 10001
 WORKDIR /home/teleop
 EXPOSE 8080 7447
 HEALTHCHECK --interval=30s --timeout=5s --start-period=30s \
-    CMD ["python", "-c", "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8080/', timeout=4)"]
+    CMD ["python", "-c", "import http.client as h; c = h.HTTPConnection('127.0.0.1', 8080, timeout=4); c.request('GET', '/'); c.getresponse()"]
 ENTRYPOINT ["biped-teleop"]
-CMD ["serve", "--host", "0.0.0.0", "--port", "8080", "--zenoh-listen", "tcp/0.0.0.0:7447"]
+CMD ["serve", "--host", "0.0.0.0", "--port", "8080", "--zenoh-listen", "tcp/0.0.0.0:7447", "--zenoh-insecure"]

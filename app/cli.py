@@ -78,6 +78,20 @@ def _add_serve_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-model-errors", action="store_true", help="give the controller the exact model")
     p.add_argument("--share", action="store_true", help="allow a page to open a public viser share URL")
     p.add_argument(
+        "--token",
+        default=None,
+        help="the page's token (default: $BIPED_TELEOP_TOKEN, else a random one; the printed URL carries it)",
+    )
+    p.add_argument("--no-token", action="store_true", help="no token: any page of this machine's own origin drives "
+                   "(only with a loopback --host)")  # fmt: skip
+    p.add_argument(
+        "--allow-origin",
+        metavar="ORIGIN",
+        action="append",
+        default=[],
+        help="also accept pages from ORIGIN (repeatable), e.g. https://robot.lab.example behind a reverse proxy",
+    )
+    p.add_argument(
         "--record",
         nargs="?",
         const="recordings",

@@ -15,12 +15,11 @@ import msgspec
 import numpy as np
 import pytest
 import viser
-import websockets
 from browser import wait_for
 from viser import _messages
 
 from app.live.server import LiveServer, LiveSettings, free_port
-from app.live.viewer import _camera_message
+from app.live.viewer import _camera_message, connect
 
 SERVE = [sys.executable, "-m", "app.cli", "serve", "--no-zenoh"]  # (Zenoh: tests/test_zenoh*.py)
 
@@ -48,8 +47,9 @@ def test_sigint_stops_it_cleanly_and_frees_the_port():
         line = proc.stdout.readline()
         while line and "open http" not in line:
             line = proc.stdout.readline()
-        assert f"http://127.0.0.1:{port}" in line, line
-        assert urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10).status == 200
+        url = line.split("open ", 1)[1].split()[0]
+        assert url.startswith(f"http://127.0.0.1:{port}/?token="), line
+        assert urllib.request.urlopen(url, timeout=10).status == 200  # the printed URL just works
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=30) == 0, proc.stderr.read()
     finally:
@@ -94,20 +94,19 @@ def live():
 
 def test_a_page_cannot_open_a_public_share_tunnel(live):
     async def ask() -> None:
-        url = f"ws://127.0.0.1:{live.port}"
-        async with websockets.connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
+        async with connect(live.ws_url) as ws:
             await ws.send(_camera_message())
             await ws.send(msgspec.msgpack.encode(_messages.ShareUrlRequest().as_serializable_dict()))
             await asyncio.sleep(0)
 
     asyncio.run(ask())
-    wait_for(lambda: live.server.refused_shares == 1, 10, "the share request to be refused")
+    wait_for(lambda: live.gate.refusals.by_reason().get("not offered") == 1, 10, "the share request to be refused")
     assert live.server._share_tunnel is None
 
 
 def test_100_viewers_come_and_go_without_costing_realtime_or_memory(live):
     """Non-rendering viewers in another process connect, receive the scene and leave."""
-    url = f"ws://127.0.0.1:{live.port}"
+    url = live.ws_url
     code = (
         "import asyncio; from app.live.viewer import cycles; "
         f"print(min(s.bytes for s in asyncio.run(cycles({url!r}, {{n}}))))"
@@ -139,8 +138,7 @@ def test_each_browsers_camera_follows_the_robot_as_it_walks(live):
         return np.array([*(0.5 * (feet["l"][:2] + feet["r"][:2])), 0.0])
 
     async def visit() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        url = f"ws://127.0.0.1:{live.port}"
-        async with websockets.connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
+        async with connect(live.ws_url) as ws:
             await ws.send(_camera_message())
             drain = asyncio.create_task(_receive_all(ws))
             while not (clients := live.server.get_clients()):
@@ -172,8 +170,7 @@ def test_a_browser_seen_off_before_its_connect_callback_gets_no_panel_nor_contro
     here in that order: a browser comes and goes, then its connect callback runs."""
 
     async def visit() -> viser.ClientHandle:
-        url = f"ws://127.0.0.1:{live.port}"
-        async with websockets.connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
+        async with connect(live.ws_url) as ws:
             await ws.send(_camera_message())
             deadline = time.monotonic() + 10
             while not (clients := live.server.get_clients()) and time.monotonic() < deadline:
@@ -192,11 +189,14 @@ def test_the_dockerfile_runs_a_command_this_cli_accepts():
     import json as _json
 
     from app.cli import build_parser
+    from app.live.zenoh_config import check_listen_auth, zenoh_config
     from app.paths import ROOT
 
     line = next(x for x in (ROOT / "Dockerfile").read_text().splitlines() if x.startswith("CMD "))
     args = build_parser().parse_args(_json.loads(line[4:]))
     assert args.host == "0.0.0.0" and args.zenoh_listen == ["tcp/0.0.0.0:7447"]
+    # the container's Zenoh listens on its own network (published on the host's loopback): it starts
+    assert check_listen_auth(zenoh_config(args.zenoh_listen), args.zenoh_insecure) == ["tcp/0.0.0.0:7447"]
 
 
 def test_a_replay_builds_its_terrain_and_the_page_shows_it(live):

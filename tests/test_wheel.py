@@ -57,8 +57,10 @@ def test_the_installed_app_serves_the_page(installed, tmp_path):
     command = [installed / "bin" / "biped-teleop", "serve", "--port", str(port), "--no-zenoh"]
     proc = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        wait_for(lambda: "open http" in proc.stdout.readline(), 120, "serve to start")
-        assert urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10).status == 200
+        line = wait_for(lambda: "open http" in (x := proc.stdout.readline()) and x, 120, "serve to start")
+        url = line.split("open ", 1)[1].split()[0]  # http://127.0.0.1:PORT/?token=...
+        assert url.startswith(f"http://127.0.0.1:{port}/?token=")
+        assert urllib.request.urlopen(url, timeout=10).status == 200
     finally:
         proc.terminate()
         assert proc.wait(timeout=30) == 0

@@ -17,7 +17,7 @@ def live_bench(seconds: float = 60.0, viewers: int = 5) -> dict:
     clients receive the scene (they do not render: a software-rendered browser would take most
     of a small machine)."""
     live = LiveServer(LiveSettings(), port=free_port()).start()
-    url = f"ws://127.0.0.1:{live.port}"
+    url = live.ws_url
     code = (
         "import asyncio; from app.live.viewer import watch_many; "
         f"asyncio.run(watch_many({url!r}, {viewers}, {seconds + 10}))"

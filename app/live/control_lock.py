@@ -1,29 +1,41 @@
-"""One operator at a time: the first browser drives, the others watch.
+"""One operator at a time: the first browser that may drive drives, the others watch.
 
-Each browser gets a line saying who drives and a button to take or release control; the
-operator's disconnect hands control to the oldest remaining browser. GUI callbacks that
-change the robot go through :meth:`ControlLock.operator_only`.
+Each browser gets a line saying who drives and, when its link may drive, a button to take or
+release control and the watch-only link to hand out; the operator's disconnect hands control
+to the oldest remaining browser that may drive. A browser opened with the watch-only link
+(``may_drive`` says no) is never the operator, whatever happens. GUI callbacks that change the
+robot go through :meth:`ControlLock.operator_only`.
 """
 
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import viser
 
+WATCH_ONLY_TEXT = "**Watch-only link:** you see everything; this link never drives."
+
 
 @dataclass
 class ClientPanel:
-    """Each browser's own control-lock line and button."""
+    """Each browser's own control-lock line, its button and the watch-only link it may hand out
+    (the last two only for a browser that may drive)."""
 
     text: viser.GuiMarkdownHandle
-    button: viser.GuiButtonHandle
+    button: viser.GuiButtonHandle | None = None
+    link: viser.GuiMarkdownHandle | None = None
 
 
 class ControlLock:
-    def __init__(self, server: viser.ViserServer) -> None:
-        self.server = server
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        may_drive: Callable[[int], bool] = lambda _cid: True,
+        watch_link: Callable[[int], str | None] = lambda _cid: None,
+    ) -> None:
+        self.server, self.may_drive, self.watch_link = server, may_drive, watch_link
         self.operator: int | None = None  # client id of the browser that drives
         self.panels: dict[int, ClientPanel] = {}
         self._lock = threading.Lock()
@@ -52,11 +64,24 @@ class ControlLock:
 
         return wrapped
 
+    def _drivers(self) -> list[int]:
+        return [cid for cid, p in self.panels.items() if p.button is not None]
+
     def _on_connect(self, client: viser.ClientHandle) -> None:
         if client.client_id not in self.server.get_clients():
             return  # gone already (see below): no widgets for a closed connection
-        panel = ClientPanel(client.gui.add_markdown("", order=-2), client.gui.add_button("Take control", order=-1))
-        panel.button.on_click(lambda _e, c=client: self._take_or_release(c))
+        if self.may_drive(client.client_id):
+            link = self.watch_link(client.client_id)
+            panel = ClientPanel(
+                client.gui.add_markdown("", order=-3),
+                client.gui.add_button("Take control", order=-2),
+                None if link is None else client.gui.add_markdown(
+                    f"Watch-only link for others (they see everything, never drive): `{link}`", order=-1
+                ),
+            )  # fmt: skip
+            panel.button.on_click(lambda _e, c=client: self._take_or_release(c))
+        else:
+            panel = ClientPanel(client.gui.add_markdown(WATCH_ONLY_TEXT, order=-3))
         with self._lock:
             # viser runs connect and disconnect callbacks on its thread pool, so a browser that
             # leaves at once may have been seen off already: it must not get a panel, nor control.
@@ -65,7 +90,7 @@ class ControlLock:
             if client.client_id not in self.server.get_clients():
                 return
             self.panels[client.client_id] = panel
-            if self.operator is None:
+            if self.operator is None and panel.button is not None:
                 self.operator = client.client_id
         self._refresh()
 
@@ -74,7 +99,8 @@ class ControlLock:
             self.panels.pop(client.client_id, None)
             left = self.operator == client.client_id
             if left:
-                self.operator = min(self.panels) if self.panels else None
+                drivers = self._drivers()
+                self.operator = min(drivers) if drivers else None
         if left:
             for fn in self.on_change:
                 fn()
@@ -82,8 +108,10 @@ class ControlLock:
 
     def _take_or_release(self, client: viser.ClientHandle) -> None:
         with self._lock:
+            if client.client_id not in self._drivers():
+                return  # (a watch-only browser has no button; its messages never get here)
             if self.operator == client.client_id:
-                others = [c for c in self.panels if c != client.client_id]
+                others = [c for c in self._drivers() if c != client.client_id]
                 self.operator = min(others) if others else client.client_id
             elif self.operator is None or self.operator not in self.panels:
                 self.operator = client.client_id
@@ -95,14 +123,14 @@ class ControlLock:
     def _refresh(self) -> None:
         with self._refresh_lock:  # one at a time: two at once (a connect, a disconnect) could leave stale text
             with self._lock:
-                items, operator = list(self.panels.items()), self.operator
+                items, operator, drivers = list(self.panels.items()), self.operator, len(self._drivers())
             connected = self.server.get_clients()
             for cid, panel in items:
-                if cid not in connected:
-                    continue  # leaving: its disconnect callback comes, and it would not get the update
+                if cid not in connected or panel.button is None:
+                    continue  # leaving (its disconnect callback comes), or watch-only (its line never changes)
                 if cid == operator:
                     text = "**You are driving.** The other browsers watch."
-                    label, disabled = "Release control", len(items) == 1
+                    label, disabled = "Release control", drivers == 1
                 else:
                     text = "**Watching:** another browser drives. You get control when it leaves."
                     label, disabled = "Take control", operator is not None

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import viser
 
+from app.live.page_api import PageApi
 from app.live.runner import Snapshot
-from app.live.server import LiveApp
 from app.session.pointers import SIDE_NAME, InvalidPointer, parse_pointer
 
 SIDE_RGB = {"l": (40, 120, 255), "r": (255, 140, 0)}
@@ -50,13 +50,13 @@ class FootHandles:
 class FootGizmos:
     """The operator's hands on the page. ``is_operator(client_id)`` says who may drive."""
 
-    def __init__(self, server: viser.ViserServer, app: LiveApp, is_operator: Callable[[int | None], bool]) -> None:
-        self.app, self.is_operator = app, is_operator
+    def __init__(self, server: viser.ViserServer, page: PageApi, is_operator: Callable[[int | None], bool]) -> None:
+        self.page, self.is_operator = page, is_operator
         self.yaw: dict[str, float | None] = {"l": None, "r": None}  # heading the browser asks [rad]
         self._drag = {(s, h): False for s in SIDE_NAME for h in ("move", "turn")}
         self._placed: dict[str, tuple | None] = {"l": None, "r": None}  # where we last put each gizmo
-        sc, snap = server.scene, app.loop.snapshot
-        a, b = app.loop.session.sim.sole_half
+        sc, snap = server.scene, page.snapshot
+        a, b = page.sole_half
         self.feet: dict[str, FootHandles] = {}
         for s, name in SIDE_NAME.items():
             move = sc.add_transform_controls(
@@ -106,39 +106,39 @@ class FootGizmos:
         return on_update
 
     def _on_drag(self, side: str, handle: str, event: viser.TransformControlsEvent) -> None:
-        mailbox = self.app.mailbox
+        page = self.page
         if handle == "move":
             position, yaw = [float(v) for v in event.target.position], self.yaw[side]
         else:  # the ring turns the foot where its target is
-            held = mailbox.target(side)
+            held = page.pointer_target(side)
             position = (held if held is not None else self._rest_target(side)).tolist()
             yaw = yaw_of_wxyz(event.target.wxyz)
         raw = {"position": position} if yaw is None else {"position": position, "yaw": yaw}
         self._placed[side] = None  # a refused drag is undone: the gizmo goes back where it rests
         if not self.is_operator(event.client_id):
-            mailbox.refuse(
+            page.refuse_pointer(
                 side, f"browser {event.client_id}", raw, "a watching browser moved a gizmo", "not the operator"
             )
             return
         self._drag[side, handle] = event.phase != "end"
-        snap = self.app.loop.snapshot
+        snap = page.snapshot
         if snap is not None and snap.fell:  # a fallen robot takes no pointer input until Reset
-            mailbox.refuse(side, "browser", raw, "the robot has fallen: press Reset", "fallen")
+            page.refuse_pointer(side, "browser", raw, "the robot has fallen: press Reset", "fallen")
             return
-        if self.app.replay is not None:
-            mailbox.refuse(side, "browser", raw, "a replay drives the feet: press Take over", "replaying")
+        if page.replay is not None:
+            page.refuse_pointer(side, "browser", raw, "a replay drives the feet: press Take over", "replaying")
             return
         try:
             msg = parse_pointer(raw)
         except InvalidPointer as exc:
-            mailbox.refuse(side, "browser", raw, str(exc))
+            page.refuse_pointer(side, "browser", raw, str(exc))
             return
         if handle == "turn":
             self.yaw[side] = msg.yaw
-        mailbox.offer(side, msg, "browser")
+        page.offer_pointer(side, msg)
 
     def _rest_target(self, side: str) -> np.ndarray:
-        return self.app.loop.snapshot.feet[side] - [0.0, 0.0, REST_DEPTH]
+        return self.page.snapshot.feet[side] - [0.0, 0.0, REST_DEPTH]
 
     # ------------------------------------------------------------------ drawing (the UI thread)
     def draw(self, snap: Snapshot, status: dict[str, dict]) -> None:
@@ -152,7 +152,7 @@ class FootGizmos:
         grounded = snap.mode == "D" or s == ("r" if snap.mode in ("TR", "SR") else "l")
         raised = target is not None and target[2] - sole[2] > LIFT_HEIGHT
         asked = snap.target_yaw[s]
-        if self.app.replay is not None:
+        if self.page.replay is not None:
             rest = target if target is not None else sole
         elif status["source"] != "browser":
             rest = np.array(status["position"]) if status["position"] is not None else sole
@@ -162,10 +162,10 @@ class FootGizmos:
             # target rests just under the sole, so that sensor noise never reads as a raise.
             rest, resting = sole, self._rest_target(s)
             if not self.dragging[s] and not snap.fell and (target is None or np.abs(target - resting).max() > 0.005):
-                self.app.mailbox.offer(s, parse_pointer({"position": resting.tolist()}), "browser")
+                self.page.offer_pointer(s, parse_pointer({"position": resting.tolist()}))
         else:
             rest = target if target is not None else sole
-        if status["source"] == "browser" and self.app.replay is None:
+        if status["source"] == "browser" and self.page.replay is None:
             asked = self.yaw[s]
         heading = snap.feet_yaw[s] if asked is None else asked
         # Re-place a gizmo only when where it rests changes (or after a refused drag): comparing

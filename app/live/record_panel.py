@@ -1,5 +1,5 @@
 """The page's "Record and replay" panel: Record / Stop, a recordings list, play, speed,
-restart and take over. Callbacks only call :class:`LiveApp` methods (commands for the loop)."""
+restart and take over. Callbacks only ask the :class:`~app.live.page_api.PageApi`."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ from dataclasses import dataclass
 
 import viser
 
-from app.errors import AppError
-from app.live.server import LiveApp
-from app.paths import RECORDINGS, resolve_track
+from app.live.live_app import SPEEDS
+from app.live.page_api import PageApi, PageRefused
+from app.paths import resolve_track
 
 
 @dataclass
@@ -25,66 +25,62 @@ class RecordHandles:
     replay_status: viser.GuiMarkdownHandle
 
 
-def recording_choices(user_dir: pathlib.Path) -> dict[str, pathlib.Path]:
-    """The user's recordings (newest first), then the shipped tracks, by display name."""
-    user = sorted(user_dir.glob("session-*.mcap"), reverse=True) if user_dir.is_dir() else []
-    shipped = sorted(p for p in RECORDINGS.glob("*.mcap") if not p.name.startswith("session-"))
-    return {**{p.name: p for p in user}, **{f"track: {p.stem}": p for p in shipped}}
-
-
 def _size(n: int) -> str:
     return f"{n / 1e6:.1f} MB" if n >= 1e5 else f"{n / 1e3:.0f} kB"
 
 
+def notify_refused(client: viser.ClientHandle | None, title: str, exc: PageRefused) -> None:
+    if client is not None:
+        client.add_notification(title, str(exc), color="red", auto_close_seconds=8.0)
+
+
 class RecordPanel:
-    def __init__(self, gui: viser.GuiApi, app: LiveApp, guard: Callable) -> None:
+    def __init__(self, gui: viser.GuiApi, page: PageApi, guard: Callable) -> None:
         """``guard(fn)`` wraps a callback so that only the operator's browser acts."""
-        self.app = app
-        self.choices = recording_choices(app.recording.folder)
+        self.page = page
+        self.choices = page.recordings()
         with gui.add_folder("Record and replay"):
             h = RecordHandles(
                 record=gui.add_button("Record (restarts the robot)", icon=viser.Icon.PLAYER_RECORD),
                 record_status=gui.add_markdown("Not recording."),
                 files=gui.add_dropdown("Recording", tuple(self.choices) or ("(none)",)),
                 play=gui.add_button("Replay from the start", icon=viser.Icon.PLAYER_PLAY),
-                speed=gui.add_slider("Replay speed", min=0.25, max=4.0, step=0.25, initial_value=1.0),
+                speed=gui.add_slider("Replay speed", min=SPEEDS[0], max=SPEEDS[1], step=0.25, initial_value=1.0),
                 take_over=gui.add_button("Take over: drive from here", icon=viser.Icon.HAND_GRAB, disabled=True),
                 replay_status=gui.add_markdown("Live: the browser and the devices drive."),
             )
         self.h = h
         self._replayed: str | None = None  # the replay the list last followed
         self._saved = 0  # the files saved when the list last followed one
-        h.record.on_click(guard(lambda _e: self._toggle_record()))
+        h.record.on_click(guard(lambda _e: page.toggle_record()))
         h.play.on_click(guard(lambda e: self._play(e.client)))
-        h.speed.on_update(guard(lambda _e: app.set_speed(h.speed.value)))
-        h.take_over.on_click(guard(lambda _e: app.take_over()))
+        h.speed.on_update(guard(lambda e: self._set_speed(e.client)))
+        h.take_over.on_click(guard(lambda _e: page.take_over()))
 
     def _select(self, path: pathlib.Path) -> None:
         name = next((n for n, p in self.choices.items() if p.resolve() == path.resolve()), None)
         if name is not None and self.h.files.value != name:
             self.h.files.value = name
 
-    def _toggle_record(self) -> None:
-        if self.app.recording.armed or self.app.recording.recorder is not None:
-            self.app.stop_recording()
-        else:
-            self.app.record()
-
     def _play(self, client: viser.ClientHandle | None) -> None:
-        path = self.choices.get(self.h.files.value)
-        if path is None:
-            return
+        if not self.choices:
+            return  # the list says "(none)"
         try:
-            self.app.start_replay(path)
-        except AppError as exc:
-            if client is not None:
-                client.add_notification("Cannot replay", str(exc), color="red", auto_close_seconds=8.0)
-            return
-        self.app.set_speed(self.h.speed.value)
+            self.page.start_replay(self.h.files.value)
+            self.page.set_speed(self.h.speed.value)
+        except PageRefused as exc:
+            notify_refused(client, "Cannot replay", exc)
+
+    def _set_speed(self, client: viser.ClientHandle | None) -> None:
+        try:
+            self.page.set_speed(self.h.speed.value)
+        except PageRefused as exc:
+            notify_refused(client, "Replay speed", exc)
 
     def write(self) -> None:
         """Refresh the texts and the list (the UI thread, a few times a second)."""
-        h, st = self.h, self.app.recording.status()
+        h, st = self.h, self.page.recording()
+        files = st["files"]
         if st.get("error"):
             h.record_status.content = f"**Recording failed:** {st['error']}"
         elif st["recording"]:
@@ -92,20 +88,17 @@ class RecordPanel:
         elif st["armed"]:
             h.record_status.content = "Recording starts with the next session start."
         else:
-            files = self.app.recording.files
             h.record_status.content = f"Saved {files[-1].name}." if files else "Not recording."
         recording = st["recording"] or st["armed"]
-        history = self.app.history  # a taken-over session is recorded from the replay's start
-        restarts = history is None or history.too_long
-        idle = "Record (restarts the robot)" if restarts else "Record from the replay's start"
+        idle = "Record (restarts the robot)" if st["restarts"] else "Record from the replay's start"
         h.record.label = "Stop recording" if recording else idle
         h.record.icon = viser.Icon.PLAYER_STOP if recording else viser.Icon.PLAYER_RECORD
-        choices = recording_choices(self.app.recording.folder)
+        choices = self.page.recordings()
         if choices.keys() != self.choices.keys():
             self.choices = choices
             h.files.options = tuple(choices) or ("(none)",)
         # The list follows what happens: a replay that starts, a file just saved.
-        replay, files = self.app.replay, self.app.recording.files
+        replay = self.page.replay
         replayed = replay["path"] if replay else None
         if replayed is not None and replayed != self._replayed:
             self._select(resolve_track(replayed))
@@ -117,6 +110,6 @@ class RecordPanel:
         h.replay_status.content = (
             "Live: the browser and the devices drive."
             if replay is None
-            else f"Replaying **{pathlib.Path(replay['path']).name}** at x{self.app.loop.speed:g}: "
+            else f"Replaying **{pathlib.Path(replay['path']).name}** at x{self.page.speed:g}: "
             "press Take over to drive from here."
         )

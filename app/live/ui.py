@@ -1,9 +1,10 @@
 """The viser page: the robot, the two foot gizmos, the balance on the ground, plots and controls.
 
 Callbacks run on viser's threads and never touch the simulation: a gizmo drag becomes a
-validated message in the mailbox (:mod:`app.live.gizmos`), a button a command for the loop.
-One thread of its own (:meth:`TeleopUI.start`) draws the loop's latest snapshot at about
-30 Hz. One browser at a time drives (:mod:`app.live.control_lock`); the others watch.
+validated message in the mailbox (:mod:`app.live.gizmos`), a button a command for the loop,
+both through the page's one door into the app (:class:`~app.live.page_api.PageApi`). One
+thread of its own (:meth:`TeleopUI.start`) draws the loop's latest snapshot at about 30 Hz.
+One browser at a time drives (:mod:`app.live.control_lock`); the others watch.
 """
 
 from __future__ import annotations
@@ -21,9 +22,10 @@ import viser
 from app.live.control_lock import ControlLock
 from app.live.gizmos import FootGizmos
 from app.live.meshes import body_meshes
-from app.live.record_panel import RecordPanel
+from app.live.page_api import PageApi, PageRefused
+from app.live.record_panel import RecordPanel, notify_refused
 from app.live.runner import Snapshot
-from app.live.server import COM_GENERATORS, LiveApp, LiveSettings
+from app.live.settings import COM_GENERATORS, LiveSettings
 from app.session.pointers import SIDE_NAME
 from app.sim.terrain import TERRAINS
 
@@ -85,24 +87,25 @@ class GuiHandles:
 
 
 class TeleopUI:
-    def __init__(self, server: viser.ViserServer, app: LiveApp, bridge=None) -> None:
-        self.server, self.app, self.bridge = server, app, bridge
+    """The page of ``server``: the widgets, asking ``page``; ``lock`` says who drives."""
+
+    def __init__(self, server: viser.ViserServer, page: PageApi, lock: ControlLock) -> None:
+        self.server, self.page, self.lock = server, page, lock
         self.frames = 0  # scene updates drawn (for the benchmark)
         self._showing = False  # the page's settings are being set to what runs (no reset)
         self._show_lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._camera_target: dict[int, np.ndarray] = {}
-        self._meshes = body_meshes(app.loop.session.sim.model)
+        self._meshes = body_meshes(page.model)
         server.scene.set_up_direction("+z")
         server.initial_camera.position = CAMERA_POSITION
         server.initial_camera.look_at = CAMERA_LOOK_AT
-        self.lock = ControlLock(server)
-        self.lock.on_change.append(lambda: self.gizmos.release())
+        lock.on_change.append(lambda: self.gizmos.release())
         self.scene = self._build_scene()
-        self.gizmos = FootGizmos(server, app, self.lock.is_operator)
+        self.gizmos = FootGizmos(server, page, lock.is_operator)
         self.gui = self._build_gui()
-        app.on_reset.append(lambda _app: self._on_reset())
+        page.on_reset(self._on_reset)
 
     # ------------------------------------------------------------------ building
     def _build_scene(self) -> SceneHandles:
@@ -136,11 +139,11 @@ class TeleopUI:
                 color=tuple(round(c * 255) for c in blk.rgba[:3]),
                 position=(blk.x, blk.y, blk.half[2]),
             )
-            for blk in TERRAINS[self.app.loop.session.cfg.sim.terrain or "flat"]
+            for blk in TERRAINS[self.page.running().terrain]
         ]
 
     def _build_gui(self) -> GuiHandles:
-        gui, st, only = self.server.gui, self.app.settings, self.lock.operator_only
+        gui, st, only = self.server.gui, self.page.settings, self.lock.operator_only
         gui.configure_theme(control_width="large")
         banner = gui.add_markdown("", visible=False)
         mode = gui.add_markdown(MODE_TEXT["D"])
@@ -154,7 +157,7 @@ class TeleopUI:
                                        initial_value=COM_GENERATORS[st.com_generator])  # fmt: skip
             model_errors = gui.add_checkbox("Model errors", st.model_errors)
             follow = gui.add_checkbox("Camera follows", True)
-        self.record_panel = RecordPanel(gui, self.app, only)
+        self.record_panel = RecordPanel(gui, self.page, only)
         with gui.add_folder("Pointer sources"):
             sources = gui.add_markdown("")
             take_back = {s: gui.add_button(f"Take the {SIDE_NAME[s]} foot back", visible=False) for s in ("l", "r")}
@@ -167,13 +170,13 @@ class TeleopUI:
         h = GuiHandles(banner, mode, stats, sources, take_back, devices, pause, reset, terrain, rotator, com_gen,
                        model_errors, follow, plot_x, plot_y)  # fmt: skip
         undo = self._show_running  # a watcher's click is put back
-        pause.on_click(only(lambda _e: self.app.set_paused(not self.app.loop.paused)))
-        reset.on_click(only(lambda _e: self.app.reset()))
+        pause.on_click(only(lambda _e: self.page.set_paused(not self.page.paused)))
+        reset.on_click(only(lambda _e: self.page.reset()))
         for handle in (terrain, rotator, com_gen, model_errors):
-            handle.on_update(only(lambda _e: self._apply_settings(), undo))
+            handle.on_update(only(lambda e: self._apply_settings(e.client), undo))
         devices.on_update(only(lambda _e: self._allow_devices(devices.value), undo))
         for s, button in take_back.items():
-            button.on_click(only(lambda _e, s=s: self.app.mailbox.claim(s, "browser")))
+            button.on_click(only(lambda _e, s=s: self.page.take_back(s)))
         return h
 
     def _add_plot(self, title: str) -> viser.GuiUplotHandle:
@@ -190,32 +193,32 @@ class TeleopUI:
     # ------------------------------------------------------------------ callbacks (viser threads)
     def _allow_devices(self, allowed: bool) -> None:
         """The operator's lock over Zenoh devices: off, every device sample is refused (counted)."""
-        if self.bridge is not None:
-            self.bridge.devices_allowed = allowed
-        if not allowed:
-            for s in ("l", "r"):
-                if self.app.mailbox.owner(s) != "browser":
-                    self.app.mailbox.claim(s, "browser")
+        self.page.allow_devices(allowed)
 
-    def _apply_settings(self) -> None:
+    def _apply_settings(self, client: viser.ClientHandle | None = None) -> None:
         if self._showing:  # our own assignment in _on_reset, not the operator's choice
             return
-        g = self.gui
-        generator = next(k for k, v in COM_GENERATORS.items() if v == g.com_generator.value)
+        g, live = self.gui, self.page.settings
+        generator = next((k for k, v in COM_GENERATORS.items() if v == g.com_generator.value), g.com_generator.value)
         new = LiveSettings(
             terrain=g.terrain.value,
-            config=self.app.settings.config,
-            seed=self.app.settings.seed,
+            config=live.config,
+            seed=live.seed,
             model_errors=g.model_errors.value,
             body_rotator=g.rotator.value,
             com_generator=generator,
         )
-        if new != self.app.settings:
-            self.app.reset(new)
+        if new == live:
+            return
+        try:
+            self.page.reset(new)
+        except PageRefused as exc:
+            notify_refused(client, "Settings", exc)
+            self._show_running()
 
     def _show_settings(self, st: LiveSettings) -> None:
         g = self.gui
-        g.devices.value = self.bridge is None or self.bridge.devices_allowed
+        g.devices.value = self.page.devices_allowed
         g.terrain.value, g.rotator.value, g.model_errors.value = st.terrain, st.body_rotator, st.model_errors
         g.com_generator.value = COM_GENERATORS[st.com_generator]
 
@@ -225,7 +228,7 @@ class TeleopUI:
         with self._show_lock:
             self._showing = True
             try:
-                self._show_settings(LiveSettings.of_session(self.app.loop.session.cfg))
+                self._show_settings(self.page.running())
             finally:
                 self._showing = False
 
@@ -251,7 +254,7 @@ class TeleopUI:
         next_text, next_frame = 0.0, time.monotonic()
         while not self._stop.wait(max(0.0, next_frame - time.monotonic())):
             next_frame = max(next_frame + 1.0 / FRAME_HZ, time.monotonic() - 1.0 / FRAME_HZ)  # by deadline
-            snap = self.app.loop.snapshot
+            snap = self.page.snapshot
             if snap is None:
                 continue
             try:
@@ -266,7 +269,7 @@ class TeleopUI:
 
     def draw(self, snap: Snapshot) -> None:
         sc = self.scene
-        status = self.app.mailbox.status()
+        status = self.page.pointers()
         with self.server.atomic():
             for b, frame in sc.bodies.items():
                 frame.position, frame.wxyz = snap.body_pos[b], snap.body_quat[b]
@@ -308,11 +311,11 @@ class TeleopUI:
         if g.pause.label != ("Resume" if snap.paused else "Pause"):
             g.pause.label = "Resume" if snap.paused else "Pause"
             g.pause.icon = viser.Icon.PLAYER_PLAY if snap.paused else viser.Icon.PLAYER_PAUSE
-        rej = self.app.rejects.total
+        rej = self.page.pointer_refusals
         g.stats.content = f"t = {snap.t:6.1f} s · realtime x{snap.realtime_factor:.2f} · steps {snap.steps}" + (
             f" · {rej} pointer samples refused" if rej else ""
         )
-        status, replay = self.app.mailbox.status(), self.app.replay
+        status, replay = self.page.pointers(), self.page.replay
         lines = []
         for s in ("l", "r"):
             st = status[SIDE_NAME[s]]
@@ -321,12 +324,12 @@ class TeleopUI:
             heading = f", heading {math.degrees(snap.feet_yaw[s]):+.0f} deg" if abs(snap.feet_yaw[s]) > 0.01 else ""
             lines.append(f"- {SIDE_NAME[s]} foot: **{source}**{stale}{heading}")
             g.take_back[s].visible = not replay and source != "browser"
-        if self.bridge is not None:
-            devices = self.bridge.devices()
+        devices = self.page.devices()
+        if devices is not None:
             lines.append("- devices: " + (", ".join(sorted(devices)) if devices else "none connected"))
         g.sources.content = "\n".join(lines)
         self.record_panel.write()
-        hist = list(self.app.loop.history)[::4]
+        hist = self.page.history()[::4]
         if hist:
             a = np.array(hist)
             g.plot_x.data = (a[:, 0], a[:, 1], a[:, 3], a[:, 5])

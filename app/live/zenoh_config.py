@@ -2,7 +2,9 @@
 
 By default a peer that listens on ``tcp/127.0.0.1:7447`` only (loopback), with multicast
 scouting and gossip off: Zenoh's own defaults listen on every interface and advertise
-themselves. Every failure becomes a :class:`ZenohError` of one line that says what to change.
+themselves. Listening beyond this machine needs authentication in the configuration
+(:func:`check_listen_auth`: user/password, or mutual TLS) unless the risk is accepted. Every
+failure becomes a :class:`ZenohError` of one line that says what to change.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import re
 import zenoh
 
 from app.errors import AppError
+from app.live.access import is_loopback
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
 DEFAULT_PREFIX = "biped"
@@ -22,6 +25,12 @@ DEVICE_NAME = re.compile(r"[A-Za-z0-9_.-]{1,64}")
 _PREFIX = re.compile(r"[A-Za-z0-9_.-]+(/[A-Za-z0-9_.-]+)*")
 _ENDPOINT = re.compile(r"(?P<proto>[a-z0-9-]+)/(?P<addr>[^?#]+)(?P<rest>[?#].*)?")
 _PORTED = ("tcp", "udp", "tls", "quic", "ws")
+_LOCAL = ("unixsock-stream", "unixpipe")  # endpoints no other machine reaches
+_ENCRYPTED = ("tls", "quic")
+HOW_TO_AUTH = (
+    "give {config} a file with user/password (transport/auth/usrpwd/dictionary_file) or mutual TLS "
+    "(docs/zenoh.md), or pass {insecure} to accept that anyone who reaches it drives the robot"
+)
 
 
 class ZenohError(AppError):
@@ -59,6 +68,11 @@ def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
         help="a Zenoh config file (router mode, TLS, user/password...); the options above override it",
     )
     g.add_argument("--no-zenoh", action="store_true", help="no Zenoh session: browser only")
+    g.add_argument(
+        "--zenoh-insecure",
+        action="store_true",
+        help="listen beyond this machine without authentication: anyone who reaches it drives (logged at start)",
+    )
 
 
 def _zenoh_reason(exc: BaseException) -> str:
@@ -153,3 +167,64 @@ def open_session(cfg: zenoh.Config) -> zenoh.Session:
             where = ", ".join(re.findall(r"Single\(([^)]*)\)", m[1])) or m[1]
             raise ZenohUnreachable(f"nothing answers at {where}: is the server (or router) running there?") from None
         raise ZenohError(f"Zenoh cannot start: {reason}") from None
+
+
+# ---------------------------------------------------------------------------------------- authentication
+def _json(cfg: zenoh.Config, key: str):
+    try:
+        return json.loads(cfg.get_json(key))
+    except (zenoh.ZError, ValueError):
+        return None
+
+
+def _endpoints(cfg: zenoh.Config, key: str) -> list[str]:
+    value = _json(cfg, key)
+    if isinstance(value, dict):  # one list per mode
+        value = [e for v in value.values() for e in (v or [])]
+    return [e for e in value or [] if isinstance(e, str)]
+
+
+def beyond_loopback(endpoint: str) -> bool:
+    """Whether another machine can reach ``endpoint`` (anything but a loopback address or a local socket)."""
+    m = _ENDPOINT.fullmatch(endpoint)
+    if m is None:
+        return True
+    if m["proto"] in _LOCAL:
+        return False
+    host = m["addr"].rpartition(":")[0] if m["proto"] in _PORTED else m["addr"]
+    return not is_loopback(host)
+
+
+def listen_auth(cfg: zenoh.Config) -> str | None:
+    """How ``cfg`` authenticates who connects to its listen endpoints: "user/password" (a
+    ``transport/auth/usrpwd/dictionary_file`` of user:password lines), "mutual TLS" (every
+    endpoint beyond loopback on TLS with client certificates), or None."""
+    dictionary = _json(cfg, "transport/auth/usrpwd/dictionary_file")
+    if isinstance(dictionary, str) and dictionary:
+        if not os.path.isfile(dictionary) or not os.access(dictionary, os.R_OK):
+            raise ZenohError(f"cannot read the Zenoh user/password file {dictionary} (in transport/auth/usrpwd)")
+        return "user/password"
+    tls = _json(cfg, "transport/link/tls") or {}
+    remote = [e for e in _endpoints(cfg, "listen/endpoints") if beyond_loopback(e)]
+    certified = all(tls.get(k) for k in ("root_ca_certificate", "listen_certificate", "listen_private_key"))
+    if tls.get("enable_mtls") and certified and all(e.split("/", 1)[0] in _ENCRYPTED for e in remote):
+        return "mutual TLS"
+    return None
+
+
+def check_listen_auth(
+    cfg: zenoh.Config, insecure: bool = False, flags: tuple[str, str] = ("--zenoh-config", "--zenoh-insecure")
+) -> list[str]:
+    """The listen endpoints of ``cfg`` beyond this machine that nobody authenticates (to warn
+    about at every start when ``insecure``); :class:`ZenohError` if there are any and not
+    ``insecure`` (its message names the command's ``flags``: its config and insecure options)."""
+    remote = [e for e in _endpoints(cfg, "listen/endpoints") if beyond_loopback(e)]
+    if not remote or listen_auth(cfg) is not None:
+        return []
+    if insecure:
+        return remote
+    tls = " (TLS without client certificates encrypts, but lets anyone in)" if any(
+        e.split("/", 1)[0] in _ENCRYPTED for e in remote
+    ) else ""  # fmt: skip
+    raise ZenohError(f"Zenoh would listen on {', '.join(remote)} (beyond this machine) with no authentication{tls}: "
+                     + HOW_TO_AUTH.format(config=flags[0], insecure=flags[1]))  # fmt: skip

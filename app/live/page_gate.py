@@ -1,0 +1,145 @@
+"""The checks between the web server and the app: every request, every page message.
+
+:class:`PageGate` gives each HTTP request and websocket handshake the verdict of
+:class:`~app.live.access.Access`; a refused one gets a short 403 page, is counted by reason
+and logged once per origin and reason, and never reaches the app (nor the control lock).
+Each message of an accepted websocket passes only within the page's budget (a few hundred a
+second; a page sends at most about 100: camera 50 Hz, drags 20 Hz) and when
+:func:`~app.live.page_messages.check` finds it is one the page offered; the others are
+dropped before viser decodes them, and counted. A page over its budget is not read from
+until the budget refills (:meth:`PageGate.backoff`): its flood waits in TCP, on its side. The gate knows no viser:
+:mod:`app.live.viser_hook` puts it in front of the server.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from app.live.access import REFUSED_PAGE, SECURITY_HEADERS, WATCH, WATCH_PATH, Access, parse_origin
+from app.live.page_messages import Page, check
+
+log = logging.getLogger("biped.page")
+RATE = 200.0  # messages a page may send per second, on average
+BURST = 400.0  # and at once
+MAX_LOGGED = 100  # distinct (reason, detail) pairs logged; beyond, only counted
+
+
+@dataclass
+class Refusals:
+    """Refused requests and messages, counted by reason; each (reason, detail) is logged once."""
+
+    log: Callable[[str], None] = log.warning
+    counts: Counter = field(default_factory=Counter)
+    _logged: set = field(default_factory=set)
+    _lock: threading.Lock = field(default_factory=threading.Lock)
+
+    def add(self, what: str, reason: str, detail: str) -> None:
+        with self._lock:
+            self.counts[reason] += 1
+            key = (what, reason, detail)
+            if key in self._logged or len(self._logged) > MAX_LOGGED:
+                return
+            self._logged.add(key)
+            last = len(self._logged) > MAX_LOGGED
+        self.log(f"refused {what} ({reason}): {detail}" + (" (further refusals are only counted)" if last else ""))
+
+    @property
+    def total(self) -> int:
+        return sum(self.counts.values())
+
+    def by_reason(self) -> dict[str, int]:
+        with self._lock:
+            return dict(self.counts)
+
+
+@dataclass
+class Connection:
+    """One accepted websocket: its role, the origin its page named, its message budget."""
+
+    role: str
+    origin: str | None
+    budget: float = BURST
+    last: float = field(default_factory=time.monotonic)
+    received: int = 0  # messages read from it
+    client_id: int | None = None  # viser's id of it, once known
+
+
+@dataclass(frozen=True)
+class Answer:
+    """What to answer an HTTP request: ``serve`` the page at ``path`` with ``headers``
+    added, or (``serve`` False) ``status`` with ``body``."""
+
+    serve: bool
+    path: str = "/"
+    status: int = 200
+    headers: dict[str, str] = field(default_factory=dict)
+    body: bytes = b""
+
+
+class PageGate:
+    """The verdicts of ``access`` on requests, and the page's messages checked against ``page``
+    (what it offers; set by whoever serves the page, before the first message). ``share``:
+    a page may ask for a public share URL (``serve --share``)."""
+
+    def __init__(self, access: Access, share: bool = False, clock: Callable[[], float] = time.monotonic) -> None:
+        self.access, self.share, self.clock = access, share, clock
+        self.refusals = Refusals()
+        self.page: Page | None = None
+
+    # ------------------------------------------------------------------ requests
+    def http(self, path: str, headers) -> Answer:
+        """The answer to a plain HTTP request (the page and whatever it loads)."""
+        verdict = self.access.decide(path, headers, websocket=False)
+        if verdict.role is None:
+            self.refusals.add("the page", verdict.reason, verdict.detail)
+            body = REFUSED_PAGE.format(reason=verdict.reason).encode()
+            return Answer(False, status=403, headers={**SECURITY_HEADERS, "Content-Type": "text/html; charset=utf-8"},
+                          body=body)  # fmt: skip
+        page = path.partition("?")[0]
+        headers = dict(SECURITY_HEADERS)
+        if verdict.cookie is not None:
+            headers["Set-Cookie"] = verdict.cookie
+        return Answer(True, path="/" if page.rstrip("/") == WATCH_PATH else path, headers=headers)
+
+    def websocket(self, path: str, headers) -> Connection | None:
+        """The accepted connection of a websocket handshake, or None (refused, counted)."""
+        verdict = self.access.decide(path, headers, websocket=True)
+        if verdict.role is None:
+            self.refusals.add("a websocket", verdict.reason, verdict.detail)
+            return None
+        return Connection(verdict.role, verdict.origin, last=self.clock())
+
+    # ------------------------------------------------------------------ messages
+    def admit(self, conn: Connection, data: bytes | str) -> bool:
+        """Whether a message of ``conn`` goes on to viser (else it is counted and dropped)."""
+        now = self.clock()
+        conn.received += 1
+        conn.budget = min(BURST, conn.budget + (now - conn.last) * RATE)
+        conn.last = now
+        if conn.budget < 1.0:
+            self.refusals.add("page messages", "too many messages", f"more than {RATE:g} a second from one page")
+            return False
+        conn.budget -= 1.0
+        if self.page is None:
+            self.refusals.add("page messages", "not offered", "a message before the page was built")
+            return False
+        refusal = check(data, conn.role, conn.client_id, self.page)
+        if refusal is None:
+            return True
+        self.refusals.add("a page message", refusal.reason, refusal.detail)
+        return False
+
+    def backoff(self, conn: Connection) -> float:
+        """How long to read nothing more from ``conn`` [s]: until its budget holds a message again.
+        Meanwhile TCP holds what it sends, so a flood costs the server no more than its budget."""
+        return max(0.0, (1.0 - conn.budget) / RATE)
+
+    def watch_link(self, conn: Connection | None) -> str:
+        """The watch-only link as the page of ``conn`` names this server (its origin)."""
+        base = conn.origin if conn is not None and conn.origin and parse_origin(conn.origin) else None
+        return self.access.url(WATCH, base=base.rstrip("/") if base else None)

@@ -1,0 +1,166 @@
+"""The one module that reaches into viser (1.1) and the websockets server under it.
+
+viser serves its page and its websocket from one ``websockets`` server and offers no hook
+for either. :class:`ViserGuard` puts a :class:`~app.live.page_gate.PageGate` in front of them:
+
+- viser's ``websockets.asyncio.server.Server`` (the one running on viser's event loop) is
+  found once at start, and its ``process_request`` (viser's page server) wrapped: every HTTP
+  request and websocket handshake gets the gate's verdict first, and connections made
+  before the guard was in place are closed;
+- each accepted websocket's ``recv`` is wrapped: viser's message loop reads through it, so a
+  message the gate refuses is dropped before viser decodes or dispatches it, and a page over
+  its message budget is not read from until it refills (a page's messages are also capped at
+  64 kB instead of viser's 50 MB);
+- what the page offers is read from viser's own tables: its GUI handles by uuid (the
+  server's and each browser's), its gizmos by name, its connections by client id.
+
+Every internal used is looked up when the guard is installed: a viser that moved one fails
+at start with :class:`HookError` (the server never runs unguarded);
+tests/test_security_hook.py says which.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import dataclasses
+import gc
+import io
+import math
+import weakref
+
+import viser
+import websockets.asyncio.server
+from websockets.datastructures import Headers
+from websockets.http11 import Request, Response
+
+from app.errors import AppError
+from app.live.access import DRIVE
+from app.live.page_gate import Connection, PageGate
+from app.live.page_messages import MAX_BYTES, Offer, Page
+
+_KINDS = (
+    (viser.GuiButtonHandle, "button"),
+    (viser.GuiCheckboxHandle, "checkbox"),
+    (viser.GuiDropdownHandle, "dropdown"),
+    (viser.GuiSliderHandle, "slider"),
+    (viser.GuiNumberHandle, "number"),
+)
+
+
+class HookError(AppError):
+    """viser changed where the page's access checks hook in: the server does not start."""
+
+
+def quiet_viser_server(host: str, port: int) -> viser.ViserServer:
+    """A viser server without viser's banner (it prints the page's URL without its token)."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        return viser.ViserServer(host=host, port=port, verbose=False)
+
+
+def _internal(obj: object, name: str):
+    try:
+        return getattr(obj, name)
+    except AttributeError:
+        raise HookError(
+            f"viser {viser.__version__} has no {type(obj).__name__}.{name}: the page's access checks cannot be "
+            "installed (this project pins viser 1.1; see app/live/viser_hook.py)"
+        ) from None
+
+
+def _websockets_server(server: viser.ViserServer) -> websockets.asyncio.server.Server:
+    """The websockets server that runs on ``server``'s event loop."""
+    loop = _internal(_internal(server, "_websock_server"), "_background_event_loop")
+    found = [o for o in gc.get_objects() if isinstance(o, websockets.asyncio.server.Server) and o.loop is loop]
+    if len(found) != 1 or not callable(found[0].process_request):
+        raise HookError(
+            f"viser {viser.__version__}: found {len(found)} websockets servers serving its page, not one serving "
+            "it through process_request: the page's access checks cannot be installed (see app/live/viser_hook.py)"
+        )
+    return found[0]
+
+
+class ViserGuard:
+    """``gate`` in front of ``server``: requests, handshakes and every incoming message."""
+
+    def __init__(self, server: viser.ViserServer, gate: PageGate) -> None:
+        self.server, self.gate = server, gate
+        self._ws = _websockets_server(server)
+        self._live = _internal(server._websock_server, "_live_connections")  # client id -> connection
+        self._gui = _internal(server.gui, "_gui_input_handle_from_uuid")
+        self._gizmos = _internal(server.scene, "_handle_from_transform_controls_name")
+        self._states: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # connection -> Connection
+        gate.page = Page(self._widget, lambda: set(self._gizmos), share=gate.share)
+        inner = self._ws.process_request
+        before = list(self._ws.handlers)
+        self._ws.process_request = lambda connection, request: self._process_request(inner, connection, request)
+        for connection in before:  # made while nothing checked them
+            self._ws.loop.call_soon_threadsafe(connection.transport.abort)
+
+    # ------------------------------------------------------------------ what a page's client may do
+    def connection(self, client_id: int | None) -> Connection | None:
+        return None if client_id is None else self._states.get(self._live.get(client_id))
+
+    def may_drive(self, client_id: int | None) -> bool:
+        """Whether this browser's link may ever drive (a watch-only link never does)."""
+        conn = self.connection(client_id)
+        return conn is not None and conn.role == DRIVE
+
+    def watch_link(self, client_id: int | None) -> str:
+        return self.gate.watch_link(self.connection(client_id))
+
+    # ------------------------------------------------------------------ the hooks
+    def _process_request(self, inner, connection, request: Request) -> Response | None:
+        if request.headers.get("Upgrade", "").lower() == "websocket":
+            conn = self.gate.websocket(request.path, request.headers)
+            if conn is None:
+                return _response(403, {"Content-Type": "text/plain"}, b"refused: open the URL serve printed")
+            self._guard(connection, conn)
+            return inner(connection, request)
+        answer = self.gate.http(request.path, request.headers)
+        if not answer.serve:
+            return _response(answer.status, answer.headers, answer.body)
+        response = inner(connection, dataclasses.replace(request, path=answer.path))
+        if response is not None:
+            for name, value in answer.headers.items():
+                response.headers[name] = value
+        return response
+
+    def _guard(self, connection, conn: Connection) -> None:
+        self._states[connection] = conn
+        connection.protocol.max_message_size = MAX_BYTES
+        recv = connection.recv
+
+        async def guarded_recv(decode: bool | None = None):
+            while True:
+                data = await recv(decode)
+                if conn.client_id is None:
+                    conn.client_id = next((cid for cid, c in self._live.items() if c is connection), None)
+                if self.gate.admit(conn, data):
+                    return data
+                # over its budget: read nothing until it refills (websockets then stops reading the
+                # socket, and the rest waits on the sender's side); else let the loop run others
+                await asyncio.sleep(self.gate.backoff(conn))
+
+        connection.recv = guarded_recv
+
+    def _widget(self, client_id: int | None, uuid: str) -> Offer | None:
+        handle = self._gui.get(uuid)
+        if handle is None and client_id is not None and (client := self.server.get_clients().get(client_id)):
+            handle = _internal(client.gui, "_gui_input_handle_from_uuid").get(uuid)
+        if handle is None:
+            return None
+        enabled = bool(handle.visible) and not bool(getattr(handle, "disabled", False))
+        kind = next((k for cls, k in _KINDS if isinstance(handle, cls)), type(handle).__name__)
+        if kind == "dropdown":
+            return Offer(kind, enabled, options=tuple(handle.options))
+        if kind in ("slider", "number"):
+            low = handle.min if handle.min is not None else -math.inf
+            high = handle.max if handle.max is not None else math.inf
+            return Offer(kind, enabled, low=low, high=high, step=handle.step)
+        return Offer(kind, enabled)
+
+
+def _response(status: int, headers: dict[str, str], body: bytes) -> Response:
+    reason = "Forbidden" if status == 403 else "OK"
+    return Response(status, reason, Headers({**headers, "Content-Length": str(len(body))}), body)

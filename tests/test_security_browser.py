@@ -1,0 +1,144 @@
+"""The page's access in a real Chromium (Debian's, through Playwright): the printed URL works and
+a page without it is told where to go, the watch-only link never drives, and a page of another
+origin (served from 127.0.0.2) cannot connect nor drive. One browser and one server for the
+module; each test opens its own browser context (its own cookies) and closes it."""
+
+from __future__ import annotations
+
+import http.server
+import re
+import threading
+
+import msgspec
+import pytest
+import viser
+from browser import CHROMIUM_ARGS, VIEWPORT, chromium_path, wait_for
+from playwright import sync_api as playwright
+
+from app.live.server import LiveServer, LiveSettings, free_port
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium_path(), args=CHROMIUM_ARGS)
+        yield browser
+        browser.close()
+
+
+@pytest.fixture(scope="module")
+def live():
+    server = LiveServer(LiveSettings(), port=free_port()).start()
+    yield server
+    server.stop()
+
+
+def refused(live, reason: str) -> int:
+    return live.gate.refusals.by_reason().get(reason, 0)
+
+
+def connected(live, n: int) -> None:
+    wait_for(lambda: len(live.lock.panels) == n, 60, f"{n} browser(s) on the page")
+
+
+def test_the_printed_url_opens_the_page_and_a_page_without_it_is_told_where_to_go(chromium, live):
+    context = chromium.new_context(viewport=VIEWPORT)
+    try:
+        page = context.new_page()
+        page.goto(f"http://127.0.0.1:{live.port}/")
+        page.get_by_text("This page needs its link").wait_for(timeout=10_000)
+        assert "biped-teleop serve" in page.content()
+        page.goto(live.url)
+        page.get_by_text("You are driving.").wait_for(timeout=60_000)
+        link = page.get_by_text("Watch-only link for others").inner_text()
+        assert live.watch_url in link, link  # the page offers the watch-only link
+        connected(live, 1)
+        page.goto(f"http://localhost:{live.port}/")  # localhost is 127.0.0.1 ... but not its cookie's site
+        page.get_by_text("This page needs its link").wait_for(timeout=10_000)
+        page.goto(f"http://127.0.0.1:{live.port}/")  # the cookie the first load set: no token needed again
+        page.get_by_text("You are driving.").wait_for(timeout=60_000)
+    finally:
+        context.close()
+    connected(live, 0)
+
+
+def test_the_watch_only_link_watches_and_never_drives(chromium, live):
+    before = refused(live, "watch-only")
+    operator_ctx, watcher_ctx = chromium.new_context(viewport=VIEWPORT), chromium.new_context(viewport=VIEWPORT)
+    try:
+        operator = operator_ctx.new_page()
+        operator.goto(live.url)
+        operator.get_by_text("You are driving.").wait_for(timeout=60_000)
+        link = re.search(r"http://\S+/watch\?token=\w+", operator.get_by_text("Watch-only link").inner_text())[0]
+        watcher = watcher_ctx.new_page()
+        watcher.goto(link)
+        watcher.get_by_text("Watch-only link: you see everything").wait_for(timeout=60_000)
+        connected(live, 2)
+        operator_ctx.close()  # the operator leaves: the watcher is left alone, and still never drives
+        connected(live, 1)
+        assert live.lock.operator is None and watcher.get_by_role("button", name="Take control").count() == 0
+        watcher.get_by_role("button", name="Pause").dispatch_event("click")  # sent, and dropped at the gate
+        wait_for(lambda: refused(live, "watch-only") > before, 30, "the watcher's click to be refused")
+        assert not live.app.loop.snapshot.paused and live.lock.operator is None
+    finally:
+        operator_ctx.close()
+        watcher_ctx.close()
+    connected(live, 0)
+
+
+EVIL_PAGE = """<!doctype html><html><body><h1>A page of another site</h1><script>
+const drag = new Uint8Array(%(drag)s);
+function attempt(url) {
+  return new Promise((resolve) => {
+    const ws = new WebSocket(url, ["%(protocol)s"]);
+    ws.binaryType = "arraybuffer";
+    ws.onopen = () => { for (let i = 0; i < 50; i++) ws.send(drag); setTimeout(() => resolve("open"), 1000); };
+    ws.onerror = () => resolve("error");
+  });
+}
+window.results = Promise.all(%(urls)s.map(attempt));
+</script></body></html>"""
+
+
+def test_a_page_from_another_origin_cannot_connect_nor_drive(chromium, live):
+    """The user has the app open (its cookie set) and visits another site, served from 127.0.0.2 on
+    the app's own port number: its page opens websockets to the app, even with the token (as if
+    it had leaked), and sends gizmo drags. Every one is refused; nothing reaches the robot."""
+    x, y, _ = (float(v) for v in live.app.loop.snapshot.feet["r"])
+    drag = msgspec.msgpack.encode({"type": "TransformControlsUpdateMessage", "name": "/pointer/right", "owner": "",
+                                   "position": [x, y, 0.3], "wxyz": [1.0, 0.0, 0.0, 0.0]})  # fmt: skip
+    urls = [f"ws://127.0.0.1:{live.port}/", live.ws_url, live.ws_url.replace("127.0.0.1", "localhost"),
+            f"ws://127.0.0.1:{live.port}/watch"]  # fmt: skip
+    body = (EVIL_PAGE % {"drag": list(drag), "protocol": f"viser-v{viser.__version__}", "urls": urls}).encode()
+
+    class Evil(http.server.BaseHTTPRequestHandler):
+        def do_GET(self) -> None:
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html")
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args) -> None:
+            pass
+
+    evil = http.server.ThreadingHTTPServer(("127.0.0.2", live.port), Evil)
+    threading.Thread(target=evil.serve_forever, daemon=True).start()
+    before = refused(live, "origin")
+    context = chromium.new_context(viewport=VIEWPORT)
+    try:
+        app = context.new_page()
+        app.goto(live.url)  # the user's own tab: the browser now holds the app's cookie
+        app.get_by_text("You are driving.").wait_for(timeout=60_000)
+        connected(live, 1)
+        page = context.new_page()
+        page.goto(f"http://127.0.0.2:{live.port}/")
+        assert page.evaluate("window.results") == ["error"] * len(urls)
+    finally:
+        context.close()
+        evil.shutdown()
+        evil.server_close()
+    assert refused(live, "origin") - before == len(urls)
+    assert live.app.loop.snapshot.mode == "D"
+    target = live.app.loop.snapshot.targets["r"]
+    assert target is None or target[2] < 0.02  # the foot's pointer never rose
+    connected(live, 0)
