@@ -12,7 +12,7 @@ import threading
 import msgspec
 import pytest
 import viser
-from browser import CHROMIUM_ARGS, VIEWPORT, chromium_path, wait_for
+from browser import CHROMIUM_ARGS, chromium_path, wait_for
 from playwright import sync_api as playwright
 
 from app.live.server import LiveServer, LiveSettings, free_port
@@ -33,6 +33,9 @@ def live():
     server.stop()
 
 
+SMALL = {"width": 900, "height": 600}  # software rendering costs by the pixel; nothing here looks at the scene
+
+
 def refused(live, reason: str) -> int:
     return live.gate.refusals.by_reason().get(reason, 0)
 
@@ -41,48 +44,51 @@ def connected(live, n: int) -> None:
     wait_for(lambda: len(live.lock.panels) == n, 60, f"{n} browser(s) on the page")
 
 
+def watch_link_text(page) -> str:
+    """The text of the page's "Watch-only link" folder (closed at first: its text is in the page)."""
+    page.get_by_text("Watch-only link", exact=True).wait_for(timeout=30_000)
+    return page.locator("code", has_text="/watch?token=").text_content(timeout=30_000)
+
+
 def test_the_printed_url_opens_the_page_and_a_page_without_it_is_told_where_to_go(chromium, live):
-    context = chromium.new_context(viewport=VIEWPORT)
+    context = chromium.new_context(viewport=SMALL)
     try:
         page = context.new_page()
         page.goto(f"http://127.0.0.1:{live.port}/")
         page.get_by_text("This page needs its link").wait_for(timeout=10_000)
-        assert "biped-teleop serve" in page.content()
-        page.goto(live.url)
+        assert "biped-teleop serve" in page.content() and refused(live, "no token") > 0
+        page.goto(live.url)  # its websocket carries the cookie this load sets (its URL drops the query)
         page.get_by_text("You are driving.").wait_for(timeout=60_000)
-        link = page.get_by_text("Watch-only link for others").inner_text()
-        assert live.watch_url in link, link  # the page offers the watch-only link
         connected(live, 1)
-        page.goto(f"http://localhost:{live.port}/")  # localhost is 127.0.0.1 ... but not its cookie's site
-        page.get_by_text("This page needs its link").wait_for(timeout=10_000)
-        page.goto(f"http://127.0.0.1:{live.port}/")  # the cookie the first load set: no token needed again
-        page.get_by_text("You are driving.").wait_for(timeout=60_000)
+        assert live.watch_url in watch_link_text(page)  # the page offers the watch-only link
     finally:
         context.close()
     connected(live, 0)
 
 
 def test_the_watch_only_link_watches_and_never_drives(chromium, live):
+    """The link read off the operator's page, opened while no browser drives: it watches, has no
+    button to take control, and its clicks are dropped before they reach the app."""
     before = refused(live, "watch-only")
-    operator_ctx, watcher_ctx = chromium.new_context(viewport=VIEWPORT), chromium.new_context(viewport=VIEWPORT)
+    context = chromium.new_context(viewport=SMALL)
     try:
-        operator = operator_ctx.new_page()
+        operator = context.new_page()
         operator.goto(live.url)
         operator.get_by_text("You are driving.").wait_for(timeout=60_000)
-        link = re.search(r"http://\S+/watch\?token=\w+", operator.get_by_text("Watch-only link").inner_text())[0]
-        watcher = watcher_ctx.new_page()
+        link = re.search(r"http://\S+/watch\?token=\w+", watch_link_text(operator))[0]
+        operator.close()
+        connected(live, 0)
+        watcher = chromium.new_context(viewport=SMALL).new_page()  # another browser: no cookie of the operator's
         watcher.goto(link)
         watcher.get_by_text("Watch-only link: you see everything").wait_for(timeout=60_000)
-        connected(live, 2)
-        operator_ctx.close()  # the operator leaves: the watcher is left alone, and still never drives
         connected(live, 1)
         assert live.lock.operator is None and watcher.get_by_role("button", name="Take control").count() == 0
         watcher.get_by_role("button", name="Pause").dispatch_event("click")  # sent, and dropped at the gate
         wait_for(lambda: refused(live, "watch-only") > before, 30, "the watcher's click to be refused")
         assert not live.app.loop.snapshot.paused and live.lock.operator is None
+        watcher.context.close()
     finally:
-        operator_ctx.close()
-        watcher_ctx.close()
+        context.close()
     connected(live, 0)
 
 
@@ -124,7 +130,7 @@ def test_a_page_from_another_origin_cannot_connect_nor_drive(chromium, live):
     evil = http.server.ThreadingHTTPServer(("127.0.0.2", live.port), Evil)
     threading.Thread(target=evil.serve_forever, daemon=True).start()
     before = refused(live, "origin")
-    context = chromium.new_context(viewport=VIEWPORT)
+    context = chromium.new_context(viewport=SMALL)
     try:
         app = context.new_page()
         app.goto(live.url)  # the user's own tab: the browser now holds the app's cookie

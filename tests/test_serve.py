@@ -85,6 +85,35 @@ def test_another_host_is_a_printed_warning():
         proc.kill()
 
 
+def test_token_options_that_cannot_work_are_one_line_before_any_port_opens():
+    for args, says in (
+        (["--no-token", "--host", "0.0.0.0"], "--no-token is for a server on this machine only"),
+        (["--token", "short"], "a token is 16 to 128 characters"),
+        (["--allow-origin", "robot.lab.example"], "write an origin as SCHEME://HOST[:PORT]"),
+    ):
+        r = subprocess.run([*SERVE, "--port", str(free_port()), *args], capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1 and says in r.stderr, (args, r.stderr)
+
+
+def test_zenoh_beyond_loopback_needs_authentication_or_the_risk_accepted():
+    port = free_port()
+    listen = ["--zenoh-listen", f"tcp/0.0.0.0:{port}"]
+    serve = [sys.executable, "-m", "app.cli", "serve", "--port", str(free_port())]
+    r = subprocess.run([*serve, *listen], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "with no authentication" in r.stderr and "--zenoh-insecure" in r.stderr and "open http" not in r.stdout
+    proc = subprocess.Popen([*serve, *listen, "--zenoh-insecure"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)  # fmt: skip
+    try:
+        while "open http" not in (line := proc.stdout.readline()) and line:
+            pass
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+        assert f"warning: Zenoh listens on tcp/0.0.0.0:{port} without authentication (--zenoh-insecure)" in err
+    finally:
+        proc.kill()
+
+
 @pytest.fixture
 def live():
     server = LiveServer(LiveSettings(), port=free_port()).start()

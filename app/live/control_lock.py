@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import viser
 
 WATCH_ONLY_TEXT = "**Watch-only link:** you see everything; this link never drives."
+WATCH_LINK_FOLDER = "Watch-only link"  # a folder of each page that may drive, closed at first
 
 
 @dataclass
@@ -33,7 +34,7 @@ class ControlLock:
         self,
         server: viser.ViserServer,
         may_drive: Callable[[int], bool] = lambda _cid: True,
-        watch_link: Callable[[int], str | None] = lambda _cid: None,
+        watch_link: Callable[[int], str] = lambda _cid: "/watch",
     ) -> None:
         self.server, self.may_drive, self.watch_link = server, may_drive, watch_link
         self.operator: int | None = None  # client id of the browser that drives
@@ -71,14 +72,12 @@ class ControlLock:
         if client.client_id not in self.server.get_clients():
             return  # gone already (see below): no widgets for a closed connection
         if self.may_drive(client.client_id):
-            link = self.watch_link(client.client_id)
-            panel = ClientPanel(
-                client.gui.add_markdown("", order=-3),
-                client.gui.add_button("Take control", order=-2),
-                None if link is None else client.gui.add_markdown(
-                    f"Watch-only link for others (they see everything, never drive): `{link}`", order=-1
-                ),
-            )  # fmt: skip
+            panel = ClientPanel(client.gui.add_markdown("", order=-3), client.gui.add_button("Take control", order=-2))
+            with client.gui.add_folder(WATCH_LINK_FOLDER, order=-1, expand_by_default=False):
+                panel.link = client.gui.add_markdown(
+                    f"Hand it to whoever should watch: they see everything and never drive.\n\n"
+                    f"`{self.watch_link(client.client_id)}`"
+                )
             panel.button.on_click(lambda _e, c=client: self._take_or_release(c))
         else:
             panel = ClientPanel(client.gui.add_markdown(WATCH_ONLY_TEXT, order=-3))

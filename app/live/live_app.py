@@ -16,7 +16,7 @@ import time
 from collections.abc import Callable
 
 from app.live.runner import LiveLoop
-from app.live.settings import LiveSettings
+from app.live.settings import SPEEDS, LiveSettings
 from app.paths import resolve_track, user_recordings
 from app.recorder.history import AppliedPointers, HistoryTooLong
 from app.recorder.recorder import RecordingError
@@ -28,7 +28,6 @@ from app.session.sources import PointerMailbox
 from controller.output import ControlOutput
 
 log = logging.getLogger("biped.serve")
-SPEEDS = (0.25, 4.0)  # a replay's speed range (a live session always runs at 1x)
 
 
 class LiveApp:

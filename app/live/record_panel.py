@@ -9,8 +9,8 @@ from dataclasses import dataclass
 
 import viser
 
-from app.live.live_app import SPEEDS
 from app.live.page_api import PageApi, PageRefused
+from app.live.settings import SPEEDS
 from app.paths import resolve_track
 
 

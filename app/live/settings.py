@@ -14,6 +14,7 @@ from controller.model import ModelErrors
 
 COM_GENERATORS = {"com_shifter": "COM shifter (paper)", "preview": "preview control, N = 240"}
 CONFIGS = ("default", "paper")
+SPEEDS = (0.25, 4.0)  # a replay's speed range (a live session always runs at 1x)
 
 
 @dataclass(frozen=True)
