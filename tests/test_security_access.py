@@ -10,6 +10,7 @@ import pytest
 from websockets.datastructures import Headers
 
 from app.live.access import DRIVE, TOKEN_ENV, WATCH, Access, AccessError, Tokens, parse_origin
+from app.live.page_gate import PageGate
 from app.live.page_messages import Offer, Page, check
 from app.live.zenoh_config import ZenohError, beyond_loopback, check_listen_auth, zenoh_config
 
@@ -228,3 +229,13 @@ def test_zenoh_beyond_loopback_needs_authentication(tmp_path):
     assert check_listen_auth(zenoh_config(["tls/0.0.0.0:7447"], config_file=str(mtls))) == []
     with pytest.raises(ZenohError):  # client certificates on TLS only: a plain TCP endpoint beside it is open
         check_listen_auth(zenoh_config(["tls/0.0.0.0:7447", "tcp/0.0.0.0:7448"], config_file=str(mtls)))
+
+
+def test_a_public_share_url_lets_its_pages_in_only_with_share_and_the_token():
+    url, host = "https://abc123.share.viser.studio", "abc123.share.viser.studio"
+    for share in (False, True):
+        gate = PageGate(Access("127.0.0.1", PORT, Tokens(TOKEN)), share=share)
+        gate.allow_share(url)  # what viser's tunnel answered, once open
+        ok = gate.websocket(f"/?token={TOKEN}", Headers({"Host": host, "Origin": url}))
+        assert (ok is not None) == share
+        assert gate.websocket("/", Headers({"Host": host, "Origin": url})) is None  # the token, still

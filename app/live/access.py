@@ -48,8 +48,8 @@ REFUSED_PAGE = """<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>biped-teleop: open the link serve printed</title></head>
 <body style="font-family: sans-serif; max-width: 40em; margin: 4em auto">
 <h1>This page needs its link</h1>
-<p>Open the URL that <code>biped-teleop serve</code> printed when it started: it ends in
-<code>?token=...</code>. To watch without driving, open the watch-only link the operator's page shows.</p>
+<p>Open the URL that <code>biped-teleop serve</code> printed when it started, with its
+<code>?token=</code>. To watch without driving, open the watch-only link the operator's page shows.</p>
 <p>(Reason: {reason}.)</p>
 </body></html>
 """

@@ -13,6 +13,7 @@ until the budget refills (:meth:`PageGate.backoff`): its flood waits in TCP, on 
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
 import time
@@ -138,6 +139,14 @@ class PageGate:
         """How long to read nothing more from ``conn`` [s]: until its budget holds a message again.
         Meanwhile TCP holds what it sends, so a flood costs the server no more than its budget."""
         return max(0.0, (1.0 - conn.budget) / RATE)
+
+    def allow_share(self, url: str) -> None:
+        """Let in the pages of a public share URL viser opened (``serve --share``); they still
+        need the token, so the link to give out is logged."""
+        origin = url.rstrip("/")
+        if self.share and parse_origin(origin) is not None:
+            self.access = dataclasses.replace(self.access, allow_origins=(*self.access.allow_origins, origin))
+            log.warning("public share link (anyone with it drives): %s", self.access.url(base=origin))
 
     def watch_link(self, conn: Connection | None) -> str:
         """The watch-only link as the page of ``conn`` names this server (its origin)."""

@@ -28,6 +28,7 @@ import gc
 import io
 import math
 import weakref
+from collections.abc import Callable
 
 import viser
 import websockets.asyncio.server
@@ -52,10 +53,23 @@ class HookError(AppError):
     """viser changed where the page's access checks hook in: the server does not start."""
 
 
-def quiet_viser_server(host: str, port: int) -> viser.ViserServer:
+class SharingViserServer(viser.ViserServer):
+    """A viser server that tells ``on_share(url)`` of the public share URL it opened (``serve
+    --share``: that URL's origin then needs letting in)."""
+
+    on_share: Callable[[str], None] | None = None
+
+    def request_share_url(self, verbose: bool = True) -> str | None:
+        url = super().request_share_url(verbose)
+        if url is not None and self.on_share is not None:
+            self.on_share(url)
+        return url
+
+
+def quiet_viser_server(host: str, port: int) -> SharingViserServer:
     """A viser server without viser's banner (it prints the page's URL without its token)."""
     with contextlib.redirect_stdout(io.StringIO()):
-        return viser.ViserServer(host=host, port=port, verbose=False)
+        return SharingViserServer(host=host, port=port, verbose=False)
 
 
 def _internal(obj: object, name: str):
@@ -91,6 +105,8 @@ class ViserGuard:
         self._gizmos = _internal(server.scene, "_handle_from_transform_controls_name")
         self._states: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # connection -> Connection
         gate.page = Page(self._widget, lambda: set(self._gizmos), share=gate.share)
+        if isinstance(server, SharingViserServer):
+            server.on_share = gate.allow_share
         inner = self._ws.process_request
         before = list(self._ws.handlers)
         self._ws.process_request = lambda connection, request: self._process_request(inner, connection, request)
