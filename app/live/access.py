@@ -70,6 +70,12 @@ def is_loopback(host: str) -> bool:
         return False
 
 
+def is_watch_path(path: str) -> bool:
+    """Whether ``path`` (its query aside) is the watch-only page or under it."""
+    page = path.partition("?")[0].rstrip("/")
+    return page == WATCH_PATH or page.startswith(WATCH_PATH + "/")
+
+
 def _same_host(host: str) -> str:
     host = host.strip("[]").lower()
     return LOOPBACK if host in _LOOPBACK_NAMES else host
@@ -195,7 +201,7 @@ class Access:
         if role is None:
             presented = "token=" in path or self._cookies(headers) or headers.get("Authorization")
             return refused("wrong token" if presented else "no token", origin_text or f"Host {headers.get('Host')}")
-        if path.partition("?")[0].rstrip("/") == WATCH_PATH:
+        if is_watch_path(path):
             role = WATCH  # the watch-only page watches, whatever token it carries
         cookie = None
         if not websocket and query_role is not None:

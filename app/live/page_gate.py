@@ -7,8 +7,8 @@ Each message of an accepted websocket passes only within the page's budget (a fe
 second; a page sends at most about 100: camera 50 Hz, drags 20 Hz) and when
 :func:`~app.live.page_messages.check` finds it is one the page offered; the others are
 dropped before viser decodes them, and counted. A page over its budget is not read from
-until the budget refills (:meth:`PageGate.backoff`): its flood waits in TCP, on its side. The gate knows no viser:
-:mod:`app.live.viser_hook` puts it in front of the server.
+until the budget refills (:meth:`PageGate.backoff`): its flood waits in TCP, on its side.
+The gate knows no viser: :mod:`app.live.viser_hook` puts it in front of the server.
 """
 
 from __future__ import annotations
@@ -21,33 +21,35 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from app.live.access import REFUSED_PAGE, SECURITY_HEADERS, WATCH, WATCH_PATH, Access, parse_origin
+from app.live.access import REFUSED_PAGE, SECURITY_HEADERS, WATCH, Access, is_watch_path, parse_origin
 from app.live.page_messages import Page, check
 
 log = logging.getLogger("biped.page")
 RATE = 200.0  # messages a page may send per second, on average
 BURST = 400.0  # and at once
-MAX_LOGGED = 100  # distinct (reason, detail) pairs logged; beyond, only counted
+MAX_LOGGED = 50  # distinct (reason, detail) pairs logged of each kind of refusal; beyond, only counted
 
 
 @dataclass
 class Refusals:
-    """Refused requests and messages, counted by reason; each (reason, detail) is logged once."""
+    """Refused requests and messages, counted by reason; each (what, reason, detail) is logged
+    once, at most :data:`MAX_LOGGED` of each ``what`` (a crafted stream varies its details)."""
 
-    log: Callable[[str], None] = log.warning
+    say: Callable[[str], None] = log.warning
     counts: Counter = field(default_factory=Counter)
     _logged: set = field(default_factory=set)
     _lock: threading.Lock = field(default_factory=threading.Lock)
 
     def add(self, what: str, reason: str, detail: str) -> None:
+        detail = detail[:200].encode("unicode_escape").decode()  # nothing a page sent breaks a log line
         with self._lock:
             self.counts[reason] += 1
-            key = (what, reason, detail)
-            if key in self._logged or len(self._logged) > MAX_LOGGED:
+            logged = sum(1 for k in self._logged if k[0] == what)
+            if (what, reason, detail) in self._logged or logged > MAX_LOGGED:
                 return
-            self._logged.add(key)
-            last = len(self._logged) > MAX_LOGGED
-        self.log(f"refused {what} ({reason}): {detail}" + (" (further refusals are only counted)" if last else ""))
+            self._logged.add((what, reason, detail))
+        more = " (further refusals of this kind are only counted)" if logged == MAX_LOGGED else ""
+        self.say(f"refused {what} ({reason}): {detail}{more}")
 
     @property
     def total(self) -> int:
@@ -101,11 +103,10 @@ class PageGate:
             body = REFUSED_PAGE.format(reason=verdict.reason).encode()
             return Answer(False, status=403, headers={**SECURITY_HEADERS, "Content-Type": "text/html; charset=utf-8"},
                           body=body)  # fmt: skip
-        page = path.partition("?")[0]
         headers = dict(SECURITY_HEADERS)
         if verdict.cookie is not None:
             headers["Set-Cookie"] = verdict.cookie
-        return Answer(True, path="/" if page.rstrip("/") == WATCH_PATH else path, headers=headers)
+        return Answer(True, path="/" if is_watch_path(path) else path, headers=headers)  # one page, two links
 
     def websocket(self, path: str, headers) -> Connection | None:
         """The accepted connection of a websocket handshake, or None (refused, counted)."""
@@ -123,11 +124,11 @@ class PageGate:
         conn.budget = min(BURST, conn.budget + (now - conn.last) * RATE)
         conn.last = now
         if conn.budget < 1.0:
-            self.refusals.add("page messages", "too many messages", f"more than {RATE:g} a second from one page")
+            self.refusals.add("a page message", "too many messages", f"more than {RATE:g} a second from one page")
             return False
         conn.budget -= 1.0
         if self.page is None:
-            self.refusals.add("page messages", "not offered", "a message before the page was built")
+            self.refusals.add("a page message", "not offered", "a message before the page was built")
             return False
         refusal = check(data, conn.role, conn.client_id, self.page)
         if refusal is None:

@@ -115,7 +115,9 @@ class ViserGuard:
 
     # ------------------------------------------------------------------ what a page's client may do
     def connection(self, client_id: int | None) -> Connection | None:
-        return None if client_id is None else self._states.get(self._live.get(client_id))
+        """The gate's record of a connected browser (None once it has gone)."""
+        websocket = self._live.get(client_id)
+        return None if websocket is None else self._states.get(websocket)
 
     def may_drive(self, client_id: int | None) -> bool:
         """Whether this browser's link may ever drive (a watch-only link never does)."""
