@@ -14,7 +14,7 @@ from controller.errors import ControllerError
 def cmd_info(args: argparse.Namespace) -> int:
     from app.info import format_info, robot_info
 
-    info = robot_info(seed=args.seed)
+    info = robot_info(args.robot, seed=args.seed)
     print(json.dumps(info) if args.json else format_info(info))
     return 0
 
@@ -31,11 +31,17 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return plot_command(args)
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from app.replay.sweep.cli import sweep_command
+
+    return sweep_command(args)
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from app.bench import format_bench, run_bench
     from app.live.zenoh_bench import format_latency, zenoh_latency_bench
 
-    result = run_bench(seconds=args.seconds)
+    result = run_bench(seconds=args.seconds, robot=args.robot)
     result.update(zenoh_latency_bench())
     text = format_bench(result) + "\n" + format_latency(result)
     if args.live is not None:
@@ -51,7 +57,7 @@ def cmd_scenario(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "osmesa")  # snapshots render offscreen; before mujoco loads
     from app.paper.scenarios import run_scenario
 
-    metrics = run_scenario(args.n, args.out)
+    metrics = run_scenario(args.n, args.out, args.robot)
     if args.json:
         print(json.dumps(metrics))
     else:
@@ -100,6 +106,9 @@ def _add_serve_args(p: argparse.ArgumentParser) -> None:
         help="record the session from its start, one MCAP file per session (default DIR: recordings)",
     )
     p.add_argument("--replay", default=None, metavar="FILE", help="start by replaying a recording or pointer track")
+    from app.replay.cli import add_robot_arg
+
+    add_robot_arg(p, "the robot to drive (default biped; a --replay file brings its own)")
     p.add_argument("--verbose", action="store_true", help="log more")
     from app.live.zenoh_config import add_zenoh_arguments
 
@@ -122,7 +131,7 @@ def cmd_device_play(args: argparse.Namespace) -> int:
         with _device_link(args) as link:
             summary = play_track(
                 samples, link, speed=args.speed, relative=args.relative, wait_s=args.wait,
-                progress=None if args.json else print,
+                progress=None if args.json else print, follow=args.follow,
             )  # fmt: skip
     except KeyboardInterrupt:
         return 130
@@ -171,6 +180,9 @@ def add_device_parser(sub) -> None:
     p.add_argument("--until", type=float, default=None, help="stop at this track time [s]")
     p.add_argument("--speed", type=float, default=1.0, help="playback speed (1 = realtime)")
     p.add_argument("--relative", action="store_true", help="start the track under the robot's feet, where it is")
+    p.add_argument(
+        "--follow", action="store_true", help="pace the track by the robot's clock: wait for a slow or delayed robot"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON summary line")
     common(p, "play")
     p.set_defaults(func=cmd_device_play)
@@ -187,15 +199,21 @@ def build_parser() -> argparse.ArgumentParser:
         prog="biped-teleop", description="Step-by-step teleoperation of a simulated biped."
     )
     sub = parser.add_subparsers(dest="command", required=True)
+    from app.replay.cli import add_plot_args, add_replay_args, add_robot_arg
+
     p = sub.add_parser("info", help="the robot: mass, height, feet, model errors")
+    add_robot_arg(p, "the robot (default biped)", "biped")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_info)
     p = sub.add_parser("replay", help="re-simulate a recording or pointer track (MCAP) headless and summarise")
-    from app.replay.cli import add_plot_args, add_replay_args
-
     add_replay_args(p)
     p.set_defaults(func=cmd_replay)
+    p = sub.add_parser("sweep", help="many replays (tracks x configurations x seeds) on a Dask cluster, cached")
+    from app.replay.sweep.cli import add_sweep_args
+
+    add_sweep_args(p)
+    p.set_defaults(func=cmd_sweep)
     p = sub.add_parser("plot", help="paper-style figures of one recording, or two overlaid (A/B)")
     add_plot_args(p)
     p.set_defaults(func=cmd_plot)
@@ -208,10 +226,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("scenario", help="reproduce one of the paper's four scenarios: figures and metrics")
     p.add_argument("n", type=int, choices=(1, 2, 3, 4))
     p.add_argument("--out", default="out", help="folder for the PNG figures and metrics JSON")
+    add_robot_arg(p, "the robot (default biped): its tracks, scaled to its size", "biped")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_scenario)
     p = sub.add_parser("bench", help="time a control step, a physics step and a headless replay")
     p.add_argument("--seconds", type=float, default=6.0, help="simulated seconds to time")
+    add_robot_arg(p, "the robot (default biped)", "biped")
     p.add_argument(
         "--live",
         type=float,
@@ -234,6 +254,9 @@ def main(argv: list[str] | None = None) -> int:
     except (AppError, ControllerError) as exc:
         print(f"biped-teleop: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # `biped-teleop info | head`: the reader left; say nothing more
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

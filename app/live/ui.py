@@ -26,6 +26,7 @@ from app.live.page_api import PageApi, PageRefused
 from app.live.record_panel import RecordPanel, notify_refused
 from app.live.runner import Snapshot
 from app.live.settings import COM_GENERATORS, LiveSettings
+from app.live.zenoh_devices import device_lines
 from app.session.pointers import SIDE_NAME
 from app.sim.terrain import TERRAINS
 
@@ -326,7 +327,7 @@ class TeleopUI:
             g.take_back[s].visible = not replay and source != "browser"
         devices = self.page.devices()
         if devices is not None:
-            lines.append("- devices: " + (", ".join(sorted(devices)) if devices else "none connected"))
+            lines += device_lines(devices)
         g.sources.content = "\n".join(lines)
         self.record_panel.write()
         hist = self.page.history()[::4]
