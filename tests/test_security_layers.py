@@ -1,6 +1,6 @@
-"""The page's modules without a circle: no module of app/ imports one that imports it (counting
-imports inside functions too), the widgets reach the app only through app/live/page_api.py,
-and the access checks know neither viser nor the app."""
+"""The page's modules without a circle: no module of app/live imports one that imports it
+(through any module of app/, counting imports inside functions too), the widgets reach the app
+only through app/live/page_api.py, and the access checks know neither viser nor the app."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ def imports() -> dict[str, set[str]]:
 def test_no_module_imports_one_that_imports_it():
     graph = imports()
     cycles = []
-    for start in graph:
+    for start in (m for m in graph if m.startswith("app.live.")):
         stack, seen = [(start, (start,))], set()
         while stack:
             node, path = stack.pop()

@@ -3,8 +3,8 @@
 :class:`PageGate` gives each HTTP request and websocket handshake the verdict of
 :class:`~app.live.access.Access`; a refused one gets a short 403 page, is counted by reason
 and logged once per origin and reason, and never reaches the app (nor the control lock).
-Each message of an accepted websocket passes only within the page's budget (a few hundred a
-second; a page sends at most about 100: camera 50 Hz, drags 20 Hz) and when
+Each message of an accepted websocket passes only within the page's budget (150 a second;
+a page sends at most about 75: its camera at 50 Hz, a drag at 20 Hz) and when
 :func:`~app.live.page_messages.check` finds it is one the page offered; the others are
 dropped before viser decodes them, and counted. A page over its budget is not read from
 until the budget refills (:meth:`PageGate.backoff`): its flood waits in TCP, on its side.
@@ -25,8 +25,8 @@ from app.live.access import REFUSED_PAGE, SECURITY_HEADERS, WATCH, Access, is_wa
 from app.live.page_messages import Page, check
 
 log = logging.getLogger("biped.page")
-RATE = 200.0  # messages a page may send per second, on average
-BURST = 400.0  # and at once
+RATE = 150.0  # messages a page may send per second, on average (a page sends at most about 75)
+BURST = 300.0  # and at once
 MAX_LOGGED = 50  # distinct (reason, detail) pairs logged of each kind of refusal; beyond, only counted
 
 
