@@ -128,6 +128,30 @@ def test_a_watch_only_client_sends_gizmo_and_control_messages_refused_and_counte
     assert live.ui.gui.terrain.value == "flat" and live.server._share_tunnel is None
 
 
+def test_a_pages_own_buttons_pass_and_another_pages_do_not(live):
+    """The control lock's button is each page's own (client-scoped in viser): a page's click on
+    its own passes the checks, a click on another page's is not offered to it."""
+    before = refused(live, "not offered")
+
+    async def hand_over() -> None:
+        first = await page(live.ws_url)
+        wait_for(lambda: live.lock.operator is not None, 10, "the first page to drive")
+        (a,) = live.server.get_clients()
+        second = await page(live.ws_url)
+        wait_for(lambda: len(live.lock.panels) == 2, 10, "the second page")
+        theirs = await first.wait_for_widget("Release control")
+        await second.send({"type": "GuiUpdateMessage", "uuid": theirs, "updates": {"value": True}})
+        wait_for(lambda: refused(live, "not offered") > before, 10, "a click on the other page's button refused")
+        assert live.lock.operator == a
+        await first.set_value("Release control", True)  # its own
+        wait_for(lambda: live.lock.operator not in (None, a), 10, "control handed to the second page")
+        await first.close()
+        await second.close()
+
+    run(hand_over())
+    wait_for(lambda: not live.lock.panels, 10, "both pages to leave")
+
+
 def test_a_crafted_recordings_choice_is_refused_and_no_file_is_opened(live):
     folder, panel = live.app.recording.folder, live.ui.record_panel
     choice = panel.h.files

@@ -94,7 +94,7 @@ class PageClient:
     sends (the widgets by label in :attr:`widgets`) and sends messages of its choosing."""
 
     ws: object
-    widgets: dict[str, dict] = field(default_factory=dict)  # label -> the widget's last message
+    widgets: dict[str, dict] = field(default_factory=dict)  # label -> the widget's uuid and properties
     gizmos: set[str] = field(default_factory=set)
     frames: int = 0
     _reader: asyncio.Task | None = None
@@ -105,14 +105,17 @@ class PageClient:
         return self
 
     async def _read(self) -> None:
+        props: dict[str, dict] = {}  # uuid -> the widget's properties, as created and updated
         async for data in self.ws:
             self.frames += 1
             for m in decode_frame(data):
-                label = m.get("props", {}).get("label") if isinstance(m.get("props"), dict) else None
-                if m["type"].startswith("Gui") and isinstance(label, str) and "uuid" in m:
-                    self.widgets[label] = m
-                if m["type"] == "TransformControlsMessage":
+                if m["type"] == "GuiUpdateMessage" and m.get("uuid") in props:
+                    props[m["uuid"]].update(m.get("updates", {}))
+                elif m["type"].startswith("Gui") and isinstance(m.get("props"), dict) and "uuid" in m:
+                    props[m["uuid"]] = dict(m["props"])
+                elif m["type"] == "TransformControlsMessage":
                     self.gizmos.add(m["name"])
+            self.widgets = {p["label"]: {"uuid": u, **p} for u, p in props.items() if isinstance(p.get("label"), str)}
 
     async def wait_for_widget(self, label: str, timeout: float = 30.0) -> str:
         """The uuid of the widget labelled ``label``, once the page has it."""
