@@ -50,9 +50,18 @@ REFUSED_PAGE = """<!doctype html>
 <h1>This page needs its link</h1>
 <p>Open the URL that <code>biped-teleop serve</code> printed when it started, with its
 <code>?token=</code>. To watch without driving, open the watch-only link the operator's page shows.</p>
-<p>(Reason: {reason}.)</p>
+<p>({reason}.)</p>
 </body></html>
 """
+
+
+REASONS = {  # the refusal page's words for each reason
+    "no token": "The link has no token",
+    "wrong token": "The token is not this server's: a new one comes with every start",
+    "host": "The page was asked for by a name the server does not answer to: open it by the address serve "
+    "printed, or start serve with --allow-origin SCHEME://NAME:PORT",
+    "origin": "A page of another site asked for it",
+}
 
 
 class AccessError(AppError):

@@ -21,7 +21,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from app.live.access import REFUSED_PAGE, SECURITY_HEADERS, WATCH, Access, is_watch_path, parse_origin
+from app.live.access import REASONS, REFUSED_PAGE, SECURITY_HEADERS, WATCH, Access, is_watch_path, parse_origin
 from app.live.page_messages import Page, check
 
 log = logging.getLogger("biped.page")
@@ -100,7 +100,7 @@ class PageGate:
         verdict = self.access.decide(path, headers, websocket=False)
         if verdict.role is None:
             self.refusals.add("the page", verdict.reason, verdict.detail)
-            body = REFUSED_PAGE.format(reason=verdict.reason).encode()
+            body = REFUSED_PAGE.format(reason=REASONS.get(verdict.reason, verdict.reason)).encode()
             return Answer(False, status=403, headers={**SECURITY_HEADERS, "Content-Type": "text/html; charset=utf-8"},
                           body=body)  # fmt: skip
         headers = dict(SECURITY_HEADERS)
