@@ -224,6 +224,8 @@ def test_a_flood_from_an_operator_page_keeps_realtime_and_the_state_rate():
     live = LiveServer(LiveSettings(), port=free_port(), zenoh_args=zenoh).start()
     try:
         wait_for(lambda: live.app.loop.snapshot.t > 1.0, 60, "the robot to run")
+        b0, v0, _ = live.app.loop.snapshot.t, time.monotonic(), time.sleep(2.0)
+        before = (live.app.loop.snapshot.t - b0) / (time.monotonic() - v0)  # without a flood (for the message)
         right = live.app.loop.snapshot.feet["r"]
         message = drag_message("/pointer/right", right - np.array([0.0, 0.0, 0.01]))  # valid: resting on the sole
         code = ("import asyncio, json; from app.live.viewer import flood; "
@@ -247,6 +249,6 @@ def test_a_flood_from_an_operator_page_keeps_realtime_and_the_state_rate():
     assert sent["tried"] == 50_000 and sent["seconds"] >= 5.0, sent
     assert refused(live, "too many messages") > 0, "the page never went over its budget: no flood"
     assert (m1 - m0) / wall < 3 * RATE, f"the server read {(m1 - m0) / wall:.0f} messages a second of the flood"
-    assert (t1 - t0) / wall >= 0.95, f"realtime factor {(t1 - t0) / wall:.3f} under the flood"
+    assert (t1 - t0) / wall >= 0.95, f"realtime factor {(t1 - t0) / wall:.3f} under the flood ({before:.3f} before it)"
     assert (s1 - s0) / wall >= 45, f"the state at {(s1 - s0) / wall:.1f} Hz under the flood"
     assert (f1 - f0) / wall >= 24, f"the scene at {(f1 - f0) / wall:.1f} Hz under the flood"
