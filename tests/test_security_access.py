@@ -144,7 +144,7 @@ WIDGETS = {
     "take": Offer("button", enabled=False),
     "rotator": Offer("checkbox"),
     "terrain": Offer("dropdown", options=("flat", "stairs")),
-    "speed": Offer("slider", low=0.25, high=4.0, step=0.25),
+    "speed": Offer("slider", low=0.25, high=4.0),
 }
 PAGE = Page(lambda _cid, uuid: WIDGETS.get(uuid), lambda: {"/pointer/right"})
 
@@ -168,7 +168,8 @@ def test_widget_values_pass_only_as_offered():
     assert reason(gui("take", value=True)) == "not offered"  # disabled (or hidden)
     assert reason(gui("nowhere", value=True)) == "not offered"
     assert reason(gui("speed", value=1000.0)) == "out of range"  # refused, not clamped
-    assert reason(gui("speed", value=0.3)) == "out of range"  # off its steps
+    assert reason(gui("speed", value=0.3)) is None  # off its steps, as its number field may send
+    assert reason(gui("speed", value=0.2)) == "out of range"
     for bad in (math.nan, math.inf, "fast", True, None, [1.0]):
         assert reason(gui("speed", value=bad)) == "malformed", bad
     assert reason(gui("rotator", value="yes")) == "malformed"

@@ -57,6 +57,14 @@ def run(coro):
     return asyncio.run(coro)
 
 
+async def until(cond, timeout: float, what: str) -> None:
+    """``wait_for`` that lets the pages' own readers run meanwhile."""
+    deadline = time.monotonic() + timeout
+    while not cond():
+        assert time.monotonic() < deadline, f"timed out after {timeout:g} s waiting for {what}"
+        await asyncio.sleep(0.02)
+
+
 def test_a_client_without_the_token_is_refused(live, caplog):
     base = f"http://127.0.0.1:{live.port}"
     panels, before = len(live.lock.panels), dict(live.gate.refusals.by_reason())
@@ -117,6 +125,9 @@ def test_a_watch_only_client_sends_gizmo_and_control_messages_refused_and_counte
             await watcher.set_value("Terrain", "stairs")
         await watcher.send({"type": "ShareUrlRequest"})
         wait_for(lambda: refused(live, "watch-only") - before >= 21, 10, "the watcher's messages to be refused")
+        terrain = watcher.widgets["Terrain"]["uuid"]
+        await until(lambda: watcher.updates[terrain] >= 1, 10, "the watcher's page told the real terrain")
+        assert watcher.widgets["Terrain"]["value"] == "flat"  # its own click is put back
         await watcher.close()
 
     run(attack())
@@ -197,7 +208,7 @@ def test_numbers_outside_a_controls_range_are_refused_not_clamped(live):
     async def attack() -> None:
         operator = await page(live.ws_url)
         wait_for(lambda: live.lock.operator is not None, 10, "the page to drive")
-        for value in (1000.0, -1.0, 0.3, float("nan"), "4", True):
+        for value in (1000.0, -1.0, 0.2, float("nan"), "4", True):
             await operator.set_value("Replay speed", value)
         await operator.set_value("Body rotator", "yes")
         await operator.set_value("Terrain", "moon")

@@ -22,7 +22,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from app.live.access import REASONS, REFUSED_PAGE, SECURITY_HEADERS, WATCH, Access, is_watch_path, parse_origin
-from app.live.page_messages import Page, check
+from app.live.page_messages import Page, Refusal, check
 
 log = logging.getLogger("biped.page")
 RATE = 150.0  # messages a page may send per second, on average (a page sends at most about 75)
@@ -117,24 +117,22 @@ class PageGate:
         return Connection(verdict.role, verdict.origin, last=self.clock())
 
     # ------------------------------------------------------------------ messages
-    def admit(self, conn: Connection, data: bytes | str) -> bool:
-        """Whether a message of ``conn`` goes on to viser (else it is counted and dropped)."""
+    def refuse(self, conn: Connection, data: bytes | str) -> Refusal | None:
+        """None when a message of ``conn`` goes on to viser; else why not (counted, logged once)."""
         now = self.clock()
         conn.received += 1
         conn.budget = min(BURST, conn.budget + (now - conn.last) * RATE)
         conn.last = now
         if conn.budget < 1.0:
-            self.refusals.add("a page message", "too many messages", f"more than {RATE:g} a second from one page")
-            return False
-        conn.budget -= 1.0
-        if self.page is None:
-            self.refusals.add("a page message", "not offered", "a message before the page was built")
-            return False
-        refusal = check(data, conn.role, conn.client_id, self.page)
-        if refusal is None:
-            return True
-        self.refusals.add("a page message", refusal.reason, refusal.detail)
-        return False
+            refusal = Refusal("too many messages", f"more than {RATE:g} a second from one page")
+        elif self.page is None:
+            refusal = Refusal("not offered", "a message before the page was built")
+        else:
+            conn.budget -= 1.0
+            refusal = check(data, conn.role, conn.client_id, self.page)
+        if refusal is not None:
+            self.refusals.add("a page message", refusal.reason, refusal.detail)
+        return refusal
 
     def backoff(self, conn: Connection) -> float:
         """How long to read nothing more from ``conn`` [s]: until its budget holds a message again.

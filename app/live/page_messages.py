@@ -8,16 +8,18 @@ passes only when it is one the page can send and says what the page offered:
 - a camera pose: finite numbers, a sane image size;
 - a widget value (``GuiUpdateMessage``): only ``value``, for a widget the page shows and
   enables, of its kind: a button's ``True``, a checkbox's bool, one of a dropdown's options,
-  a slider's number inside its range and on its step (refused, never clamped);
+  a slider's finite number inside its range (refused, never clamped);
 - a gizmo drag: a gizmo the page has, finite pose;
 - the share-URL request, only when ``serve --share`` allows it.
 
 A watch-only page sends camera poses and nothing else. :func:`check` returns None for a
-message that passes, else a :class:`Refusal` (a fixed ``reason`` to count, a ``detail`` to log).
+message that passes, else a :class:`Refusal` (a fixed ``reason`` to count, a ``detail`` to log,
+the widget whose value the page changed).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -41,14 +43,13 @@ _CAMERA_FIELDS = {"type", "wxyz", "position", "fov", "near", "far", "image_heigh
 class Offer:
     """What the page offers of one widget: its ``kind`` ("button", "checkbox", "dropdown",
     "slider", "number"; anything else is not offered), whether it is shown and enabled, its
-    options or its range and step."""
+    options or its range."""
 
     kind: str
     enabled: bool = True
     options: tuple = ()
     low: float = -math.inf
     high: float = math.inf
-    step: float | None = None
 
 
 @dataclass(frozen=True)
@@ -63,8 +64,9 @@ class Page:
 
 @dataclass(frozen=True)
 class Refusal:
-    reason: str  # "malformed", "too large", "watch-only", "not offered", "out of range"
+    reason: str  # "malformed", "too large", "watch-only", "not offered", "out of range", "too many messages"
     detail: str
+    widget: str | None = None  # the uuid of a widget the page changed (its value is put back on that page)
 
 
 def _number(v: object) -> bool:
@@ -88,12 +90,15 @@ def check(data: bytes | str, role: str, client_id: int | None, page: Page) -> Re
     if not isinstance(msg, dict) or not isinstance(msg.get("type"), str):
         return Refusal("malformed", "not a message (a dict with a type)")
     kind = msg["type"][:60]
+    if kind == GUI:
+        refusal = Refusal("watch-only", f"a watch-only page sent {kind}") if role == WATCH else None
+        refusal = refusal or _widget_value(msg, client_id, page)
+        uuid = msg.get("uuid")
+        return None if refusal is None else dataclasses.replace(refusal, widget=uuid if isinstance(uuid, str) else None)
     if role == WATCH and kind != CAMERA:
         return Refusal("watch-only", f"a watch-only page sent {kind}")
     if kind == CAMERA:
         return _camera(msg)
-    if kind == GUI:
-        return _widget_value(msg, client_id, page)
     if kind in DRAG:
         return _drag(msg, kind, page)
     if kind in SHARE and page.share:
@@ -144,9 +149,7 @@ def _value(offer: Offer, v: object) -> Refusal | None:
             return Refusal("malformed", f"a number that is not a finite number: {str(v)[:40]!r}")
         if not offer.low - 1e-9 <= v <= offer.high + 1e-9:
             return Refusal("out of range", f"{v!r} outside {offer.low:g}..{offer.high:g}")
-        if offer.step and abs((v - offer.low) / offer.step - round((v - offer.low) / offer.step)) > 1e-6:
-            return Refusal("out of range", f"{v!r} off the steps of {offer.step:g} from {offer.low:g}")
-        return None
+        return None  # (off its steps is fine: the page's number field takes any value in range)
     return Refusal("not offered", f"a value for a {offer.kind} (the page offers none)")
 
 

@@ -12,6 +12,7 @@ anything else.
 from __future__ import annotations
 
 import asyncio
+import collections
 import contextlib
 import time
 from dataclasses import dataclass, field
@@ -96,6 +97,7 @@ class PageClient:
     ws: object
     widgets: dict[str, dict] = field(default_factory=dict)  # label -> the widget's uuid and properties
     gizmos: set[str] = field(default_factory=set)
+    updates: collections.Counter = field(default_factory=collections.Counter)  # uuid -> updates received
     frames: int = 0
     _reader: asyncio.Task | None = None
 
@@ -111,8 +113,9 @@ class PageClient:
             for m in decode_frame(data):
                 if m["type"] == "GuiUpdateMessage" and m.get("uuid") in props:
                     props[m["uuid"]].update(m.get("updates", {}))
+                    self.updates[m["uuid"]] += 1
                 elif m["type"].startswith("Gui") and isinstance(m.get("props"), dict) and "uuid" in m:
-                    props[m["uuid"]] = dict(m["props"])
+                    props[m["uuid"]] = {"value": m.get("value"), **m["props"]}
                 elif m["type"] == "TransformControlsMessage":
                     self.gizmos.add(m["name"])
             self.widgets = {p["label"]: {"uuid": u, **p} for u, p in props.items() if isinstance(p.get("label"), str)}

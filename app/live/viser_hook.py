@@ -12,7 +12,8 @@ for either. :class:`ViserGuard` puts a :class:`~app.live.page_gate.PageGate` in 
   its message budget is not read from until it refills (a page's messages are also capped at
   64 kB instead of viser's 50 MB);
 - what the page offers is read from viser's own tables: its GUI handles by uuid (the
-  server's and each browser's), its gizmos by name, its connections by client id.
+  server's and each browser's), its gizmos by name, its connections by client id; a widget
+  value refused is put back on the page that changed it (a watch-only page's checkbox).
 
 Every internal used is looked up when the guard is installed: a viser that moved one fails
 at start with :class:`HookError` (the server never runs unguarded);
@@ -32,6 +33,7 @@ from collections.abc import Callable
 
 import viser
 import websockets.asyncio.server
+from viser import _messages
 from websockets.datastructures import Headers
 from websockets.http11 import Request, Response
 
@@ -154,18 +156,33 @@ class ViserGuard:
                 data = await recv(decode)
                 if conn.client_id is None:
                     conn.client_id = next((cid for cid, c in self._live.items() if c is connection), None)
-                if self.gate.admit(conn, data):
+                refusal = self.gate.refuse(conn, data)
+                if refusal is None:
                     return data
+                if refusal.widget is not None:
+                    self._put_back(conn, refusal.widget)
                 # over its budget: read nothing until it refills (websockets then stops reading the
                 # socket, and the rest waits on the sender's side); else let the loop run others
                 await asyncio.sleep(self.gate.backoff(conn))
 
         connection.recv = guarded_recv
 
-    def _widget(self, client_id: int | None, uuid: str) -> Offer | None:
+    def _handle(self, client_id: int | None, uuid: str):
+        """The GUI handle ``uuid`` of the server's page or of that browser's own widgets."""
         handle = self._gui.get(uuid)
         if handle is None and client_id is not None and (client := self.server.get_clients().get(client_id)):
             handle = _internal(client.gui, "_gui_input_handle_from_uuid").get(uuid)
+        return handle
+
+    def _put_back(self, conn: Connection, uuid: str) -> None:
+        """The page changed a widget's value on its side and was refused: show it the real one."""
+        handle, client = self._handle(conn.client_id, uuid), self.server.get_clients().get(conn.client_id)
+        if handle is not None and client is not None and not isinstance(handle, viser.GuiButtonHandle):
+            update = _messages.GuiUpdateMessage(uuid, {"value": handle.value})
+            _internal(client, "_websock_connection").queue_message(update)
+
+    def _widget(self, client_id: int | None, uuid: str) -> Offer | None:
+        handle = self._handle(client_id, uuid)
         if handle is None:
             return None
         enabled = bool(handle.visible) and not bool(getattr(handle, "disabled", False))
@@ -175,7 +192,7 @@ class ViserGuard:
         if kind in ("slider", "number"):
             low = handle.min if handle.min is not None else -math.inf
             high = handle.max if handle.max is not None else math.inf
-            return Offer(kind, enabled, low=low, high=high, step=handle.step)
+            return Offer(kind, enabled, low=low, high=high)
         return Offer(kind, enabled)
 
 
