@@ -85,14 +85,18 @@ def test_another_host_is_a_printed_warning():
         proc.kill()
 
 
-def test_token_options_that_cannot_work_are_one_line_before_any_port_opens():
+def test_token_options_that_cannot_work_are_one_line_before_any_port_opens(capsys):
+    from app.cli import main
+
     for args, says in (
         (["--no-token", "--host", "0.0.0.0"], "--no-token is for a server on this machine only"),
         (["--token", "short"], "a token is 16 to 128 characters"),
+        (["--token", "x" * 20, "--no-token"], "contradict"),
         (["--allow-origin", "robot.lab.example"], "write an origin as SCHEME://HOST[:PORT]"),
     ):
-        r = subprocess.run([*SERVE, "--port", str(free_port()), *args], capture_output=True, text=True, timeout=120)
-        assert r.returncode == 2 and r.stderr.count("\n") == 1 and says in r.stderr, (args, r.stderr)
+        assert main(["serve", "--no-zenoh", "--port", str(free_port()), *args]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and says in err, (args, err)
 
 
 def test_zenoh_beyond_loopback_needs_authentication_or_the_risk_accepted():
