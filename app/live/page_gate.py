@@ -6,8 +6,9 @@ and logged once per origin and reason, and never reaches the app (nor the contro
 Each message of an accepted websocket passes only within the page's budget (150 a second;
 a page sends at most about 75: its camera at 50 Hz, a drag at 20 Hz) and when
 :func:`~app.live.page_messages.check` finds it is one the page offered; the others are
-dropped before viser decodes them, and counted. A page over its budget is not read from
-until the budget refills (:meth:`PageGate.backoff`): its flood waits in TCP, on its side.
+dropped before viser decodes them, and counted. A page over its budget is not read from for
+a second (:meth:`PageGate.backoff`): its flood waits in TCP, on its side, and costs the server
+next to nothing.
 The gate knows no viser: :mod:`app.live.viser_hook` puts it in front of the server.
 """
 
@@ -27,6 +28,7 @@ from app.live.page_messages import Page, Refusal, check
 log = logging.getLogger("biped.page")
 RATE = 150.0  # messages a page may send per second, on average (a page sends at most about 75)
 BURST = 300.0  # and at once
+PENALTY_S = 1.0  # a page over its budget is not read from for this long [s]
 MAX_LOGGED = 50  # distinct (reason, detail) pairs logged of each kind of refusal; beyond, only counted
 
 
@@ -123,7 +125,8 @@ class PageGate:
         conn.received += 1
         conn.budget = min(BURST, conn.budget + (now - conn.last) * RATE)
         conn.last = now
-        if conn.budget < 1.0:
+        if conn.budget < 1.0:  # over its budget: nothing more is read from it for PENALTY_S
+            conn.budget = min(conn.budget, -PENALTY_S * RATE)
             refusal = Refusal("too many messages", f"more than {RATE:g} a second from one page")
         elif self.page is None:
             refusal = Refusal("not offered", "a message before the page was built")
@@ -136,7 +139,7 @@ class PageGate:
 
     def backoff(self, conn: Connection) -> float:
         """How long to read nothing more from ``conn`` [s]: until its budget holds a message again.
-        Meanwhile TCP holds what it sends, so a flood costs the server no more than its budget."""
+        Meanwhile TCP holds what it sends (websockets stops reading the socket)."""
         return max(0.0, (1.0 - conn.budget) / RATE)
 
     def allow_share(self, url: str) -> None:
