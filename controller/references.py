@@ -3,17 +3,18 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
 from controller.modes import Mode
-from controller.rotations import rot_z_shared
+from controller.rotations import max2, min2, rot_z_shared
 
 
-@dataclass(frozen=True)
-class References:
-    """The five reference quantities of section III-C (world frame)."""
+class References(NamedTuple):
+    """The five reference quantities of section III-C (world frame); a named tuple, one is
+    built every control step."""
 
     r_ref: np.ndarray  # reference ZMP (x, y) [m], (15a)
     p_gz_ref: float  # reference COM height [m], (15b)
@@ -25,9 +26,15 @@ class References:
 
 def zmp_reference(mode: Mode, p_l: np.ndarray, p_r: np.ndarray) -> np.ndarray:
     """Eq. (15a): the midpoint of the soles in D, the support sole in TL/SL and TR/SR."""
+    return np.array(zmp_reference_xy(mode, p_l.tolist(), p_r.tolist()))
+
+
+def zmp_reference_xy(mode: Mode, p_l: Sequence[float], p_r: Sequence[float]) -> tuple[float, float]:
+    """:func:`zmp_reference` on plain floats: ``(x, y)`` from the soles' ``(x, y, ...)``."""
     if mode is Mode.D:
-        return 0.5 * (p_l[:2] + p_r[:2])
-    return (p_l if mode.support == "l" else p_r)[:2].copy()
+        return 0.5 * (p_l[0] + p_r[0]), 0.5 * (p_l[1] + p_r[1])
+    p = p_l if mode.support == "l" else p_r
+    return p[0], p[1]
 
 
 def swing_reference(
@@ -70,25 +77,45 @@ def clamp_to_reach(
     the hip's abduction turns with); the reach itself does not depend on the heading.
     ``ankle_height`` [m]: the ankle axes above the sole (the reach is the hip's to the ankle).
     """
-    lift = np.array([0.0, 0.0, ankle_height])
-    d = target_sole + lift - hip
+    out, sideways, beyond = clamp_to_reach_xyz(
+        target_sole.tolist(), hip.tolist(), reach, lateral, drop, floor_z, yaw, ankle_height
+    )
+    return np.array(out), sideways, beyond
+
+
+def clamp_to_reach_xyz(
+    target_sole: list[float],
+    hip: list[float],
+    reach: float,
+    lateral: float = np.inf,
+    drop: float = 0.0,
+    floor_z: float = -np.inf,
+    yaw: float = 0.0,
+    ankle_height: float = 0.0,
+) -> tuple[list[float], bool, bool]:
+    """:func:`clamp_to_reach` on plain floats (numpy's per-call cost is many times the
+    arithmetic); the rotations stay numpy products, as BLAS computes them."""
+    (tx, ty, tz), (hx, hy, hz) = target_sole, hip
+    d = [tx + 0.0 - hx, ty + 0.0 - hy, tz + ankle_height - hz]  # target + (0, 0, ankle_height) - hip
     if yaw != 0.0:
-        d = rot_z_shared(-yaw) @ d
+        d = rot_z_shared(-yaw).dot(d).tolist()
     sideways = bool(abs(d[1]) > lateral)
-    d[1] = min(max(float(d[1]), -lateral), lateral)
-    on_floor = max(float(d[2]), floor_z + ankle_height - float(hip[2]))
+    d[1] = min2(max2(d[1], -lateral), lateral)
+    on_floor = max2(d[2], floor_z + ankle_height - hz)
     horizontal = math.hypot(d[0], d[1])
-    back = rot_z_shared(yaw) if yaw != 0.0 else None
-    if horizontal * horizontal + on_floor * on_floor <= reach * reach:
-        return hip + (d if back is None else back @ d) - lift, sideways, False
-    low = on_floor + drop  # the same spot seen from the lowered hip
-    if abs(low) >= reach:
-        d[:2] = 0.0
-    elif horizontal > 0.0:
-        d[:2] *= min(1.0, math.sqrt(reach * reach - low * low) / horizontal)
-    vertical = math.sqrt(max(reach * reach - float(d[0] ** 2 + d[1] ** 2), 0.0))
-    d[2] = -vertical if on_floor < -vertical else min(float(d[2]), vertical)
-    return hip + (d if back is None else back @ d) - lift, sideways, True
+    beyond = not horizontal * horizontal + on_floor * on_floor <= reach * reach
+    if beyond:
+        low = on_floor + drop  # the same spot seen from the lowered hip
+        if abs(low) >= reach:
+            d[0] = d[1] = 0.0
+        elif horizontal > 0.0:
+            k = min2(1.0, math.sqrt(reach * reach - low * low) / horizontal)
+            d[0], d[1] = d[0] * k, d[1] * k
+        vertical = math.sqrt(max2(reach * reach - (d[0] ** 2 + d[1] ** 2), 0.0))
+        d[2] = -vertical if on_floor < -vertical else min2(d[2], vertical)
+    if yaw != 0.0:
+        d = rot_z_shared(yaw).dot(d).tolist()
+    return [hx + d[0], hy + d[1], hz + d[2] - ankle_height], sideways, beyond
 
 
 def swing_height_bound(forward: float, h_max: float, back_slope: float, h_min: float) -> float:
@@ -96,7 +123,7 @@ def swing_height_bound(forward: float, h_max: float, back_slope: float, h_min: f
     the support sole (along its heading; negative behind): ``h_max`` ahead and beside it,
     falling by ``back_slope`` [m/m] behind it, never below ``h_min``. Continuous in
     ``forward``; ``Deviations.swing_height_max`` says why each number."""
-    return max(h_min, h_max + back_slope * min(forward, 0.0))
+    return max2(h_min, h_max + back_slope * min2(forward, 0.0))
 
 
 def clamp_to_workspace(
@@ -125,23 +152,53 @@ def clamp_to_workspace(
     ``outward_raised`` [m] (default: the same) from ``2 h_min`` up, linearly between (a
     clip whose bound moves with the clipped height by at most (outward - outward_raised) /
     h_min per metre: still continuous)."""
+    out, acted = clamp_to_workspace_xyz(
+        target_sole.tolist(),
+        support_sole.tolist(),
+        support_yaw,
+        h_max,
+        back_slope,
+        h_min,
+        ahead,
+        behind,
+        lowest_top,
+        side,
+        outward,
+        outward_raised,
+    )
+    return (np.array(out) if acted else target_sole), acted
+
+
+def clamp_to_workspace_xyz(
+    target_sole: list[float],
+    support_sole: list[float],
+    support_yaw: float,
+    h_max: float,
+    back_slope: float,
+    h_min: float,
+    ahead: float = math.inf,
+    behind: float = math.inf,
+    lowest_top: float = -math.inf,
+    side: float = 0.0,
+    outward: float = math.inf,
+    outward_raised: float | None = None,
+) -> tuple[list[float], bool]:
+    """:func:`clamp_to_workspace` on plain floats; an unchanged target is returned as it came."""
     c, s = math.cos(support_yaw), math.sin(support_yaw)
-    dx, dy = float(target_sole[0] - support_sole[0]), float(target_sole[1] - support_sole[1])
+    (tx, ty, tz), (sx, sy, sz) = target_sole, support_sole
+    dx, dy = tx - sx, ty - sy
     forward, lateral = c * dx + s * dy, -s * dx + c * dy
-    f = min(max(forward, -behind), ahead)
-    top = max(float(support_sole[2]) + swing_height_bound(f, h_max, back_slope, h_min), lowest_top)
+    f = min2(max2(forward, -behind), ahead)
+    top = max2(sz + swing_height_bound(f, h_max, back_slope, h_min), lowest_top)
     if outward_raised is not None and side != 0.0:
-        raised = (min(float(target_sole[2]), top) - float(support_sole[2]) - h_min) / h_min
-        outward += (outward_raised - outward) * min(max(raised, 0.0), 1.0)
+        raised = (min2(tz, top) - sz - h_min) / h_min
+        outward += (outward_raised - outward) * min2(max2(raised, 0.0), 1.0)
     wide = side * lateral > outward
     if wide:
         lateral = side * outward
-    if f == forward and target_sole[2] <= top and not wide:
+    if f == forward and tz <= top and not wide:
         return target_sole, False
-    out = target_sole.copy()
-    out[0], out[1] = support_sole[0] + c * f - s * lateral, support_sole[1] + s * f + c * lateral
-    out[2] = min(float(out[2]), top)
-    return out, True
+    return [sx + c * f - s * lateral, sy + s * f + c * lateral, min2(tz, top)], True
 
 
 def keep_feet_apart(
@@ -170,9 +227,38 @@ def keep_feet_apart(
     ``L/2 |cos| + W/2 |sin|``) in place of its own half width and half length. Both zero:
     the world's axes and parallel soles.
     """
-    out = target_sole.copy()
+    return np.array(
+        keep_feet_apart_xyz(
+            target_sole.tolist(),
+            support_sole.tolist(),
+            side,
+            length,
+            width,
+            gap,
+            taper,
+            min_apart,
+            support_yaw,
+            relative_yaw,
+        )
+    )
+
+
+def keep_feet_apart_xyz(
+    target_sole: list[float],
+    support_sole: list[float],
+    side: float,
+    length: float,
+    width: float,
+    gap: float = 0.02,
+    taper: float = 0.10,
+    min_apart: float = 0.0,
+    support_yaw: float = 0.0,
+    relative_yaw: float = 0.0,
+) -> list[float]:
+    """:func:`keep_feet_apart` on plain floats."""
+    (tx, ty, tz), (sx, sy, _) = target_sole, support_sole
     c, s = math.cos(support_yaw), math.sin(support_yaw)
-    dx, dy = float(out[0] - support_sole[0]), float(out[1] - support_sole[1])
+    dx, dy = tx - sx, ty - sy
     along, across = c * dx + s * dy, -s * dx + c * dy
     ca, sa = abs(math.cos(relative_yaw)), abs(math.sin(relative_yaw))
     half_across = 0.5 * (length * sa + width * ca)  # the swing sole's extent across the support sole
@@ -181,12 +267,12 @@ def keep_feet_apart(
     ends = 0.5 * length + half_along + gap  # = length + gap for parallel soles
     lateral = side * across  # lateral distance toward the swing side
     beyond = abs(along) - ends  # past the toe or heel [m]
-    share = 1.0 if beyond <= 0.0 else max(0.0, 1.0 - beyond / taper) if taper > 0.0 else 0.0
+    share = 1.0 if beyond <= 0.0 else max2(0.0, 1.0 - beyond / taper) if taper > 0.0 else 0.0
     min_dy = min_apart + (beside - min_apart) * share
     if lateral < min_dy:
         across = side * min_dy
         if support_yaw == 0.0:
-            out[1] = support_sole[1] + across
+            ty = sy + across
         else:
-            out[0], out[1] = support_sole[0] + c * along - s * across, support_sole[1] + s * along + c * across
-    return out
+            tx, ty = sx + c * along - s * across, sy + s * along + c * across
+    return [tx, ty, tz]
