@@ -116,7 +116,8 @@ class LiveApp:
     def start_replay(self, path: str | pathlib.Path) -> dict:
         """Replay a recording or track from its start, with its own configuration; raises
         :class:`~app.errors.TrackError` (one line) for a bad file. Returns its description."""
-        cfg, source, info = load_recording(resolve_track(path))
+        robot = self.settings.robot  # the page draws this robot: a file for another one is refused
+        cfg, source, info = load_recording(resolve_track(path, robot), robot=robot)
 
         def command(loop: LiveLoop) -> None:
             self.replay, self.history = {**info, "path": str(path)}, None

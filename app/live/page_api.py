@@ -20,7 +20,7 @@ from app.errors import AppError, TrackError
 from app.live.live_app import LiveApp
 from app.live.runner import Snapshot
 from app.live.settings import LiveSettings
-from app.paths import RECORDINGS
+from app.paths import shipped_tracks
 from app.session.pointers import SIDE_NAME, PointerMessage
 
 
@@ -28,10 +28,10 @@ class PageRefused(AppError, ValueError):
     """A page asked for something it was not offered; the message says what."""
 
 
-def recording_choices(user_dir: pathlib.Path) -> dict[str, pathlib.Path]:
-    """The user's recordings (newest first), then the shipped tracks, by display name."""
+def recording_choices(user_dir: pathlib.Path, robot: str = "biped") -> dict[str, pathlib.Path]:
+    """The user's recordings (newest first), then the tracks shipped for ``robot``, by display name."""
     user = sorted(user_dir.glob("session-*.mcap"), reverse=True) if user_dir.is_dir() else []
-    shipped = sorted(p for p in RECORDINGS.glob("*.mcap") if not p.name.startswith("session-"))
+    shipped = sorted(p for p in shipped_tracks(robot).glob("*.mcap") if not p.name.startswith("session-"))
     return {**{p.name: p for p in user}, **{f"track: {p.stem}": p for p in shipped}}
 
 
@@ -60,6 +60,11 @@ class PageApi:
     def model(self):
         """The MuJoCo model the robot is drawn from."""
         return self._app.loop.session.sim.model
+
+    @property
+    def drawn_groups(self) -> tuple[int, ...]:
+        """The geom groups that show the robot (its visual meshes, not its collision shapes)."""
+        return self._app.loop.session.sim.names.drawn_groups
 
     @property
     def sole_half(self) -> tuple[float, float]:
@@ -100,7 +105,7 @@ class PageApi:
 
     def recordings(self) -> dict[str, pathlib.Path]:
         """The recordings the page lists, by the names it shows."""
-        return recording_choices(self._app.recording.folder)
+        return recording_choices(self._app.recording.folder, self._app.settings.robot)
 
     def recording(self) -> dict:
         """The recording's status (``recording``, ``armed``, ``name``, ``bytes``, ``error``), the
@@ -148,7 +153,7 @@ class PageApi:
         if path is None:
             raise self._refuse("not offered", f"no recording is listed as {str(name)[:80]!r} (deleted?)")
         real = path.resolve()
-        folders = (self._app.recording.folder.resolve(), RECORDINGS.resolve())
+        folders = (self._app.recording.folder.resolve(), shipped_tracks(self._app.settings.robot).resolve())
         if not real.is_file() or not any(real.is_relative_to(f) for f in folders):
             raise self._refuse("not offered", f"{name} is not a file in the recordings folders")
         try:

@@ -27,6 +27,9 @@ from app.live.page_gate import PageGate
 from app.live.settings import LiveSettings
 from app.live.ui import TeleopUI
 from app.live.viser_hook import ViserGuard, quiet_viser_server
+from app.paths import resolve_track
+from app.replay.loading import load_recording
+from app.robots import DEFAULT_ROBOT
 
 __all__ = ["LiveApp", "LiveServer", "LiveSettings", "ServeError", "free_port", "serve"]
 log = logging.getLogger("biped.serve")
@@ -144,10 +147,21 @@ class LiveServer:
             self.server.stop()
 
 
+def _robot(args) -> str:
+    """``--robot``, else the robot of the ``--replay`` file, else the biped."""
+    if args.robot is not None or args.replay is None:
+        return args.robot or DEFAULT_ROBOT
+    return load_recording(resolve_track(args.replay))[0].robot  # a bad file: one line, before any port opens
+
+
 def serve(args) -> int:
     """Run the live app until SIGINT or SIGTERM; 0 on a clean stop."""
     settings = LiveSettings(
-        terrain=args.terrain, config=args.config, seed=args.seed, model_errors=not args.no_model_errors
+        terrain=args.terrain,
+        config=args.config,
+        seed=args.seed,
+        model_errors=not args.no_model_errors,
+        robot=_robot(args),
     )
     tokens = Tokens.from_options(args.token, args.no_token, dict(os.environ))
     live = LiveServer(settings, args.host, args.port, args.share, zenoh_args=args, record_dir=args.record,

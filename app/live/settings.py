@@ -7,6 +7,7 @@ import dataclasses
 from dataclasses import dataclass
 
 from app.errors import UnknownChoiceError
+from app.robots import DEFAULT_ROBOT, available_robots
 from app.session.loop import SessionConfig
 from app.sim.terrain import TERRAINS
 from controller import ControllerConfig
@@ -27,6 +28,7 @@ class LiveSettings:
     model_errors: bool = True
     body_rotator: bool = True
     com_generator: str = "com_shifter"
+    robot: str = DEFAULT_ROBOT  # a description in assets/robots/ (fixed for a server: its page draws it)
 
     def check(self) -> LiveSettings:
         """These settings, or :class:`UnknownChoiceError` naming the choices of a field outside them."""
@@ -34,6 +36,7 @@ class LiveSettings:
             ("terrain", self.terrain, tuple(TERRAINS)),
             ("configuration", self.config, CONFIGS),
             ("COM generator", self.com_generator, tuple(COM_GENERATORS)),
+            ("robot", self.robot, tuple(available_robots())),
         ):
             if value not in choices:
                 raise UnknownChoiceError(f"unknown {name} {value!r}: choose one of {', '.join(choices)}")
@@ -50,7 +53,7 @@ class LiveSettings:
             com_generator=self.com_generator,
             preview_n=240,
         )
-        cfg = SessionConfig.seeded(ctl, self.seed, self.terrain)
+        cfg = SessionConfig.seeded(ctl, self.seed, self.terrain, self.robot)
         return cfg if self.model_errors else dataclasses.replace(cfg, model_errors=ModelErrors.off())
 
     @classmethod
@@ -63,4 +66,5 @@ class LiveSettings:
             model_errors=cfg.model_errors.seed is not None,
             body_rotator=cfg.controller.rotator.enabled,
             com_generator=cfg.controller.com_generator,
+            robot=cfg.robot,
         )

@@ -98,7 +98,7 @@ class TeleopUI:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._camera_target: dict[int, np.ndarray] = {}
-        self._meshes = body_meshes(page.model)
+        self._meshes = body_meshes(page.model, page.drawn_groups)
         server.scene.set_up_direction("+z")
         server.initial_camera.position = CAMERA_POSITION
         server.initial_camera.look_at = CAMERA_LOOK_AT
@@ -208,6 +208,7 @@ class TeleopUI:
             model_errors=g.model_errors.value,
             body_rotator=g.rotator.value,
             com_generator=generator,
+            robot=live.robot,
         )
         if new == live:
             return
