@@ -8,11 +8,13 @@ import numpy as np
 
 from controller.body_rotator import AngularMomentumIntegrator, rotator_rate_xy, task_weights_floats
 from controller.com_shifter import com_shifter_xy
+from controller.com_velocity import ComRate
 from controller.config import ControllerConfig
 from controller.estimator import Estimate, Estimator
 from controller.ground import Footprint, GroundMap, SupportLevel
 from controller.headings import Headings
 from controller.jacobians import TASK_1, TASK_1_HARD, TASK_2, TASK_COM, Kinematics
+from controller.lean import lean_rotation
 from controller.model import RobotModel
 from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.output import ControlOutput
@@ -73,6 +75,8 @@ class Controller:
         }
         self.momentum = AngularMomentumIntegrator(d)
         self.swing = SwingShaper(d, self.cfg.dt)  # (17c) in single support
+        follow = d.com_velocity_follow_tau is not None and math.isfinite(d.com_velocity_follow_tau)
+        self.com_rate = ComRate(self.cfg.dt, d.com_rate_tau) if follow else None  # Deviations.com_velocity_follow_tau
         self.preview = (
             PreviewController(self.cfg.com.h_g, self.cfg.dt, self.cfg.preview_n)
             if self.cfg.com_generator == "preview"
@@ -94,6 +98,8 @@ class Controller:
         self.u = np.zeros(12)
         self.h_lower = 0.0
         self.swing.reset()
+        if self.com_rate is not None:
+            self.com_rate.reset()
         self._w_bd = (0.0, 0.0, 0.0)
         self._behind_liftoff = 0.0
         self.t_single = -math.inf
@@ -145,7 +151,7 @@ class Controller:
         # Events (14) and the mode machine (Fig. 4).
         sole = e.sole_xyz
         r_lift = self._r_lift(e)
-        r_ref_now = zmp_reference_xy(self.mode, sole["l"], sole["r"])
+        r_ref_now = zmp_reference_xy(self.mode, sole["l"], sole["r"], dev.zmp_inset)
         touchdown_l = touchdown_r = False
         if self.mode.single:
             sw = self.mode.other
@@ -226,6 +232,8 @@ class Controller:
         # Saturated P controllers (17b-d): R_B_ref = Rz(yaw_b_ref), R_S_ref = Rz(yaw_s_ref) (paper: I).
         # .dot: the values of @, at less cost per call.
         r_b_err = rot_z_shared(refs.yaw_b_ref).dot(e.R_B.T) if dev.turning else e.R_B.T
+        if dev.torso_lean:  # R_B_ref tipped toward the sole the COM moves onto
+            r_b_err = lean_rotation(np.array(e.com[:2]), e.sole["l"], e.sole["r"], dev.torso_lean) @ r_b_err
         k_w, w_lim = cfg.p.k_omega, cfg.p.omega_lim
         bx, by, bz = log_rotation_xyz(r_b_err)
         w_bd = sat_xyz(w_lim, k_w * bx, k_w * by, k_w * bz)
@@ -355,7 +363,7 @@ class Controller:
             self.h_lower = max2(0.0, self.h_lower - cfg.dev.reach_lower_rate * cfg.dt)
         if mode.single and cfg.dev.ground_map and not cfg.dev.reach_clamp:
             self.ground_target = self._ground(p_s_ref)
-        r_ref = np.array(zmp_reference_xy(mode, sole["l"], sole["r"]))
+        r_ref = np.array(zmp_reference_xy(mode, sole["l"], sole["r"], cfg.dev.zmp_inset))
         return References(r_ref, cfg.com.h_g - self.h_lower + self._ground_level(e), p_s_ref, clamped, yaw_b, yaw_s)
 
     def _ground_level(self, e: Estimate) -> float:
@@ -371,6 +379,9 @@ class Controller:
         """The desired COM acceleration (x, y) [m/s^2]; ``com`` [m] as plain floats."""
         cfg = self.cfg
         v = com_vel[:2] if cfg.dev.com_velocity_source == "measured" else self.v_gd
+        if self.com_rate is not None:  # the plan follows the COM, which the soles' rolling also moves
+            v = self.com_rate.update(np.array(com[:2]))
+            self.v_gd += low_pass_alpha(cfg.dt, cfg.dev.com_velocity_follow_tau) * (v - self.v_gd)
         if self.preview is not None:
             ax, ay = self.preview.step(r_ref, np.array(com[:2]), v).tolist()
             return ax, ay

@@ -29,12 +29,19 @@ def zmp_reference(mode: Mode, p_l: np.ndarray, p_r: np.ndarray) -> np.ndarray:
     return np.array(zmp_reference_xy(mode, p_l.tolist(), p_r.tolist()))
 
 
-def zmp_reference_xy(mode: Mode, p_l: Sequence[float], p_r: Sequence[float]) -> tuple[float, float]:
-    """:func:`zmp_reference` on plain floats: ``(x, y)`` from the soles' ``(x, y, ...)``."""
+def zmp_reference_xy(mode: Mode, p_l: Sequence[float], p_r: Sequence[float], inset: float = 0.0) -> tuple[float, float]:
+    """:func:`zmp_reference` on plain floats: ``(x, y)`` from the soles' ``(x, y, ...)``;
+    ``inset`` [m]: in TL/SL and TR/SR the support sole's centre moved that far toward the
+    other sole (``Deviations.ankle_roll_relief``; 0: eq. (15a))."""
     if mode is Mode.D:
         return 0.5 * (p_l[0] + p_r[0]), 0.5 * (p_l[1] + p_r[1])
-    p = p_l if mode.support == "l" else p_r
-    return p[0], p[1]
+    p, o = (p_l, p_r) if mode.support == "l" else (p_r, p_l)
+    if inset == 0.0:
+        return p[0], p[1]
+    dx, dy = o[0] - p[0], o[1] - p[1]
+    n = math.hypot(dx, dy)
+    k = min(inset, 0.5 * n) / n if n > 0.0 else 0.0
+    return p[0] + k * dx, p[1] + k * dy
 
 
 def swing_reference(
