@@ -28,7 +28,8 @@ test: $(BIN)/biped-teleop
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/hadolint Dockerfile
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n auto -m "not serial"  # one worker per core
+	$(BIN)/pytest -q -m serial  # then the timing-sensitive tests alone: realtime, browsers, networks
 
 # The early warning: a fresh environment with the newest release of every dependency (the
 # upper bounds of pyproject.toml lifted), then the whole suite. CI keeps the pinned one.

@@ -14,4 +14,5 @@ rm -rf "$venv"
 "$venv/bin/python" scripts/unbounded_requirements.py --compare uv.lock
 bash scripts/system_deps.sh
 "$venv/bin/biped-teleop" info > /dev/null
-"$venv/bin/pytest" -q -p no:cacheprovider "$@"
+"$venv/bin/pytest" -q -p no:cacheprovider -n auto -m "not serial" "$@"  # as make test: in parallel,
+"$venv/bin/pytest" -q -p no:cacheprovider -m serial "$@"  # then the timing-sensitive tests alone

@@ -23,6 +23,8 @@ from playwright import sync_api as playwright
 from app.live.gizmos import TURN_SCALE, yaw_of_wxyz
 from app.live.server import LiveServer, LiveSettings, free_port
 
+pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+
 RING_RADIUS = 0.65 * TURN_SCALE  # drei draws a rotation ring at 0.65 of the control's scale [m]
 
 

@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from browser import replay_verify, wait_for
 
 from app.live.gizmos import yaw_of_wxyz
@@ -15,6 +16,8 @@ from app.live.server import LiveServer, LiveSettings, free_port
 from app.live.zenoh_config import add_zenoh_arguments
 from app.tracks.format import write_track
 from app.tracks.generator import TrackBuilder
+
+pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
 
 TURN = -0.3  # [rad] the device turns the lifted right foot's toe out
 

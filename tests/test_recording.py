@@ -196,6 +196,7 @@ print(json.dumps({"t": session.time, "error": str(rec.error), "callbacks": len(e
 """
 
 
+@pytest.mark.serial  # its recorder flushes by wall clock: run alone (Makefile)
 def test_a_full_disk_stops_the_recorder_not_the_session(tmp_path) -> None:
     path = tmp_path / "full.mcap"
     r = subprocess.run([sys.executable, "-c", DISK_FULL_CHILD, str(path)], capture_output=True, text=True, env=ENV)

@@ -27,6 +27,8 @@ from app.live.server import LiveServer, LiveSettings, free_port
 from app.live.viewer import PageClient, connect, drag_message
 from app.paths import RECORDINGS
 
+pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+
 
 @pytest.fixture(scope="module")
 def live(tmp_path_factory):

@@ -17,6 +17,8 @@ from playwright import sync_api as playwright
 
 from app.live.server import LiveServer, LiveSettings, free_port
 
+pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+
 
 @pytest.fixture(scope="module")
 def chromium():

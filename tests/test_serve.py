@@ -21,6 +21,8 @@ from viser import _messages
 from app.live.server import LiveServer, LiveSettings, free_port
 from app.live.viewer import _camera_message, connect
 
+pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+
 SERVE = [sys.executable, "-m", "app.cli", "serve", "--no-zenoh"]  # (Zenoh: tests/test_zenoh*.py)
 
 

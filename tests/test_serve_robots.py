@@ -10,6 +10,8 @@ from app.errors import TrackError
 from app.live.server import LiveServer, LiveSettings, free_port
 from app.paths import shipped_tracks
 
+pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+
 
 @pytest.fixture(scope="module")
 def g1(tmp_path_factory):

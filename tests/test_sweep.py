@@ -23,6 +23,8 @@ import pytest
 from app.cli import main
 from app.replay.sweep.sweep import run_sweep
 
+pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+
 DASK = pathlib.Path(sys.executable).parent / "dask"
 SPEC = """
 seeds = {seeds}

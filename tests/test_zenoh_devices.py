@@ -14,7 +14,10 @@ import time
 import pytest
 from zenoh_harness import ROOT, Server, StateWatcher, device, modes_of, wait_until
 
-pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+pytestmark = [
+    pytest.mark.filterwarnings("ignore::DeprecationWarning"),
+    pytest.mark.serial,
+]  # serial: timing-sensitive (Makefile)
 
 WALK = str(ROOT / "recordings" / "walk_forward_6.mcap")
 

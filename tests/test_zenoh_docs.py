@@ -17,6 +17,8 @@ from app.live.zenoh_config import check_listen_auth, open_session, zenoh_config
 from app.live.zenoh_state import STATE_SCHEMA
 from app.session.pointers import POINTER_SCHEMA
 
+pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+
 
 def _doc() -> str:
     for path in (ROOT / "docs" / "zenoh.md", ROOT / "README.md"):

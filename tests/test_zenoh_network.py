@@ -29,7 +29,10 @@ from app.live.zenoh_config import add_zenoh_arguments, open_session, zenoh_confi
 from app.session.pointers import SIDE_NAME
 from controller import ControllerConfig
 
-pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+pytestmark = [
+    pytest.mark.filterwarnings("ignore::DeprecationWarning"),
+    pytest.mark.serial,
+]  # serial: timing-sensitive (Makefile)
 
 WALK = str(ROOT / "recordings" / "walk_forward_6.mcap")
 V_LIM = ControllerConfig.default().p.v_lim  # the swing foot's speed limit [m/s], eq. (17)-(18)
