@@ -181,6 +181,48 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
     ``com_velocity_source``: the COM velocity in (37): "measured" (kinematics and joint
     encoder differences, low-passed with ``com_velocity_tau``) or "desired" (the shifter's
     own integrated v_Gd). The paper writes the actual ``p_dot_G``.
+
+    ``com_velocity_follow_tau`` [s]: where finite, (37) damps the velocity of the estimated
+    COM (its rate, low-passed with ``com_rate_tau`` [s]) and the commanded v_Gd follows that
+    velocity with this time constant (paper: the actual p_dot_G, without the follow; inf:
+    "desired" alone, the paper's robot's tuning). The COM estimate takes the base attitude
+    from the IMU, so it moves when the soles roll on an edge; the encoder velocity of (12)
+    and v_Gd do not. On soles with less ZMP room than the paper's robot's (half width over
+    COM height: 0.157 on the paper's robot, about half and a quarter of it on the two
+    humanoids of assets/robots/) the 1-2 cm
+    ZMP errors of a transfer put a sole on its edge: both feet rolled together (the legs a
+    parallelogram: 0.02-0.15 rad), the real COM ran 0.04-0.3 m/s off v_Gd while (37),
+    damping v_Gd, saw nothing. On the soles with half the room (their own contact, MuJoCo
+    priority 1) and this off (inf), walk_forward_6 fell on seeds 0-4 after 1-4 steps;
+    following at 0.1 s it walks them all, landings within 1.1 cm (side_steps_2 walks either
+    way; turn_in_place_90 and stairs fall either way: assets/robots/README.md, measured by
+    ``scripts/robots_walk.py --set com_velocity_follow_tau=inf``). Measured before, on
+    contacts mixed with the floor's: the follow needs the damping of the estimated velocity
+    with it (damping the followed v_Gd alone: the turn fell on seed 0) and vice versa (the
+    estimated velocity alone, not followed: fell at the first lift, 3.3 s). Sized by the
+    ZMP room the robot lacks against the paper's robot (:func:`controller.config.size_rules`):
+    off (inf) on the paper's robot, where it changes little and the tuned "desired" stays
+    (with it, stairs seed 0 landed up to 2.8 cm off instead of 1.8).
+
+    ``ankle_roll_relief``: where the ankle roll's range is narrow, the support ankle is
+    spared in the transfer and single support by ``zmp_inset`` [m] (r_ref of (15a) in
+    TL/TR/SL/SR is the support sole's centre moved that far toward the other sole) and
+    ``torso_lean`` [rad] (R_B_ref of (17b) tipped toward the sole the COM moves onto, by
+    ``torso_lean`` times the COM's place between the sole centres, -1 .. 1:
+    :func:`controller.lean.lean_rotation`, continuous through every mode change; paper:
+    r_ref the sole centre, R_B_ref upright). Both are sized by the ankle roll's Chan-Dubey
+    threshold (:func:`controller.config.size_rules`): 0 where it is 0.3 rad or more (the
+    paper's robot's 0.5, the larger humanoid's of assets/robots/ 0.42), so nothing changes
+    there. With the base upright the COM over a sole asks the ankle roll for about atan(hip
+    roll axis to the base's centre / leg): on the smaller humanoid of assets/robots/ (0.116
+    m, threshold 0.209 of +-0.2618 rad) 0.21-0.24 rad in single support, the foot then
+    rolled onto its outer edge at the joint's end and the robot fell over it after the
+    touchdown (lift_hold_right: 3 of 5 seeds without either; the inset alone 0.005 m: 5 of
+    5; the lean alone 0.15 rad: 3 of 5; both: 5 of 5, landings within 0.1 cm). The lean
+    moves the upper body's weight over the support sole and the support hip toward the
+    base's centre; the inset keeps the COM 5 mm inside the sole's centre (of 29 mm of room).
+    Neither makes that robot's second transfer (a step onto the landed sole) stand:
+    walk_forward_6 and side_steps_2 still fall there (assets/robots/README.md).
     """
 
     grounded_foot_hard: bool = True
@@ -218,6 +260,11 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
     lift_capture_point: bool = True
     com_velocity_source: str = "desired"
     com_velocity_tau: float = 0.01
+    com_velocity_follow_tau: float | None = math.inf
+    com_rate_tau: float = 0.02
+    ankle_roll_relief: bool = True
+    zmp_inset: float = 0.0
+    torso_lean: float = 0.0
 
     @classmethod
     def none(cls) -> Deviations:
@@ -258,5 +305,7 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
             abort_transfer=False,
             abort_before_liftoff=False,
             lift_capture_point=False,
+            com_velocity_follow_tau=None,
+            ankle_roll_relief=False,
             landing_yaw_tol=None,
         )

@@ -4,10 +4,12 @@ ground a slow descent until touchdown, and a landing that waits for the sole's h
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from controller.deviations import Deviations
-from controller.rotations import sat, wrap_angle
+from controller.rotations import max2, min2, sat_xyz, wrap_angle
 
 HEADING_PROGRESS = 0.01  # [rad] turned toward the heading that counts as progress (landing_yaw_stall_s)
 
@@ -25,24 +27,28 @@ class SwingShaper:
         self.landing = False  # the landing latch: set at first load, held until the mode changes
         self._z_latched = 0.0  # swing sole height when the landing latch was set [m]
         self._cleared = True
-        self._v_sd = np.zeros(3)
+        self._v_sd = (0.0, 0.0, 0.0)
+        self.heading_hold = False  # the descent waits for the heading (landing_yaw_tol)
         self._yaw_prev: float | None = None  # the swing sole's heading at the last step [rad]
         self._turned = 0.0  # turned toward its heading since the last progress [rad]
         self._stalled_s = 0.0  # time since the last progress [s]
-        self.heading_hold = False  # the descent waits for the heading (landing_yaw_tol)
         self._risen = False  # the sole has been above the heading hold's level since lift-off
 
     def lifted_off(self, z: float) -> None:
         self.z_liftoff, self._cleared = z, False
-        self._yaw_prev, self._turned, self._stalled_s = None, 0.0, 0.0
-        self._risen = False  # the sole has been above the heading hold's level since lift-off
+        self._yaw_prev, self._turned, self._stalled_s, self._risen = None, 0.0, 0.0, False
 
     def mode_changed(self) -> None:
         self.landing = False
 
+    def idle(self) -> None:
+        """D/TL/TR: nothing to shape; the next swing's acceleration limit starts from rest."""
+        self._v_sd = (0.0, 0.0, 0.0)
+        self.heading_hold = False
+
     def shape(
         self,
-        v_sd: np.ndarray,
+        v_sd: Sequence[float],
         single: bool,
         z_sw: float,
         z_sup: float,
@@ -52,42 +58,46 @@ class SwingShaper:
         yaw: float = 0.0,
         yaw_ref: float = 0.0,
     ) -> np.ndarray:
-        """``v_sd`` [m/s] of (17c) shaped (in place, and returned); unchanged in D/TL/TR
-        (``single`` false).
+        """``v_sd`` [m/s] of (17c) shaped, as a new array; unchanged in D/TL/TR (``single``
+        false).
         ``z_sw``, ``z_sup``: the swing and support soles' heights [m]; ``force_sw`` [N] the
         swing sole's load, ``armed`` its touchdown detector's state; ``ground`` [m] the
         level under the swing target (None: unknown ground); ``yaw`` and ``yaw_ref`` [rad]
         the swing sole's heading and that of R_S_ref (17d)."""
         dev, dt = self.dev, self.dt
         self.heading_hold = False
+        vx, vy, vz = v_sd  # plain floats: numpy's per-call cost is many times this arithmetic
         if not single:
-            self._v_sd = np.zeros(3)
-            return v_sd
+            self.idle()
+            return np.array([vx, vy, vz])
         if dev.liftoff_clearance is not None and not self._cleared:
             risen = z_sw - self.z_liftoff
             self._cleared = risen >= dev.liftoff_clearance
-            v_sd[:2] *= min(1.0, max(0.0, risen / dev.liftoff_clearance))
+            k = min2(1.0, max2(0.0, risen / dev.liftoff_clearance))
+            vx, vy = vx * k, vy * k
         if dev.swing_acc_max is not None:
-            v_sd = self._v_sd + sat(dev.swing_acc_max * dt, v_sd - self._v_sd)
+            px, py, pz = self._v_sd
+            ax, ay, az = sat_xyz(dev.swing_acc_max * dt, vx - px, vy - py, vz - pz)
+            vx, vy, vz = px + ax, py + ay, pz + az
         approach = dev.landing_approach_gain is not None and dev.landing_speed is not None
         if ground is None:  # unknown ground: slowly until touchdown
             limit = dev.unknown_ground_speed
             if approach:  # fast while high above
-                limit = max(
+                limit = max2(
                     limit, dev.landing_speed + dev.landing_approach_gain * (z_sw - z_sup - dev.unknown_ground_rise)
                 )
-            v_sd[2] = max(v_sd[2], -limit)
+            vz = max2(vz, -limit)
         elif approach:
-            height = max(0.0, z_sw - ground)
-            v_sd[2] = max(v_sd[2], -(dev.landing_speed + dev.landing_approach_gain * height))
+            height = max2(0.0, z_sw - ground)
+            vz = max2(vz, -(dev.landing_speed + dev.landing_approach_gain * height))
         if dev.landing_yaw_tol is not None and not self.landing and self._waits_for_heading(yaw, yaw_ref):
             level = z_sup if ground is None else ground
             gain = 10.0 if dev.landing_approach_gain is None else dev.landing_approach_gain
             above = z_sw - (level + dev.landing_yaw_hold_height)
             self._risen = self._risen or above >= 0.0
             if ground is None or not self._risen:  # lifting off, or the ground may be lower: never up
-                above = max(above, 0.0)
-            v_sd[2] = max(v_sd[2], -gain * above)  # down to the hold level, back up to it after a sag
+                above = max2(above, 0.0)
+            vz = max2(vz, -gain * above)  # down to the hold level, back up to it after a sag
             self.heading_hold = True
         if dev.landing_speed is not None:
             if self.landing and dev.landing_unlatch_height is not None:  # lifted clear again: no longer landing
@@ -96,9 +106,9 @@ class SwingShaper:
             if not self.landing and armed and force_sw > dev.landing_n:
                 self.landing, self._z_latched = True, z_sw
             if self.landing:  # latched until the mode changes: no slamming after a bounce
-                v_sd[2] = max(v_sd[2], -dev.landing_speed)
-        self._v_sd = v_sd  # what was commanded: the next acceleration limit starts here
-        return v_sd
+                vz = max2(vz, -dev.landing_speed)
+        self._v_sd = (vx, vy, vz)  # what was commanded: the next acceleration limit starts here
+        return np.array([vx, vy, vz])
 
     def _waits_for_heading(self, yaw: float, yaw_ref: float) -> bool:
         """Whether the sole is still beyond ``landing_yaw_tol`` of ``yaw_ref`` and turning
