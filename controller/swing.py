@@ -90,15 +90,15 @@ class SwingShaper:
         elif approach:
             height = max2(0.0, z_sw - ground)
             vz = max2(vz, -(dev.landing_speed + dev.landing_approach_gain * height))
-        if dev.landing_yaw_tol is not None and not self.landing and self._waits_for_heading(yaw, yaw_ref):
-            level = z_sup if ground is None else ground
-            gain = 10.0 if dev.landing_approach_gain is None else dev.landing_approach_gain
-            above = z_sw - (level + dev.landing_yaw_hold_height)
+        if dev.landing_yaw_tol is not None:
+            above = z_sw - ((z_sup if ground is None else ground) + dev.landing_yaw_hold_height)
             self._risen = self._risen or above >= 0.0
-            if ground is None or not self._risen:  # lifting off, or the ground may be lower: never up
-                above = max2(above, 0.0)
-            vz = max2(vz, -gain * above)  # down to the hold level, back up to it after a sag
-            self.heading_hold = True
+            if not self.landing and self._waits_for_heading(yaw, yaw_ref):
+                if not self._risen:  # lifting off: the hold is for the way down
+                    above = max2(above, 0.0)
+                gain = 10.0 if dev.landing_approach_gain is None else dev.landing_approach_gain
+                vz = max2(vz, -gain * above)  # down to the hold level, back up to it after a sag
+                self.heading_hold = True
         if dev.landing_speed is not None:
             if self.landing and dev.landing_unlatch_height is not None:  # lifted clear again: no longer landing
                 lifted = z_sw - self._z_latched > dev.landing_unlatch_height

@@ -24,17 +24,19 @@ class SwingDeviations:
     are independent, so a sole lowered before it has turned lands short of its heading).
     (17d) turns the sole at no more than ``omega_lim`` (0.8 rad/s): a 60-degree turn takes
     1.3 s, and an operator who carries and turns the ring at once (0.6 s) and lowers it
-    right away (0.35 s) landed the soles of turn_at_pace_90 0.14 and 0.28 rad short
-    (seed 0; heading 1.42 rad for 1.57), and a square walked that way (issue 18) fell. With
-    0.04 rad every landing of turn_at_pace_90 and square_at_pace is within 0.01 rad, seeds
-    0-4 (scripts/turning_pace.py). The hold never lifts a sole (below the hold level it
-    just stops) and never acts once the landing latch is set (the sole carries load). A
-    sole that stops turning toward its heading (a joint at its limit, the support leg's hip
-    yaw out of range) would wait forever: the hold lets go once the sole has turned less
-    than 0.01 rad toward the heading for ``landing_yaw_stall_s`` [s]. 0.04 rad: (17d)'s P
-    gain closes the rest (time constant 1/k_omega, 0.1 s) during the last
-    ``landing_yaw_hold_height`` of descent, within 0.05 rad at touchdown with room for the
-    heading of a sole that rocks as it loads (1-5 mrad).
+    right away (0.35 s) landed the soles of turn_at_pace_90 0.28-0.32 rad short (seeds
+    0-4; heading 1.42 rad for 1.57), and those of square_at_pace 0.23-0.34 rad short
+    (issue 18: a longer square fell). A sole that sags below the hold level (while (17d)
+    turns it at omega_lim the low-priority height task was not held: it sank at 9 cm/s
+    with v_z = 0 commanded) is brought back up to it, but not before it has risen above it
+    since lift-off (a sole lifting off is never pushed up, nor held down). A sole that
+    stops turning toward its heading (a joint at its limit) would wait for ever: the hold
+    lets go once it has turned less than 0.01 rad toward it in ``landing_yaw_stall_s``
+    [s]. 0.04 rad: (17d)'s P gain closes the rest (time constant 1/k_omega, 0.1 s) during
+    the last 3 cm of descent. Measured (scripts/turning_pace.py, seeds 0-4): see
+    docs/pushes-and-turns.md. A faster turn alone (the swing sole's omega limit at 1.6 or
+    2.4 rad/s) also landed turn_at_pace_90 and square_at_pace within 0.01 rad, but a
+    faster operator still outruns any limit, and it changes every turning track.
     """
 
     landing_yaw_tol: float | None = 0.04

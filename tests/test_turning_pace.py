@@ -7,9 +7,11 @@ test over the pace of the turn and of the lowering."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -59,12 +61,18 @@ def test_a_sole_that_stops_turning_is_not_held_for_ever() -> None:
     assert stuck[-1] < 0.0
 
 
-def test_over_unknown_ground_the_hold_never_pulls_a_lower_sole_back_up() -> None:
-    dev = Deviations()
-    low = _descend(dev, lambda t: 0.0, ground=None, z0=0.01, t_end=0.5)  # below the hold level
-    assert np.all(np.diff(low) <= 1e-12)  # held or lowered, never raised
-    known = _descend(dev, lambda t: 0.0, ground=0.0, z0=0.01, t_end=0.5)  # not risen since lift-off
-    assert np.all(np.diff(known) <= 1e-12)
+def test_the_hold_brings_a_sagging_sole_back_up_but_never_lifts_one_that_is_lifting_off() -> None:
+    dev = dataclasses.replace(Deviations(), swing_acc_max=None, liftoff_clearance=None)
+    hold = dev.landing_yaw_hold_height
+    shaper = SwingShaper(dev, DT)
+    shaper.lifted_off(0.0)
+    for ground in (0.0, None):  # known ground, or unknown (the support sole's level)
+        v = shaper.shape(np.array([0.0, 0.0, -0.5]), True, 0.01, 0.0, 0.0, True, ground, 0.0, 0.5)
+        assert v[2] == 0.0  # lifting off, 1 cm up, 0.5 rad to turn: not lowered, not lifted
+    shaper.shape(np.array([0.0, 0.0, 0.3]), True, hold + 0.02, 0.0, 0.0, True, 0.0, 0.0, 0.5)  # risen
+    for ground in (0.0, None):
+        v = shaper.shape(np.array([0.0, 0.0, -0.5]), True, 0.01, 0.0, 0.0, True, ground, 0.0, 0.5)
+        assert v[2] == pytest.approx(dev.landing_approach_gain * (hold - 0.01))  # sagged: back up
 
 
 # ------------------------------------------------------------------ closed loop
