@@ -37,6 +37,34 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return sweep_command(args)
 
 
+def cmd_push_limits(args: argparse.Namespace) -> int:
+    from app.push_limits import DIRECTIONS, GENERATORS, PHASES, format_push_limits, push_limits
+
+    def pick(value: str | None, choices, what: str) -> tuple[str, ...]:
+        if value is None:
+            return tuple(choices)
+        picked = tuple(v.strip() for v in value.split(","))
+        unknown = [v for v in picked if v not in choices]
+        if unknown:
+            raise AppError(f"push-limits: unknown {what} {', '.join(unknown)}; choose from {', '.join(choices)}")
+        return picked
+
+    progress = None if args.json else (lambda line: print(line, file=sys.stderr, flush=True))
+    result = push_limits(
+        args.robot,
+        args.seed,
+        args.duration,
+        args.max_force,
+        args.resolution,
+        pick(args.generators, GENERATORS, "generator"),
+        pick(args.phases, PHASES, "phase"),
+        pick(args.directions, DIRECTIONS, "direction"),
+        progress,
+    )
+    print(json.dumps(result) if args.json else format_push_limits(result))
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from app.bench import bench_robots, format_bench, format_bench_robots, run_bench, run_bench_robots
     from app.live.zenoh_bench import format_latency, zenoh_latency_bench
@@ -236,6 +264,19 @@ def build_parser() -> argparse.ArgumentParser:
     add_robot_arg(p, "the robot (default biped): its tracks, scaled to its size", "biped")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_scenario)
+    p = sub.add_parser(
+        "push-limits", help="the largest push withstood, per direction, phase and COM generator (a table)"
+    )
+    add_robot_arg(p, "the robot (default biped)", "biped")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--duration", type=float, default=0.1, help="the push's duration [s] (default 0.1)")
+    p.add_argument("--max-force", type=float, default=1000.0, help="the bisection's upper force [N] (default 1000)")
+    p.add_argument("--resolution", type=float, default=5.0, help="bisect to this force [N] (default 5)")
+    p.add_argument("--generators", help="shifter,preview (default both)")
+    p.add_argument("--phases", help="double,single (default both)")
+    p.add_argument("--directions", help="forward,back,left,right (default all)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_push_limits)
     p = sub.add_parser("bench", help="time a control step, a physics step and a headless replay")
     p.add_argument("--seconds", type=float, default=6.0, help="simulated seconds to time")
     p.add_argument(

@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.robots.sizes import robot_dimensions, size_scale
+from app.session.capture import Capture, measure_capture
 from app.session.loop import Session
 from app.session.metrics import convex_hull
 from controller.output import ControlOutput
@@ -58,6 +60,8 @@ class Snapshot:
     joints: dict[str, float]
     realtime_factor: float
     steps: int
+    capture: Capture | None = None  # the capture point (true) and, outside the support polygon, a catching step
+    push_force: tuple[float, float, float] = (0.0, 0.0, 0.0)  # on the base body now [N]
 
 
 @dataclass
@@ -102,6 +106,7 @@ class LiveLoop:
         self._thread: threading.Thread | None = None
         self._rtf_window: collections.deque = collections.deque(maxlen=200)
         self._last_warning = -math.inf
+        self._stance: tuple[Session, float, float] | None = None  # (session, half width [m], size scale)
         self._publish(None)
 
     # ------------------------------------------------------------------ control from other threads
@@ -193,6 +198,8 @@ class LiveLoop:
         feet = {side: sim.sole_position(side) for side in ("l", "r")}
         loaded = [side for side in ("l", "r") if sim.mean_wrench(side)[0] > 20.0] or ["l", "r"]
         support = convex_hull(sim.cell_xy(tuple(loaded)))
+        if self._stance is None or self._stance[0] is not s:
+            self._stance = (s, robot_dimensions(s.cfg.robot).stance_width / 2, size_scale(s.cfg.robot))
         q = d.qpos[sim.q_adr]
         e = getattr(ctl, "estimate", None)
         com = e.com.copy() if e is not None else sim.com()
@@ -222,6 +229,8 @@ class LiveLoop:
             joints=dict(zip(sim.names.joints, q.tolist(), strict=True)),
             realtime_factor=self.realtime_factor,
             steps=s.metrics.steps,
+            capture=measure_capture(sim, support, self._stance[1], self._stance[2]),
+            push_force=s.push_force,
         )
         if out is not None:
             self.history.append((s.time, *zmp.tolist(), *zmp_ref.tolist(), *com[:2].tolist()))

@@ -45,6 +45,19 @@ HELP = """**How to drive it**
 
 The red sphere is where you point; the footprint is where the foot would land."""
 
+
+def catch_text(snap: Snapshot) -> str:
+    """The mode line's note when the capture point has left the support polygon."""
+    c = snap.capture
+    if c is None or c.step is None or snap.fell:
+        return ""
+    foot = "left" if c.step.side == "l" else "right"
+    return (
+        f"\n\n**Pushed: the capture point is {-100 * c.margin:.0f} cm outside the feet.** Step the {foot} foot "
+        "onto the footprint shown to catch the robot."
+    )
+
+
 MODE_TEXT = {
     "D": "**D: both feet on the ground.** Raise the left or the right handle to step with that foot.",
     "TL": "**TL: moving the weight onto the left foot.** Keep the right handle up: the right foot lifts "
@@ -309,7 +322,7 @@ class TeleopUI:
         if snap.fell:
             g.banner.content = f"## The robot fell\n{snap.fall_reason}. Pointer input is ignored: press **Reset**."
         g.banner.visible = snap.fell
-        g.mode.content = "**Paused.** Press Resume." if snap.paused else MODE_TEXT[snap.mode]
+        g.mode.content = "**Paused.** Press Resume." if snap.paused else MODE_TEXT[snap.mode] + catch_text(snap)
         if g.pause.label != ("Resume" if snap.paused else "Pause"):
             g.pause.label = "Resume" if snap.paused else "Pause"
             g.pause.icon = viser.Icon.PLAYER_PLAY if snap.paused else viser.Icon.PLAYER_PAUSE

@@ -6,6 +6,7 @@ Key expressions under ``PREFIX`` (``biped``):
 - ``PREFIX/pointer/left``, ``PREFIX/pointer/right``: pointer messages in (JSON, see
   :data:`app.session.pointers.POINTER_SCHEMA`); the sender's device name may come as the
   sample's attachment (UTF-8, ``[A-Za-z0-9_.-]``, at most 64 bytes).
+- ``PREFIX/push``: pushes in (JSON, :data:`app.session.pushes.PUSH_SCHEMA`; :mod:`app.live.zenoh_push`).
 - ``PREFIX/state``: the robot's state out, JSON at ``state_hz`` (50 Hz), see :data:`app.live.zenoh_state.STATE_SCHEMA`.
 - ``PREFIX/device/NAME``: a liveliness token per device; :meth:`ZenohBridge.devices` lists them.
 
@@ -34,6 +35,7 @@ import zenoh
 
 from app.live.zenoh_config import DEFAULT_PREFIX, DEVICE_NAME, check_prefix, open_session, zenoh_config
 from app.live.zenoh_devices import MAX_DEVICES, DeviceRegistry
+from app.live.zenoh_push import PushIntake
 from app.live.zenoh_state import state_message
 from app.session.pointers import (
     MAX_PAYLOAD_BYTES,
@@ -92,6 +94,7 @@ class ZenohBridge:
         self.devices_allowed = True  # False: every device sample is refused (the page's control lock)
         self.samples_seen = 0
         self.registry = DeviceRegistry(clock)
+        self.pushes = PushIntake(self, clock)
         self._driver: dict[str, str] = {}  # per side: the device whose sample it last accepted
         self._last_offer: dict[tuple[str, str], float] = {}  # (side, source): time of its last offer
         self._displaced: dict[str, tuple[str, np.ndarray]] = {}  # per side: (source, position) taken back
@@ -131,6 +134,7 @@ class ZenohBridge:
         self._sides = {f"{p}/pointer/{name}": side for side, name in SIDE_NAME.items()}
         self._ring = s.declare_subscriber(f"{p}/pointer/*", zenoh.handlers.RingChannel(RING_SIZE))
         self._entities.append(s.liveliness().declare_subscriber(f"{p}/device/**", self._on_liveliness, history=True))
+        self._entities.append(s.declare_subscriber(f"{p}/push", self.pushes.on_sample))
         self._publisher = s.declare_publisher(f"{p}/state", encoding=zenoh.Encoding.APPLICATION_JSON, express=True)
         self._entities.append(self._publisher)
         self._threads = [
@@ -139,7 +143,7 @@ class ZenohBridge:
         ]
         for t in self._threads:
             t.start()
-        log.info("Zenoh: pointers on %s/pointer/{left,right}, state on %s/state", p, p)
+        log.info("Zenoh: pointers on %s/pointer/{left,right}, pushes on %s/push, state on %s/state", p, p, p)
         return self
 
     def close(self) -> None:

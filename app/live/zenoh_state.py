@@ -93,6 +93,13 @@ STATE_SCHEMA: dict = {
             "type": ["number", "null"],
             "description": "the last landing's horizontal distance from its pointer [m] (null before the first)",
         },
+        "capture": {
+            "type": ["object", "null"],
+            "description": "the capture point (x, y) [m] (true COM), its signed distance to the support polygon "
+            "margin_m [m] (negative: outside) and then the step that would catch the robot: side, position "
+            "(x, y) [m], yaw [rad] (else null)",
+        },
+        "push_force": {"type": "array", "description": "the push acting on the base now, world frame [N]"},
         "rejected": {
             "type": "object",
             "additionalProperties": {"type": "integer"},
@@ -110,6 +117,15 @@ STATE_SCHEMA: dict = {
 
 def _r(a, nd: int = 5) -> list[float]:
     return [round(float(v), nd) for v in a]
+
+
+def _capture(c) -> dict | None:
+    """The capture point, its margin to the support polygon and the catching step, if any."""
+    if c is None:
+        return None
+    step = None if c.step is None else {"side": SIDE_NAME[c.step.side], "position": _r(c.step.position),
+                                        "yaw": round(c.step.yaw, 5)}  # fmt: skip
+    return {"point": _r(c.point), "margin_m": round(c.margin, 4), "step": step}
 
 
 def state_message(
@@ -136,6 +152,8 @@ def state_message(
         "realtime_factor": round(float(snap.realtime_factor), 3),
         "steps": int(snap.steps),
         "landing_error_m": None if landing_error is None else round(float(landing_error), 4),
+        "capture": _capture(snap.capture),
+        "push_force": [round(float(f), 3) for f in snap.push_force],
         "rejected": rejected,
         "devices": devices,
     }

@@ -20,6 +20,7 @@ from app.recorder.state import (
     state_schema,
 )
 from app.session.pointers import CHANNEL, POINTER_SCHEMA, SIDE_NAME
+from app.session.pushes import PUSH_SCHEMA, PUSH_TOPIC, Push
 from controller import Controller
 
 
@@ -56,6 +57,18 @@ def register_channels(w: Writer, joints: tuple[str, ...]) -> Channels:
 def pointer_text(v: Sequence[float], yaw: float | None) -> str:
     """A ``/pointer`` message, full precision (``repr``), so that a replay applies the same bits."""
     return f'{{"position":[{v[0]!r},{v[1]!r},{v[2]!r}]' + ("}" if yaw is None else f',"yaw":{yaw!r}}}')
+
+
+def register_push_channel(w: Writer) -> int:
+    """The ``/push`` channel, registered at a file's first push (a file without any has none)."""
+    schema = w.register_schema("biped_teleop.Push", "jsonschema", json.dumps(PUSH_SCHEMA).encode())
+    return w.register_channel(PUSH_TOPIC, "json", schema, {"applied": "true"})
+
+
+def push_text(p: Push) -> str:
+    """A ``/push`` message, full precision (``repr``), so that a replay applies the same bits."""
+    f = p.force
+    return f'{{"force":[{f[0]!r},{f[1]!r},{f[2]!r}],"duration":{p.duration!r}}}'
 
 
 class PointerChanges:

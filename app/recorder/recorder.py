@@ -13,6 +13,8 @@ thread). It writes one MCAP file:
   ``RAW_PER_SOURCE_PER_S`` a second per source, the rest of a flood counted in ``/log``.
 - ``/state``: the robot at the control rate (:func:`state_schema` lists the fields).
 - ``/log``: events, falls and refusals as ``foxglove.Log`` (Foxglove's Log panel).
+- ``/push``: each push the session applied (:mod:`app.session.pushes`), at its start time,
+  in full precision: a track's ``/push`` channel, so a recorded push replays bit for bit.
 - metadata ``recording`` (robot file hash, the whole :class:`SessionConfig` as JSON, terrain,
   seeds, versions, start time), ``track`` (terrain, as shipped tracks have) and, when the
   file is closed properly, ``end`` (ticks, final state hash).
@@ -45,7 +47,7 @@ from typing import Any
 from mcap.writer import CompressionType, Writer
 
 from app.errors import AppError
-from app.recorder.channels import PointerChanges, pointer_text, register_channels
+from app.recorder.channels import PointerChanges, pointer_text, push_text, register_channels, register_push_channel
 from app.recorder.metadata import _version, default_path, recording_metadata
 from app.recorder.raw import RawLimit, raw_record
 from app.recorder.state import _TF, SCENE_EVERY, StateEncoder
@@ -119,6 +121,8 @@ class Recorder:
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._changes = PointerChanges()
+        self._pushes = 0  # the session's pushes queued so far
+        self._push_channel: int | None = None  # registered at the first push (writer)
         self._last_ns = round(session.time * 1e9)  # the time raw input and logs get before the first tick
         self._written: tuple[int, int, str] = (0, 0, "")  # states, last log time, last state hash (writer)
         self._scene_pointers: dict[str, list[float] | None] = {"l": None, "r": None}
@@ -152,6 +156,7 @@ class Recorder:
             raise _cannot_record(self.path, exc) from None
         if history:  # written first (by the writer thread): the file replays from the session start
             self._queue.append(("history", 0, list(history)))  # (a copy: the caller's list may grow)
+        self._queue_pushes(session)  # those applied before (a session taken over from a replay)
         self._thread = threading.Thread(target=self._run, name="biped-recorder", daemon=True)
         _OPEN.add(self)
         self._thread.start()
@@ -222,6 +227,7 @@ class Recorder:
             self._last_ns = ns
             for change in self._changes(session.controller):
                 q.append(("pointer", ns, change))
+            self._queue_pushes(session)
             q.append(("state", ns, self._encoder.snapshot(session, out)))
             if out.event is not None:
                 q.append(("log", ns, (2, f"{out.event}: {out.status}")))
@@ -234,6 +240,13 @@ class Recorder:
                 raise OSError(f"{len(q)} messages wait for the disk: it does not keep up")
         except Exception as exc:  # never out of the observer: the session goes on
             self._fail(exc, out.t)
+
+    def _queue_pushes(self, session: Session) -> None:
+        pushes = session.pushes
+        while self._pushes < len(pushes):
+            p = pushes[self._pushes]
+            self._queue.append(("push", round(p.t * 1e9), p))
+            self._pushes += 1
 
     # ------------------------------------------------------------------ the writer thread
     def _run(self) -> None:
@@ -276,6 +289,13 @@ class Recorder:
                 self._write_pointer(ns, *item)
             elif kind == "log":
                 self._log(ns, *item)
+            elif kind == "push":
+                if self._push_channel is None:
+                    self._push_channel = register_push_channel(w)
+                w.add_message(self._push_channel, log_time=ns, data=push_text(item).encode(), publish_time=ns)
+                fx, fy, fz = item.force
+                text = f"({fx:.1f}, {fy:.1f}, {fz:.1f}) N for {item.duration:g} s ({item.impulse:.1f} N s)"
+                self._log(ns, 2, f"push: {text}")
             elif kind == "history":
                 for x in item:
                     self._write_pointer(round(x.t * 1e9), x.side, list(x.position), x.yaw)

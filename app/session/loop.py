@@ -4,6 +4,11 @@ A headless replay, the browser and a Zenoh device feed all drive the same :class
 through a :class:`~app.session.sources.PointerSource`. The session knows no file format and
 no transport, and never reads the wall clock; a realtime server only decides *when* to call
 ``tick``.
+
+Pushes (:mod:`app.session.pushes`) come from the source's ``poll_pushes`` when it has one:
+each acts on the robot's base body (MuJoCo's ``xfrc_applied``, at its centre of mass) over
+the control periods whose start lies in ``[t, t + duration)`` of simulation time, and
+:attr:`Session.pushes` keeps every push applied, in order, for a recorder's ``/push``.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ import numpy as np
 from app.robots import DEFAULT_ROBOT, load_robot
 from app.robots.sizes import robot_dimensions
 from app.session.metrics import RunMetrics, convex_hull_xy
+from app.session.pushes import Push
 from app.session.sources import PointerSource
 from app.sim.simulation import SimConfig, Simulation
 from controller import Controller, ControllerConfig
@@ -27,6 +33,7 @@ from controller.rotations import wrap_angle
 from controller.sensors import SensorReading
 
 SOLE_CONTACT_N = 20.0  # a sole carrying more than this [N] is part of the support polygon
+NO_FORCE = (0.0, 0.0, 0.0)
 ZMP_MIN_LOAD_N = 100.0  # below this total load (a bounce) the cells' ZMP is noise, not measured
 
 
@@ -73,6 +80,9 @@ class Session:
         self.reading: SensorReading | None = None  # what the controller read at the last tick
         self._block_names = {b.name for b in self.sim.blocks}
         self._swing_yaw_ref = 0.0  # the controller's last swing heading reference [rad]
+        self.pushes: list[Push] = []  # every push applied so far, in order of its start
+        self._acting: list[Push] = []  # the pushes not over yet
+        self._force = NO_FORCE  # on the base body now [N]
         self._block_top = {self.sim.model.geom(b.name).id: 2.0 * b.half[2] for b in self.sim.blocks}
 
     @property
@@ -85,6 +95,7 @@ class Session:
         yaws = self.source.poll_yaw(sim.time) if hasattr(self.source, "poll_yaw") else {}
         for side, p in self.source.poll(sim.time).items():
             ctl.set_pointer(side, p, yaws.get(side))
+        self._push(sim.time)
         prev_mode = ctl.mode
         reading = self.reading = sim.sensors()
         loaded = {side: sim.mean_normal_force(side) > SOLE_CONTACT_N for side in ("l", "r")}
@@ -95,6 +106,29 @@ class Session:
         for fn in self.listeners:
             fn(self, out)
         return out
+
+    @property
+    def push_force(self) -> tuple[float, float, float]:
+        """The force [N] (world frame) on the base body over the current control period."""
+        return self._force
+
+    def _push(self, t: float) -> None:
+        """Take the pushes that start now and set the base body's applied force for this period."""
+        poll = getattr(self.source, "poll_pushes", None)
+        new = poll(t) if poll is not None else ()
+        if new:
+            self.pushes.extend(new)
+            self._acting.extend(new)
+        if not self._acting and self._force == NO_FORCE:
+            return
+        self._acting = [p for p in self._acting if p.t + p.duration - 1e-9 > t]
+        fx = fy = fz = 0.0
+        for p in self._acting:
+            if p.active(t):
+                fx, fy, fz = fx + p.force[0], fy + p.force[1], fz + p.force[2]
+        if (fx, fy, fz) != self._force:
+            self._force = (fx, fy, fz)
+            self.sim.data.xfrc_applied[self.sim.base_body, :3] = self._force
 
     def run_until(
         self,

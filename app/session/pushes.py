@@ -94,6 +94,25 @@ def parse_push(payload: bytes | str | dict, t: float = 0.0) -> Push:
     return Push((float(force[0]), float(force[1]), float(force[2])), float(duration), t)
 
 
+_KINDS = (  # (start of parse_push's reason, the fixed kind it is counted under)
+    ("message of", "push too large"),
+    ("not JSON", "push not JSON"),
+    ("a push needs", "push incomplete"),
+    ('"force" must be', "push force not 3 numbers"),
+    ('"force" of', "push force too large"),
+    ('"duration"', "push bad duration"),
+)
+
+
+def push_reason_kind(reason: str) -> str:
+    """A fixed, short kind for one of :func:`parse_push`'s reasons (its text holds the
+    message's content, which must not become a counter key)."""
+    for start, kind in _KINDS:
+        if reason.startswith(start):
+            return kind
+    return "push invalid"
+
+
 def push_force(pushes: list[Push], t: float) -> np.ndarray:
     """The summed force [N] of the pushes acting at ``t``."""
     total = np.zeros(3)

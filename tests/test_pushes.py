@@ -1,0 +1,166 @@
+"""Pushes (issue 18): a force on the robot's base for a while, from a track's ``/push``
+channel or the live mailbox, applied by the session on simulation time, recorded in
+``/push`` so that a recorded push replays bit for bit; and their validation."""
+
+from __future__ import annotations
+
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from app.recorder.recorder import Recorder
+from app.replay.loading import load_recording
+from app.replay.verify import replay_file
+from app.session.capture import catching_step
+from app.session.loop import Session, SessionConfig
+from app.session.pointers import parse_pointer
+from app.session.pushes import PUSH_TOPIC, InvalidPush, Push, parse_push
+from app.session.sources import PointerMailbox, SampleSource
+from app.tracks.generator import TrackBuilder
+from app.tracks.mcap_reader import read_mcap
+from controller import ControllerConfig
+
+CFG = SessionConfig.seeded(ControllerConfig.default(), 0, "flat")
+
+
+def _com_velocity(s: Session) -> np.ndarray:
+    """The true COM velocity (x, y) [m/s] of the whole robot, from MuJoCo."""
+    sim = s.sim
+    mujoco.mj_subtreeVel(sim.model, sim.data)  # the root's subtree: the whole robot
+    return sim.data.subtree_linvel[sim.base_body][:2].copy()
+
+
+def test_a_push_acts_on_the_base_for_its_duration_and_moves_the_com_by_its_impulse() -> None:
+    b = TrackBuilder().hold(1.0).push((150.0, 0.0, 0.0), 0.1).hold(1.5)
+    s = Session(SampleSource(b.samples, b.pushes), CFG)
+    applied = []
+    s.listeners.append(lambda ss, out: applied.append((round(out.t, 3), ss.push_force[0])))
+    s.run_until(1.0)
+    v0 = _com_velocity(s)
+    s.run_until(1.1)
+    dv = _com_velocity(s) - v0
+    s.run_until(b.t)
+    on = [t for t, f in applied if f == 150.0]
+    assert on[0] == 1.0 and len(on) == 20  # 20 control periods of 5 ms from its start
+    assert s.sim.data.xfrc_applied[s.sim.base_body].tolist() == [0.0] * 6  # and then nothing
+    mass = float(s.sim.model.body_subtreemass[s.sim.base_body])
+    assert 0.3 * 15.0 / mass < dv[0] < 15.0 / mass  # 15 N s, less what the feet hold back (58 % left)
+    assert abs(dv[1]) < 0.1 * 15.0 / mass
+    assert not s.metrics.fell and s.pushes == b.pushes
+
+
+def test_a_recorded_live_push_replays_bit_for_bit(tmp_path) -> None:
+    """A push from the mailbox (the page or a device) with a force no decimal rounding keeps,
+    during a step: the recording's ``/push`` holds it at its tick and ``--verify`` replays it
+    bit for bit; without the channel the replay diverges."""
+    track = TrackBuilder().hold(0.3).step("r", 0.1, -0.16, wait=0.6, pause=0.6).samples
+    t_sim = [0.0]
+    mailbox = PointerMailbox(clock=lambda: t_sim[0])
+    session = Session(mailbox, CFG)
+    path = tmp_path / "push.mcap"
+    rec = Recorder(session, path)
+    session.listeners.append(rec)
+    i, pushed = 0, False
+    while session.time < track[-1].t + 0.3:
+        t_sim[0] = session.time
+        while i < len(track) and track[i].t <= session.time + 1e-9:
+            x = track[i]
+            mailbox.offer(x.side, parse_pointer(json.dumps({"position": list(x.position)})), "browser")
+            i += 1
+        if not pushed and session.time >= 1.2:  # the right foot in the air
+            pushed = True
+            mailbox.offer_push(Push((40.0 / 3.0, -100.0 / 7.0, 0.1), 0.0731), "browser")
+        session.tick()
+    rec.close()
+    assert len(session.pushes) == 1 and 1.2 <= session.pushes[0].t < 1.21
+    pushes = read_mcap(path, {PUSH_TOPIC}).messages[PUSH_TOPIC]
+    assert len(pushes) == 1 and parse_push(pushes[0][1]).force == (40.0 / 3.0, -100.0 / 7.0, 0.1)
+    summary = replay_file(path, verify=True)
+    assert summary["verified"] is True, summary.get("divergence")
+    # the same pointers, configuration and length without the push: another run
+    cfg, source, _ = load_recording(path)
+    plain = Session(SampleSource([x for side in ("l", "r") for x in source.samples[side]]), cfg)
+    plain.run_until(session.time - 1e-6)
+    assert plain.sim.state_sha256() != summary["final_state_sha256"] == session.sim.state_sha256()
+
+
+@pytest.mark.parametrize(
+    ("message", "says"),
+    [
+        (b"{not json", "not JSON"),
+        ({"force": [1, 2]}, 'needs "force"'),
+        ({"force": [1, 2], "duration": 0.1}, "three finite numbers"),
+        ({"force": [1, "a", 2], "duration": 0.1}, "three finite numbers"),
+        ({"force": [1e9, 0, 0], "duration": 0.1}, "over 2000 N"),
+        ({"force": [100, 0, 0], "duration": 0}, "must be in (0, 2] s"),
+        ({"force": [100, 0, 0], "duration": 5}, "must be in (0, 2] s"),
+        ({"force": [100, 0, 0], "duration": True}, "a number of seconds"),
+        (b"x" * 2000, "over 1024"),
+    ],
+)
+def test_a_bad_push_is_refused_with_a_reason(message, says) -> None:
+    with pytest.raises(InvalidPush) as exc:
+        parse_push(message if isinstance(message, bytes) else json.dumps(message))
+    assert says in str(exc.value)
+
+
+# ------------------------------------------------------------------ the capture point and the catching step
+
+
+def _feet(half: float = 0.16) -> dict[str, np.ndarray]:
+    return {"l": np.array([0.0, half, 0.0]), "r": np.array([0.0, -half, 0.0])}
+
+
+def test_the_catching_step_goes_with_the_foot_on_the_side_the_capture_point_left_toward() -> None:
+    yaw = {"l": 0.0, "r": 0.0}
+    left = catching_step(np.array([0.02, 0.40]), _feet(), yaw, 0.16)
+    assert left.side == "l" and left.position[1] > 0.40 and abs(left.position[0] - 0.02) < 0.01
+    right = catching_step(np.array([0.0, -0.35]), _feet(), yaw, 0.16)
+    assert right.side == "r" and right.position[1] < -0.35
+    ahead = catching_step(np.array([0.30, 0.05]), _feet(), yaw, 0.16)  # straight ahead: the further foot
+    assert ahead.side == "r" and ahead.position[0] > 0.30
+    assert ahead.position[1] <= 0.16 - 2 * 0.16 + 1e-9  # never across the other sole: a stance width beside it
+    far = catching_step(np.array([2.0, 0.0]), _feet(), yaw, 0.16)
+    assert np.linalg.norm(np.subtract(far.position, _feet()[far.side][:2])) == pytest.approx(0.45)  # within reach
+    turned = catching_step(np.array([0.0, 0.4]), _feet(), {"l": 0.3, "r": 0.3}, 0.16)
+    assert turned.yaw == 0.3  # it keeps its heading
+
+
+def test_the_capture_point_leaves_the_feet_under_a_push_and_the_state_says_where_to_step() -> None:
+    from app.live.runner import LiveLoop
+    from app.live.ui import catch_text
+    from app.live.zenoh_state import state_message
+
+    b = TrackBuilder().hold(1.0).push((0.0, 1000.0, 0.0), 0.1).hold(1.0)  # 100 N s: beyond any step
+    s = Session(SampleSource(b.samples, b.pushes), CFG)
+    loop = LiveLoop(s)
+    assert loop.snapshot.capture.step is None and loop.snapshot.capture.margin > 0.1  # standing: well inside
+    outside = None
+    while s.time < 1.6 and outside is None:
+        loop._tick(0.0)
+        c = loop.snapshot.capture
+        if c.step is not None:
+            outside = loop.snapshot
+    assert outside is not None and outside.capture.margin < 0.0 and outside.capture.step.side == "l"
+    assert outside.push_force == (0.0, 1000.0, 0.0) or outside.t > 1.1
+    msg = state_message(outside, {}, {}, {})
+    assert msg["capture"]["step"]["side"] == "left" and msg["capture"]["margin_m"] < 0.0
+    assert "Step the left foot" in catch_text(outside)
+
+
+def test_push_limits_brackets_the_largest_push_withstood_and_prints_a_table(capsys) -> None:
+    from app.cli import main
+    from app.push_limits import format_push_limits, push_limits, trial
+
+    one = {"generators": ("shifter",), "phases": ("double",), "directions": ("left",)}
+    r = push_limits(max_force=800.0, resolution=100.0, **one)
+    (row,) = r["rows"]
+    force = row["impulse_ns"]["left"] / 0.1
+    assert 0.0 < force < 800.0 and not row["beyond"]["left"]
+    assert trial("double", "left", force, 0.1, CFG).withstood  # what it says it withstood, it withstands
+    assert not trial("double", "left", force + 100.0, 0.1, CFG).withstood  # and a little more throws it
+    assert "| COM shifter | double support |" in format_push_limits(r)
+    assert main(["push-limits", "--directions", "sideways"]) == 2
+    assert "unknown direction sideways" in capsys.readouterr().err
