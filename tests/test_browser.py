@@ -291,3 +291,31 @@ def test_take_over_a_replay_and_step_on_from_there(chromium, live):
     assert snap.steps == after.steps + 1 and not snap.fell
     assert 0.1 < snap.feet[side][0] - start[0] < 0.3, (snap.feet[side], start)
     page.close()
+
+
+def test_a_whole_step_with_the_mouse_on_the_g1(chromium):
+    """`serve --robot g1`: the gizmos on the G1's soles, one step with the mouse (raise, carry,
+    lower), the sole lands where the pointer put it and the robot stands on."""
+    live = LiveServer(LiveSettings(robot="g1"), port=free_port()).start()
+    try:
+        page, client = open_page(chromium, live)
+        modes = modes_of(live)
+        start = {s: live.app.loop.snapshot.feet[s].copy() for s in ("l", "r")}
+        for s in ("l", "r"):  # the handles sit on the G1's soles, 0.17 m apart
+            assert np.abs(np.asarray(live.ui.gizmos.feet[s].move.position) - start[s]).max() < 0.01
+        mouse = Mouse(page, client, live, "r")
+        mouse.lift()
+        mouse.carry(0.1)
+        target = live.app.loop.snapshot.targets["r"].copy()
+        mouse.lower()
+        t = live.app.loop.snapshot.t
+        wait_for(lambda: live.app.loop.snapshot.t > t + 2.0, 60, "two seconds standing on the new foothold")
+        snap = live.app.loop.snapshot
+        assert modes[:4] == ["D", "TL", "SL", "D"], modes
+        assert snap.steps == 1 and not snap.fell, snap.fall_reason
+        assert 0.05 < snap.feet["r"][0] - start["r"][0] < 0.2, snap.feet["r"]
+        assert np.linalg.norm(snap.feet["r"][:2] - target[:2]) < 0.02, (snap.feet["r"], target)  # where it pointed
+        assert np.linalg.norm(snap.feet["l"][:2] - start["l"][:2]) < 0.02  # the support foot stayed
+        page.close()
+    finally:
+        live.stop()
