@@ -2,6 +2,7 @@
 foot, driven with the mouse in Debian's Chromium, the left foot lifted and carried by its gizmo.
 
     python scripts/screenshot_app.py [--out docs/app.png]
+    python scripts/screenshot_app.py --robot g1 --out docs/app_g1.png  # its right foot lifted and carried
 """
 
 from __future__ import annotations
@@ -23,22 +24,26 @@ from app.live.server import LiveServer, LiveSettings, free_port  # noqa: E402
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out", default=str(ROOT / "docs" / "app.png"))
+    p.add_argument("--robot", default="biped")
     args = p.parse_args()
-    live = LiveServer(LiveSettings(), port=free_port()).start()
+    live = LiveServer(LiveSettings(robot=args.robot), port=free_port()).start()
     try:
         with playwright.sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=chromium_path(), args=CHROMIUM_ARGS)
             page, client = open_page(browser, live)
             right = Mouse(page, client, live, "r")
             right.lift()
-            right.carry(0.2)
-            right.turn(-20.0)
-            right.lower()
-            left = Mouse(page, client, live, "l")
-            z = live.app.loop.snapshot.feet["l"][2]
-            left.drag((0, 0, 0.15), (0, 0, 0.08), lambda q: q[2] > z + 0.05, "the left handle to rise")
-            wait_for(lambda: live.app.loop.snapshot.mode == "SR", 60, "the left foot to lift")
-            left.carry(0.15)
+            if args.robot == "biped":
+                right.carry(0.2)
+                right.turn(-20.0)
+                right.lower()
+                left = Mouse(page, client, live, "l")
+                z = live.app.loop.snapshot.feet["l"][2]
+                left.drag((0, 0, 0.15), (0, 0, 0.08), lambda q: q[2] > z + 0.05, "the left handle to rise")
+                wait_for(lambda: live.app.loop.snapshot.mode == "SR", 60, "the left foot to lift")
+                left.carry(0.15)
+            else:
+                right.carry(0.1)
             snap = live.app.loop.snapshot
             x, y, z = 0.5 * (snap.feet["l"] + snap.feet["r"])
             set_camera(client, (x + 1.3, y - 1.5, z + 1.0), (x, y, z + 0.45), page=page)

@@ -15,7 +15,8 @@ import mujoco
 import numpy as np
 
 G = mujoco.mjtGeom
-CLUSTER_M = 0.006  # a drawn mesh's vertices merged on a grid of this cell [m]: what a page can render in software
+CLUSTER_CELLS_M = (0.006, 0.009, 0.012, 0.018, 0.025)  # grids a drawn mesh's vertices are merged on [m], finest first
+TRIANGLE_BUDGET = 25_000  # what Chromium's software renderer draws at a usable rate on 2 loaded cores
 
 
 @dataclass(frozen=True)
@@ -76,14 +77,15 @@ def _cylinder(radius: float, half_length: float) -> tuple[np.ndarray, np.ndarray
     return v, f
 
 
-def geom_triangles(m: mujoco.MjModel, g: int) -> tuple[np.ndarray, np.ndarray] | None:
-    """The geom's triangles in its own frame, or None for a type not drawn (plane, height field)."""
+def geom_triangles(m: mujoco.MjModel, g: int, cell: float = CLUSTER_CELLS_M[0]) -> tuple[np.ndarray, np.ndarray] | None:
+    """The geom's triangles in its own frame (a mesh's merged on a grid of ``cell`` [m]), or
+    None for a type not drawn (plane, height field)."""
     t, size = m.geom_type[g], m.geom_size[g]
     if t == G.mjGEOM_MESH:
         k = m.geom_dataid[g]
         v = m.mesh_vert[m.mesh_vertadr[k] : m.mesh_vertadr[k] + m.mesh_vertnum[k]]
         f = m.mesh_face[m.mesh_faceadr[k] : m.mesh_faceadr[k] + m.mesh_facenum[k]]
-        return cluster(v.astype(float), f.astype(np.int64), CLUSTER_M)
+        return cluster(v.astype(float), f.astype(np.int64), cell)
     if t == G.mjGEOM_BOX:
         return _box(size)
     if t == G.mjGEOM_SPHERE:
@@ -102,8 +104,7 @@ def geom_triangles(m: mujoco.MjModel, g: int) -> tuple[np.ndarray, np.ndarray] |
 def cluster(v: np.ndarray, f: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
     """A lighter mesh for drawing: vertices merged on a grid of ``cell`` [m] (each cell's mean)
     and the triangles that collapsed dropped; the shape stays within ``cell`` of the original.
-    The G1's visual meshes go from 290 000 triangles to a tenth of that, which Chromium's
-    software renderer draws at a usable rate."""
+    On a 6 mm grid the G1's visual meshes go from 290 000 triangles to 64 000."""
     keys, inverse = np.unique(np.floor(v / cell).astype(np.int64), axis=0, return_inverse=True)
     inverse = inverse.reshape(-1)
     merged = np.zeros((len(keys), 3))
@@ -121,15 +122,27 @@ def _rot(quat_wxyz: np.ndarray) -> np.ndarray:
     return r.reshape(3, 3)
 
 
-def body_meshes(m: mujoco.MjModel, drawn_groups: tuple[int, ...] = (0, 1, 2)) -> list[BodyMesh]:
-    """Every robot body's visible geoms (alpha > 0, in ``drawn_groups``), merged per body and colour."""
+def body_meshes(
+    m: mujoco.MjModel, drawn_groups: tuple[int, ...] = (0, 1, 2), budget: int = TRIANGLE_BUDGET
+) -> list[BodyMesh]:
+    """Every robot body's visible geoms (alpha > 0, in ``drawn_groups``), merged per body and
+    colour, their meshes on the finest grid of :data:`CLUSTER_CELLS_M` that keeps the robot
+    within ``budget`` triangles (the biped: 3 900 at 6 mm, the G1 14 500 at 18 mm, the Talos 24 600 at 25 mm)."""
+    for cell in CLUSTER_CELLS_M:
+        out = _body_meshes(m, drawn_groups, cell)
+        if sum(len(b.faces) for b in out) <= budget:
+            break
+    return out
+
+
+def _body_meshes(m: mujoco.MjModel, drawn_groups: tuple[int, ...], cell: float) -> list[BodyMesh]:
     groups: dict[tuple[int, tuple[int, int, int]], list[tuple[np.ndarray, np.ndarray]]] = {}
     for g in range(m.ngeom):
         b = int(m.geom_bodyid[g])
         rgba = m.geom_rgba[g]
         if b == 0 or rgba[3] <= 0.0 or int(m.geom_group[g]) not in drawn_groups:
             continue
-        tri = geom_triangles(m, g)
+        tri = geom_triangles(m, g, cell)
         if tri is None:
             continue
         v, f = tri
