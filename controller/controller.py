@@ -257,6 +257,8 @@ class Controller:
                 e.force[sw],
                 self.touchdown[sw].armed,
                 self.ground_target if dev.ground_map else z_sup,
+                self._yaw[sw],
+                refs.yaw_s_ref if dev.turning else self._yaw[sw],  # R_S_ref = I: no heading to wait for
             )
             r_s_err = rot_z_shared(refs.yaw_s_ref).dot(e.sole_R[sw].T) if dev.turning else e.sole_R[sw].T
             ox, oy, oz = log_rotation_xyz(r_s_err)
