@@ -7,11 +7,19 @@ file that vanished is refused; never a path, and never a file outside the record
 folders), a replay speed inside its range (refused, not clamped), settings among their
 choices, a foot by its side. A refused ask raises :class:`PageRefused` (one line for the
 browser's notification) and is counted with the page's other refusals.
+
+A push (:meth:`PageApi.push`) is asked by direction in the robot's heading frame and size
+(impulse, duration) inside :data:`PUSH_IMPULSE_NS` and :data:`PUSH_DURATION_S`, whose every
+combination is a valid push message (:func:`~app.session.pushes.parse_push`); it is refused
+while the robot has fallen or a replay drives it, and beyond :data:`PAGE_PUSHES_PER_S`.
 """
 
 from __future__ import annotations
 
+import math
 import pathlib
+import threading
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -22,6 +30,15 @@ from app.live.runner import Snapshot
 from app.live.settings import LiveSettings
 from app.paths import shipped_tracks
 from app.session.pointers import SIDE_NAME, PointerMessage
+from app.session.pushes import MAX_FORCE_N, InvalidPush, parse_push
+
+# A push from the page, in the robot's heading frame (x forward, y left).
+PUSH_DIRECTIONS: dict[str, tuple[float, float]] = {
+    "forward": (1.0, 0.0), "back": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0),
+}  # fmt: skip
+PUSH_DURATION_S = (0.05, 2.0)  # [s] (a push message allows (0, 2])
+PUSH_IMPULSE_NS = (1.0, MAX_FORCE_N * PUSH_DURATION_S[0])  # [N s]: any impulse over any duration is <= 2000 N
+PAGE_PUSHES_PER_S = 5  # accepted from the page in any second of wall clock (as from one Zenoh device)
 
 
 class PageRefused(AppError, ValueError):
@@ -42,6 +59,9 @@ class PageApi:
     def __init__(self, app: LiveApp, bridge=None, refused: Callable[[str, str, str], None] | None = None) -> None:
         self._app, self._bridge = app, bridge
         self._refused = refused or (lambda what, reason, detail: None)
+        self.pushes_accepted = 0
+        self._push_times: list[float] = []  # wall clock of the page's pushes in the last second
+        self._push_lock = threading.Lock()
 
     def _refuse(self, reason: str, text: str) -> PageRefused:
         self._refused("a page's ask", reason, text)
@@ -193,3 +213,48 @@ class PageApi:
     def refuse_pointer(self, side: str, source: str, raw: object, reason: str, kind: str | None = None) -> None:
         """Count (and record) a gizmo drag refused before it became a pointer."""
         self._app.mailbox.refuse(side, source, raw, reason, kind)
+
+    # ------------------------------------------------------------------ pushes
+    def refuse_push(self, reason: str, text: str) -> PageRefused:
+        """Count a push the page may not give (a watcher's click, say); the refusal to raise or show."""
+        return self._refuse(reason, text)
+
+    def heading(self) -> float:
+        """The robot's heading [rad]: the mean of its soles' headings (0 before the first tick)."""
+        snap = self.snapshot
+        if snap is None:
+            return 0.0
+        yaw = snap.feet_yaw
+        return math.atan2(math.sin(yaw["l"]) + math.sin(yaw["r"]), math.cos(yaw["l"]) + math.cos(yaw["r"]))
+
+    def push(self, direction: str, impulse: float, duration: float) -> tuple[float, float, float]:
+        """Push the robot's base ``direction`` (one of :data:`PUSH_DIRECTIONS`, in its heading
+        frame) with ``impulse`` [N s] spread over ``duration`` [s]: a horizontal force of
+        ``impulse / duration`` [N] from the loop's next tick. Returns the force (world frame)."""
+        if direction not in PUSH_DIRECTIONS:
+            raise self._refuse("not offered", f"no push direction {str(direction)[:20]!r}")
+        for name, v, (lo, hi), unit in (("impulse", impulse, PUSH_IMPULSE_NS, "N s"),
+                                        ("duration", duration, PUSH_DURATION_S, "s")):  # fmt: skip
+            if isinstance(v, bool) or not isinstance(v, int | float) or not lo <= v <= hi:  # (NaN too)
+                raise self._refuse("out of range", f"a push {name} is {lo:g} to {hi:g} {unit}, not {str(v)[:20]}")
+        snap = self.snapshot
+        if snap is not None and snap.fell:
+            raise self._refuse("fallen", "the robot has fallen: press Reset")
+        if self._app.replay is not None:
+            raise self._refuse("replaying", "a replay drives the robot: take over first")
+        now = time.monotonic()
+        with self._push_lock:
+            self._push_times = [t for t in self._push_times if now - t < 1.0]
+            if len(self._push_times) >= PAGE_PUSHES_PER_S:
+                raise self._refuse("push flood", f"more than {PAGE_PUSHES_PER_S} pushes a second")
+            self._push_times.append(now)
+        h, (fwd, left) = self.heading(), PUSH_DIRECTIONS[direction]
+        size = float(impulse) / float(duration)
+        force = [size * (fwd * math.cos(h) - left * math.sin(h)), size * (fwd * math.sin(h) + left * math.cos(h)), 0.0]
+        try:
+            push = parse_push({"force": force, "duration": float(duration)})
+        except InvalidPush as exc:  # (the ranges above make every push valid)
+            raise self._refuse("out of range", str(exc)) from None
+        self._app.mailbox.offer_push(push, "browser")
+        self.pushes_accepted += 1
+        return push.force

@@ -23,6 +23,7 @@ from app.live.control_lock import ControlLock
 from app.live.gizmos import FootGizmos
 from app.live.meshes import body_meshes
 from app.live.page_api import PageApi, PageRefused
+from app.live.push_panel import PushPanel
 from app.live.record_panel import RecordPanel, notify_refused
 from app.live.runner import Snapshot
 from app.live.settings import COM_GENERATORS, LiveSettings
@@ -43,7 +44,9 @@ HELP = """**How to drive it**
    follows the feet).
 3. Step with the other foot the same way.
 
-The red sphere is where you point; the footprint is where the foot would land."""
+The red sphere is where you point; the footprint is where the foot would land.
+**Push** (its panel) shoves the torso; the orange sphere is the capture point, and when it
+leaves the feet an orange footprint shows where a step catches the robot."""
 
 
 def catch_text(snap: Snapshot) -> str:
@@ -172,6 +175,7 @@ class TeleopUI:
             model_errors = gui.add_checkbox("Model errors", st.model_errors)
             follow = gui.add_checkbox("Camera follows", True)
         self.record_panel = RecordPanel(gui, self.page, only)
+        self.push_panel = PushPanel(self.server, self.page, only)
         with gui.add_folder("Pointer sources"):
             sources = gui.add_markdown("")
             take_back = {s: gui.add_button(f"Take the {SIDE_NAME[s]} foot back", visible=False) for s in ("l", "r")}
@@ -294,6 +298,7 @@ class TeleopUI:
             sc.zmp.position = (*snap.zmp, 0.004)
             sc.zmp_ref.position = (*snap.zmp_ref, 0.004)
             sc.com.position = (snap.com[0], snap.com[1], 0.004)
+            self.push_panel.draw(snap)
         if self.gui.follow.value:
             self._follow(snap)
 
