@@ -319,3 +319,30 @@ def test_a_whole_step_with_the_mouse_on_the_g1(chromium):
         page.close()
     finally:
         live.stop()
+
+
+def test_push_from_the_page_and_the_catching_footprint_shows(chromium, live):
+    """A click on Push (40 N s forward, over the robot's double-support limit): the session
+    applies it at its next tick, the capture point leaves the feet and the page shows the
+    catching footprint and says so in the mode line (paused as the push ends, so that the
+    page shows it before the robot, which nobody steps with, falls)."""
+    page, _client = open_page(chromium, live)
+    page.get_by_text("You are driving.").wait_for(timeout=30_000)
+    panel, loop = live.ui.push_panel, live.app.loop
+
+    def pause_when_over(s, out) -> None:  # (the loop thread, between ticks)
+        if s.pushes and s.time >= s.pushes[0].t + s.pushes[0].duration:
+            loop.paused = True
+
+    loop.observers.append(pause_when_over)
+    panel.h.impulse.value = 40.0  # (the page's slider shows it; a mouse on a slider is not what is tested)
+    page.get_by_role("button", name="Push the robot").click(timeout=30_000)
+    wait_for(lambda: loop.snapshot.paused, 30, "the session to apply the push")
+    (push,) = loop.session.pushes
+    assert push.force[0] > 399.0 and push.duration == 0.1  # forward: 40 N s over the panel's 0.1 s
+    step = loop.snapshot.capture.step
+    assert step is not None and step.position[0] > max(f[0] for f in loop.snapshot.feet.values())  # ahead
+    wait_for(lambda: panel.scene.catch.visible, 30, "the catching footprint")
+    np.testing.assert_allclose(np.asarray(panel.scene.catch.position)[:2], step.position)
+    page.get_by_text("Pushed: the capture point is").wait_for(timeout=30_000)
+    page.close()

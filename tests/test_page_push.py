@@ -58,7 +58,7 @@ def test_the_operators_push_moves_the_robot_and_is_recorded(live, direction, imp
         await operator.set_value("Impulse [N s]", impulse)
         await operator.set_value("Duration [s]", duration)
         wait_for(lambda: live.ui.push_panel.h.duration.value == duration, 10, "the page's choices")
-        await operator.set_value("Push", True)
+        await operator.set_value("Push the robot", True)
         wait_for(lambda: live.app.loop.session.pushes, 10, "the session to apply the push")
         t0 = live.app.loop.session.pushes[0].t
         wait_for(lambda: live.app.loop.session.time > t0 + duration + 0.3, 30, "the push to act")
@@ -103,8 +103,8 @@ def test_a_watchers_push_and_pushes_outside_the_ranges_are_refused_and_counted(l
         other = await page(live.url)  # with the token, but another browser drives
         watcher = await page(live.watch_url)
         wait_for(lambda: len(live.lock.panels) == 3, 10, "the three pages")
-        await watcher.set_value("Push", True)
-        await other.set_value("Push", True)
+        await watcher.set_value("Push the robot", True)
+        await other.set_value("Push the robot", True)
         await operator.set_value("Impulse [N s]", PUSH_IMPULSE_NS[1] + 1.0)  # beyond the slider: the gate
         await operator.set_value("Push direction", "up")
         wait_for(lambda: refused(live, "watch-only") > before["watch-only"], 10, "the watcher's push refused")

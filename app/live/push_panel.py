@@ -65,7 +65,7 @@ class PushPanel:
                     step=0.05,
                     initial_value=DURATION_0_S,
                 ),
-                push=gui.add_button("Push", icon=viser.Icon.HAND_STOP),
+                push=gui.add_button("Push the robot", icon=viser.Icon.HAND_STOP),
                 status=gui.add_markdown("The orange sphere on the ground is the capture point."),
             )
         a, b = page.sole_half

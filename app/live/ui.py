@@ -327,7 +327,7 @@ class TeleopUI:
         if snap.fell:
             g.banner.content = f"## The robot fell\n{snap.fall_reason}. Pointer input is ignored: press **Reset**."
         g.banner.visible = snap.fell
-        g.mode.content = "**Paused.** Press Resume." if snap.paused else MODE_TEXT[snap.mode] + catch_text(snap)
+        g.mode.content = ("**Paused.** Press Resume." if snap.paused else MODE_TEXT[snap.mode]) + catch_text(snap)
         if g.pause.label != ("Resume" if snap.paused else "Pause"):
             g.pause.label = "Resume" if snap.paused else "Pause"
             g.pause.icon = viser.Icon.PLAYER_PLAY if snap.paused else viser.Icon.PLAYER_PAUSE
