@@ -8,17 +8,14 @@ import math
 import numpy as np
 import pytest
 from browser import (
-    CHROMIUM_ARGS,
     VIEWPORT,
     canvas_rgb,
-    chromium_path,
     drag,
     replay_verify,
     robot_fraction,
     set_camera,
     wait_for,
 )
-from playwright import sync_api as playwright
 
 from app.live.gizmos import TURN_SCALE, yaw_of_wxyz
 from app.live.server import LiveServer, LiveSettings, free_port
@@ -26,14 +23,6 @@ from app.live.server import LiveServer, LiveSettings, free_port
 pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
 
 RING_RADIUS = 0.65 * TURN_SCALE  # drei draws a rotation ring at 0.65 of the control's scale [m]
-
-
-@pytest.fixture(scope="module")
-def chromium():
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium_path(), args=CHROMIUM_ARGS)
-        yield browser
-        browser.close()
 
 
 @pytest.fixture

@@ -12,20 +12,11 @@ import threading
 import msgspec
 import pytest
 import viser
-from browser import CHROMIUM_ARGS, chromium_path, wait_for
-from playwright import sync_api as playwright
+from browser import wait_for
 
 from app.live.server import LiveServer, LiveSettings, free_port
 
 pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
-
-
-@pytest.fixture(scope="module")
-def chromium():
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium_path(), args=CHROMIUM_ARGS)
-        yield browser
-        browser.close()
 
 
 @pytest.fixture(scope="module")
