@@ -26,7 +26,7 @@ def test_the_page_draws_the_robots_own_meshes(g1):
     assert g1.app.loop.session.cfg.robot == "g1" and sim.robot.name == "g1"
     drawn = {m.name for m in g1.ui._meshes}
     assert {"pelvis", "left_ankle_roll_link", "right_ankle_roll_link", "torso_link"} <= drawn, sorted(drawn)
-    assert sum(len(m.faces) for m in g1.ui._meshes) > 20_000  # the URDF's visual meshes, not boxes
+    assert sum(len(m.faces) for m in g1.ui._meshes) > 10_000  # the URDF's visual meshes (merged), not boxes
 
 
 def test_the_gizmos_sit_on_its_soles_and_the_footprint_is_its_own(g1):

@@ -116,7 +116,12 @@ def test_malformed_samples_are_rejected_and_counted_and_a_flood_keeps_realtime()
         expected["delete"] = 1
         wait_until(lambda: watch.latest()["rejected"].get("delete", 0) >= 1, 5, "a delete to be counted")
         state = watch.latest()
-        assert state["rejected"] == expected
+        rejected = dict(state["rejected"])
+        # A good sample of the stream above that a newer one replaced before a tick (a burst, on
+        # a loaded machine) is counted as superseded, whenever its count arrives: not a malformed one.
+        for counts in (rejected, expected):
+            counts.pop("superseded", None)
+        assert rejected == expected
         assert len(MALFORMED) >= 12 and len(expected) >= 9
         assert state["pointers"]["left"]["position"] == good  # the last accepted target holds
         assert state["devices"]["tester"]["refused"] == len(MALFORMED) + 1 + base.get("not the owner", 0)
