@@ -138,3 +138,8 @@ def replay_verify(folder) -> dict:
     r = subprocess.run([sys.executable, "-m", "app.cli", "replay", str(recording), "--verify", "--json"],
                        capture_output=True, text=True, timeout=300)  # fmt: skip
     return json.loads(r.stdout.splitlines()[-1])
+
+
+def refused(live, reason: str) -> int:
+    """How many of ``live``'s page messages or connections the gate refused for ``reason``."""
+    return live.gate.refusals.by_reason().get(reason, 0)

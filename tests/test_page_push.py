@@ -11,7 +11,7 @@ import math
 
 import mujoco
 import pytest
-from browser import wait_for
+from browser import refused, wait_for
 
 from app.live.page_api import PUSH_IMPULSE_NS, PageRefused
 from app.live.server import LiveServer, LiveSettings, free_port
@@ -28,10 +28,6 @@ def live(tmp_path_factory):
     wait_for(lambda: server.app.loop.snapshot.t > 0.2, 60, "the robot to run")
     yield server
     server.stop()
-
-
-def refused(live, reason: str) -> int:
-    return live.gate.refusals.by_reason().get(reason, 0)
 
 
 async def page(url: str) -> PageClient:

@@ -20,7 +20,7 @@ from argparse import Namespace
 import numpy as np
 import pytest
 import websockets
-from browser import wait_for
+from browser import refused, wait_for
 
 from app.live.page_gate import RATE
 from app.live.server import LiveServer, LiveSettings, free_port
@@ -36,10 +36,6 @@ def live(tmp_path_factory):
     wait_for(lambda: server.app.loop.snapshot.t > 0.2, 60, "the robot to run")
     yield server
     server.stop()
-
-
-def refused(live, reason: str) -> int:
-    return live.gate.refusals.by_reason().get(reason, 0)
 
 
 def http(url: str, **headers: str) -> tuple[int, str]:

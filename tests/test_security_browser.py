@@ -12,7 +12,7 @@ import threading
 import msgspec
 import pytest
 import viser
-from browser import wait_for
+from browser import refused, wait_for
 
 from app.live.server import LiveServer, LiveSettings, free_port
 
@@ -27,10 +27,6 @@ def live():
 
 
 SMALL = {"width": 900, "height": 600}  # software rendering costs by the pixel; nothing here looks at the scene
-
-
-def refused(live, reason: str) -> int:
-    return live.gate.refusals.by_reason().get(reason, 0)
 
 
 def connected(live, n: int) -> None:

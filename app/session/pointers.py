@@ -125,15 +125,17 @@ _KINDS = (  # (start of parse_pointer's reason, the fixed kind it is counted und
 )
 
 
+def kind_of(reason: str, kinds: tuple[tuple[str, str], ...], default: str) -> str:
+    """The fixed kind of the first ``(start, kind)`` of ``kinds`` whose start begins
+    ``reason``, else ``default`` (a reason's text holds the message's content, which must not
+    become a counter key)."""
+    return next((kind for start, kind in kinds if reason.startswith(start)), default)
+
+
 def reason_kind(reason: str) -> str:
-    """A fixed, short kind for one of :func:`parse_pointer`'s reasons (its text holds the
-    sample's content, which must not become a counter key)."""
-    for start, kind in _KINDS:
-        if reason.startswith(start):
-            return kind
-    if reason.startswith('"position"') and "from the origin" in reason:
-        return "position too far"
-    return "invalid"
+    """A fixed, short kind for one of :func:`parse_pointer`'s reasons."""
+    far = reason.startswith('"position"') and "from the origin" in reason
+    return kind_of(reason, _KINDS, "position too far" if far else "invalid")
 
 
 def parse_position(payload: bytes | str | dict) -> np.ndarray:

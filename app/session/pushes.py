@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.session.pointers import kind_of
+
 MAX_FORCE_N = 2000.0  # about three times the paper's robot's weight: beyond it a message is broken
 MAX_DURATION_S = 2.0
 MAX_PAYLOAD_BYTES = 1024
@@ -105,12 +107,8 @@ _KINDS = (  # (start of parse_push's reason, the fixed kind it is counted under)
 
 
 def push_reason_kind(reason: str) -> str:
-    """A fixed, short kind for one of :func:`parse_push`'s reasons (its text holds the
-    message's content, which must not become a counter key)."""
-    for start, kind in _KINDS:
-        if reason.startswith(start):
-            return kind
-    return "push invalid"
+    """A fixed, short kind for one of :func:`parse_push`'s reasons."""
+    return kind_of(reason, _KINDS, "push invalid")
 
 
 def push_force(pushes: list[Push], t: float) -> np.ndarray:
