@@ -23,6 +23,19 @@ CHROMIUM_ARGS = [
     "--no-first-run",
 ]
 VIEWPORT = {"width": 1200, "height": 800}
+# Chromium draws WebGL in software here (SwiftShader): at half the pixels per CSS pixel a frame
+# costs about a third, and the mouse, which moves in CSS pixels, is not affected.
+DEVICE_SCALE = 0.5
+
+
+def new_page(browser, viewport: dict = VIEWPORT):
+    """A page of ``browser`` (in a context of its own) at ``viewport`` and the tests' device scale."""
+    return browser.new_page(viewport=viewport, device_scale_factor=DEVICE_SCALE)
+
+
+def new_context(browser, viewport: dict = VIEWPORT):
+    """A browser context (its own cookies) at ``viewport`` and the tests' device scale."""
+    return browser.new_context(viewport=viewport, device_scale_factor=DEVICE_SCALE)
 
 
 def chromium_path() -> str:
@@ -75,10 +88,16 @@ def set_camera(client, position, look_at, page=None) -> None:
         wait_drawn(page)
 
 
+# The page's 3D canvas: the one with the most pixels (viser adds small ones for the GUI, and an
+# overlay the size of the view that holds no pixels until a selection is drawn).
+_LARGEST_CANVAS = """() => [...document.querySelectorAll("canvas")]
+    .reduce((a, b) => (b.width * b.height > a.width * a.height ? b : a))"""
+
+
 def canvas_box(page) -> dict:
-    """The 3D canvas (the largest of the page's canvases) on the page, CSS pixels."""
-    canvases = page.locator("canvas")
-    return max((canvases.nth(i).bounding_box() for i in range(canvases.count())), key=lambda b: b["width"])
+    """The 3D canvas on the page, CSS pixels (in one call: a locator per canvas costs seconds)."""
+    return page.evaluate(f"() => {{ const r = ({_LARGEST_CANVAS})().getBoundingClientRect(); "
+                         "return {x: r.x, y: r.y, width: r.width, height: r.height}; }")  # fmt: skip
 
 
 def project(client, p, box: dict | None = None) -> tuple[float, float]:
@@ -96,7 +115,7 @@ def project(client, p, box: dict | None = None) -> tuple[float, float]:
     return box["x"] + u * box["width"] / cam.image_width, box["y"] + v * box["height"] / cam.image_height
 
 
-def drag(page, client, start, end, steps: int = 12) -> None:
+def drag(page, client, start, end, steps: int = 4) -> None:
     """Press the mouse on world point ``start`` and release it on world point ``end``."""
     box = canvas_box(page)
     (u0, v0), (u1, v1) = project(client, start, box), project(client, end, box)
@@ -110,12 +129,11 @@ def drag(page, client, start, end, steps: int = 12) -> None:
 
 
 def canvas_rgb(page) -> np.ndarray:
-    """A screenshot of the 3D canvas (the largest of the page's canvases), RGB floats."""
+    """A screenshot of the 3D canvas as the page shows it, RGB floats. (Of the page, clipped:
+    an element's screenshot waits on the element and costs three times as long here.)"""
     from PIL import Image  # matplotlib's dependency
 
-    canvases = page.locator("canvas")
-    best = max(range(canvases.count()), key=lambda i: canvases.nth(i).bounding_box()["width"])
-    png = canvases.nth(best).screenshot()  # (the element, at its CSS size)
+    png = page.screenshot(clip=canvas_box(page))
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(float)
 
 

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 from browser import (
-    VIEWPORT,
     canvas_rgb,
     drag,
+    new_page,
     replay_verify,
     robot_fraction,
     set_camera,
@@ -25,9 +25,16 @@ pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a netw
 RING_RADIUS = 0.65 * TURN_SCALE  # drei draws a rotation ring at 0.65 of the control's scale [m]
 
 
+def serve(settings: LiveSettings | None = None, **kwargs) -> LiveServer:
+    """A live server whose page has plain light (software WebGL draws it in about 1 s, not 15:
+    the mouse, the buttons and the scene's handles are the same; the test of the page as it
+    looks by default is test_the_page_shows_the_robot_and_the_controls)."""
+    return LiveServer(settings or LiveSettings(), port=free_port(), plain_light=True, **kwargs).start()
+
+
 @pytest.fixture
 def live():
-    server = LiveServer(LiveSettings(), port=free_port()).start()
+    server = serve()
     yield server
     server.stop()
 
@@ -39,7 +46,7 @@ def shift(p, dx: float, dy: float, dz: float) -> np.ndarray:
 def open_page(chromium, live: LiveServer, known: set[int] | None = None):
     """A new page on the app, and the server's handle of that browser."""
     known = set(live.server.get_clients()) if known is None else known
-    page = chromium.new_page(viewport=VIEWPORT)
+    page = new_page(chromium)
     page.goto(live.url)
     client = wait_for(
         lambda: next((c for cid, c in live.server.get_clients().items() if cid not in known), None),
@@ -121,7 +128,15 @@ def mouse_step(page, client, live: LiveServer, side: str, forward: float) -> Non
     mouse.lower()
 
 
-def test_the_page_shows_the_robot_and_the_controls(chromium, live):
+def test_the_page_shows_the_robot_and_the_controls(chromium):
+    live = LiveServer(LiveSettings(), port=free_port()).start()  # as `serve` draws it: an environment map, shadows
+    try:
+        _shows_the_robot_and_the_controls(chromium, live)
+    finally:
+        live.stop()
+
+
+def _shows_the_robot_and_the_controls(chromium, live):
     page, client = open_page(chromium, live)
     set_camera(client, (1.25, -1.45, 1.05), (0.0, 0.0, 0.45), page=page)
     for label in ("Pause", "Reset", "Release control"):
@@ -135,7 +150,7 @@ def test_the_page_shows_the_robot_and_the_controls(chromium, live):
 def test_a_whole_turning_step_with_the_mouse_recorded_then_reset(chromium, tmp_path):
     """Record, one step with the mouse, Stop, the list shows the file, Replay, Reset: the page's
     buttons all the way, and the file replays exactly."""
-    live = LiveServer(LiveSettings(), port=free_port(), record_dir=tmp_path).start()
+    live = serve(record_dir=tmp_path)
     try:
         _whole_step(chromium, live)
     finally:
@@ -189,7 +204,7 @@ def _whole_step(chromium, live):
 
 
 def test_a_fall_shows_the_banner_and_reset_brings_the_robot_back(chromium):
-    live = LiveServer(LiveSettings(config="paper"), port=free_port()).start()  # the paper's rotator throws it
+    live = serve(LiveSettings(config="paper"))  # the paper's rotator throws it
     try:
         page, client = open_page(chromium, live)
         set_camera(client, (0.0, -1.46, 0.35), (0.0, -0.16, 0.2), page=page)
@@ -286,7 +301,7 @@ def test_the_mouse_lifts_and_carries_a_g1_foot(chromium):
     """`serve --robot g1`: the gizmos on the G1's soles, a foot raised with the mouse and
     carried forward, the footprint of the G1's own sole where it would land. (A landing on the
     G1 is not tested here: it falls in double support after a step, assets/robots/README.md.)"""
-    live = LiveServer(LiveSettings(robot="g1"), port=free_port()).start()
+    live = serve(LiveSettings(robot="g1"))
     try:
         page, client = open_page(chromium, live)
         modes = modes_of(live)

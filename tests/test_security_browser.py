@@ -12,7 +12,7 @@ import threading
 import msgspec
 import pytest
 import viser
-from browser import refused, wait_for
+from browser import new_context, refused, wait_for
 
 from app.live.server import LiveServer, LiveSettings, free_port
 
@@ -21,7 +21,7 @@ pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a netw
 
 @pytest.fixture(scope="module")
 def live():
-    server = LiveServer(LiveSettings(), port=free_port()).start()
+    server = LiveServer(LiveSettings(), port=free_port(), plain_light=True).start()  # (no look is tested here)
     yield server
     server.stop()
 
@@ -40,7 +40,7 @@ def watch_link_text(page) -> str:
 
 
 def test_the_printed_url_opens_the_page_and_a_page_without_it_is_told_where_to_go(chromium, live):
-    context = chromium.new_context(viewport=SMALL)
+    context = new_context(chromium, SMALL)
     try:
         page = context.new_page()
         page.goto(f"http://127.0.0.1:{live.port}/")
@@ -59,7 +59,7 @@ def test_the_watch_only_link_watches_and_never_drives(chromium, live):
     """The link read off the operator's page, opened while no browser drives: it watches, has no
     button to take control, and its clicks are dropped before they reach the app."""
     before = refused(live, "watch-only")
-    context = chromium.new_context(viewport=SMALL)
+    context = new_context(chromium, SMALL)
     try:
         operator = context.new_page()
         operator.goto(live.url)
@@ -67,7 +67,7 @@ def test_the_watch_only_link_watches_and_never_drives(chromium, live):
         link = re.search(r"http://\S+/watch\?token=\w+", watch_link_text(operator))[0]
         operator.close()
         connected(live, 0)
-        watcher = chromium.new_context(viewport=SMALL).new_page()  # another browser: no cookie of the operator's
+        watcher = new_context(chromium, SMALL).new_page()  # another browser: no cookie of the operator's
         watcher.goto(link)
         watcher.get_by_text("Watch-only link: you see everything").wait_for(timeout=60_000)
         connected(live, 1)
@@ -119,7 +119,7 @@ def test_a_page_from_another_origin_cannot_connect_nor_drive(chromium, live):
     evil = http.server.ThreadingHTTPServer(("127.0.0.2", live.port), Evil)
     threading.Thread(target=evil.serve_forever, daemon=True).start()
     before = refused(live, "origin")
-    context = chromium.new_context(viewport=SMALL)
+    context = new_context(chromium, SMALL)
     try:
         app = context.new_page()
         app.goto(live.url)  # the user's own tab: the browser now holds the app's cookie

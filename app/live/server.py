@@ -64,7 +64,8 @@ class LiveServer:
 
     ``tokens`` (default: random) open the page (:attr:`url`, :attr:`watch_url`); pages of
     ``allow_origins`` may connect besides the server's own; ``share``: a page may open a
-    public share URL through viser's service."""
+    public share URL through viser's service; ``plain_light``: the page without an
+    environment map and shadows (for browsers that draw WebGL in software)."""
 
     def __init__(
         self,
@@ -76,12 +77,13 @@ class LiveServer:
         record_dir: str | pathlib.Path | None = None,
         tokens: Tokens | None = None,
         allow_origins: tuple[str, ...] = (),
+        plain_light: bool = False,
     ) -> None:
         settings.check()
         self.host, self.port = host, port if port != 0 else free_port(host)
         self.access = Access(host, self.port, tokens or Tokens.random(), tuple(allow_origins))
         self.gate = PageGate(self.access, share=share)
-        self.zenoh_args = zenoh_args
+        self.zenoh_args, self.plain_light = zenoh_args, plain_light
         self.app = LiveApp(settings, record_dir=record_dir)
         self.server = self.guard = self.lock = self.bridge = self.ui = None
         self.insecure_zenoh: list[str] = []  # endpoints beyond loopback that listen without authentication
@@ -129,7 +131,7 @@ class LiveServer:
                 self.bridge.start()
             self.lock = ControlLock(self.server, self.guard.may_drive, self.guard.watch_link)
             page = PageApi(self.app, self.bridge, refused=self.gate.refusals.add)
-            self.ui = TeleopUI(self.server, page, self.lock)
+            self.ui = TeleopUI(self.server, page, self.lock, plain_light=self.plain_light)
             self.app.start()
             self.ui.start()
         except BaseException:
@@ -165,7 +167,7 @@ def serve(args) -> int:
     )
     tokens = Tokens.from_options(args.token, args.no_token, dict(os.environ))
     live = LiveServer(settings, args.host, args.port, args.share, zenoh_args=args, record_dir=args.record,
-                      tokens=tokens, allow_origins=tuple(args.allow_origin))  # fmt: skip
+                      tokens=tokens, allow_origins=tuple(args.allow_origin), plain_light=args.plain_light)  # fmt: skip
     if args.replay is not None:
         info = live.app.start_replay(args.replay)  # a bad file: one line and exit 2, before any port opens
         print(f"biped-teleop: replaying {args.replay} ({info.get('duration_s', 0):.1f} s)", flush=True)

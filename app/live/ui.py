@@ -104,10 +104,12 @@ class GuiHandles:
 
 
 class TeleopUI:
-    """The page of ``server``: the widgets, asking ``page``; ``lock`` says who drives."""
+    """The page of ``server``: the widgets, asking ``page``; ``lock`` says who drives.
+    ``plain_light``: no environment map and no shadows, for browsers without a GPU."""
 
-    def __init__(self, server: viser.ViserServer, page: PageApi, lock: ControlLock) -> None:
+    def __init__(self, server: viser.ViserServer, page: PageApi, lock: ControlLock, plain_light: bool = False) -> None:
         self.server, self.page, self.lock = server, page, lock
+        self._plain_light = plain_light
         self.frames = 0  # scene updates drawn (for the benchmark)
         self._showing = False  # the page's settings are being set to what runs (no reset)
         self._show_lock = threading.Lock()
@@ -127,7 +129,9 @@ class TeleopUI:
     # ------------------------------------------------------------------ building
     def _build_scene(self) -> SceneHandles:
         sc = self.server.scene
-        sc.configure_default_lights()
+        if self._plain_light:  # in software WebGL the environment map costs 15 s per page load, shadows 1/3 a frame
+            sc.configure_environment_map(None)
+        sc.configure_default_lights(cast_shadow=not self._plain_light)
         sc.add_grid("/floor", width=8.0, height=8.0, cell_size=0.1, section_size=1.0, plane="xy", position=(0, 0, 0))
         bodies: dict[int, viser.FrameHandle] = {}
         for i, m in enumerate(self._meshes):
