@@ -28,8 +28,7 @@ test: $(BIN)/biped-teleop
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/hadolint Dockerfile
-	$(BIN)/pytest -q -n auto -m "not serial"  # one worker per core
-	$(BIN)/pytest -q -m serial  # then the timing-sensitive tests alone: realtime, browsers, networks
+	bash scripts/test.sh  # in lanes: the computing tests on every core, beside the realtime ones
 
 # The early warning: a fresh environment with the newest release of every dependency (the
 # upper bounds of pyproject.toml lifted), then the whole suite. CI keeps the pinned one.

@@ -14,7 +14,5 @@ rm -rf "$venv"
 "$venv/bin/python" scripts/unbounded_requirements.py --compare uv.lock
 bash scripts/system_deps.sh
 "$venv/bin/biped-teleop" info > /dev/null
-# As make test: in parallel, then the timing-sensitive tests alone. Given test files, a phase
-# may select none of them (pytest's exit code 5): not a failure.
-"$venv/bin/pytest" -q -p no:cacheprovider -n auto -m "not serial" "$@" || [ $? -eq 5 ]
-"$venv/bin/pytest" -q -p no:cacheprovider -m serial "$@" || [ $? -eq 5 ]
+# As make test (its lanes), with this environment's pytest.
+PYTEST="$venv/bin/pytest" bash scripts/test.sh "$@"

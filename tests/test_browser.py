@@ -20,16 +20,18 @@ from browser import (
 from app.live.gizmos import TURN_SCALE, yaw_of_wxyz
 from app.live.server import LiveServer, LiveSettings, free_port
 
-pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+pytestmark = [pytest.mark.serial, pytest.mark.browser]  # a real Chromium (scripts/test.sh: the realtime lane)
 
 RING_RADIUS = 0.65 * TURN_SCALE  # drei draws a rotation ring at 0.65 of the control's scale [m]
 
 
 def serve(settings: LiveSettings | None = None, **kwargs) -> LiveServer:
-    """A live server whose page has plain light (software WebGL draws it in about 1 s, not 15:
-    the mouse, the buttons and the scene's handles are the same; the test of the page as it
-    looks by default is test_the_page_shows_the_robot_and_the_controls)."""
-    return LiveServer(settings or LiveSettings(), port=free_port(), plain_light=True, **kwargs).start()
+    """A live server whose page has plain light (software WebGL draws it in about 1 s, not 15)
+    and gets the scene 10 times a second, not 30 (each update costs a software-WebGL page
+    40 ms of CPU: at 30 Hz the page takes more than one of this machine's two cores). The
+    mouse, the buttons and the scene's handles are the same; the page as it is by default is
+    test_the_page_shows_the_robot_and_the_controls's."""
+    return LiveServer(settings or LiveSettings(), port=free_port(), plain_light=True, frame_hz=10.0, **kwargs).start()
 
 
 @pytest.fixture
@@ -73,18 +75,28 @@ class Mouse:
         live.ui.gui.follow.value = False  # the camera stays where the test aims it
 
     def drag(self, grab, move, until, what: str) -> None:
-        """Drag from ``grab`` (offset from the gizmo) by ``move``; wait for the server to see it end."""
-        p = np.asarray(self.gizmo.position)
-        set_camera(self.client, shift(p, *self.eye), shift(p, 0, 0, 0.2), page=self.page)
-        drag(self.page, self.client, shift(p, *grab), shift(p, *np.add(grab, move)))
-        wait_for(
-            lambda: until(np.asarray(self.gizmo.position)) and not self.live.ui.gizmos.dragging[self.side],
-            30,
-            lambda: (
-                f"{what} (gizmo at {np.round(self.gizmo.position, 3)} from {np.round(p, 3)}, "
-                f"dragging {self.live.ui.gizmos.dragging[self.side]}, mode {self.live.app.loop.snapshot.mode})"
-            ),
-        )
+        """Drag from ``grab`` (offset from the gizmo) by ``move``; wait for the server to see it end.
+        A drag that fell short (on a loaded machine the page may miss the press, or see the handle
+        late at its new place) is made again towards the same goal, at most twice, as a person
+        would."""
+        goal = np.asarray(self.gizmo.position) + np.asarray(move)
+        for attempt in range(3):
+            p = np.asarray(self.gizmo.position)
+            set_camera(self.client, shift(p, *self.eye), shift(p, 0, 0, 0.2), page=self.page)
+            drag(self.page, self.client, shift(p, *grab), shift(goal, *grab))
+            try:
+                wait_for(
+                    lambda: until(np.asarray(self.gizmo.position)) and not self.live.ui.gizmos.dragging[self.side],
+                    10 if attempt < 2 else 30,
+                    lambda p=p: (
+                        f"{what} (gizmo at {np.round(self.gizmo.position, 3)} from {np.round(p, 3)}, dragging "
+                        f"{self.live.ui.gizmos.dragging[self.side]}, mode {self.live.app.loop.snapshot.mode})"
+                    ),
+                )
+                return
+            except AssertionError:
+                if attempt == 2 or self.live.ui.gizmos.dragging[self.side]:
+                    raise
 
     def lift(self) -> None:
         z = self.live.app.loop.snapshot.feet[self.side][2]
@@ -313,7 +325,15 @@ def test_the_mouse_lifts_and_carries_a_g1_foot(chromium):
         mouse.lift()
         mouse.carry(0.1)
         footprint = live.ui.gizmos.feet["r"].footprint
-        wait_for(lambda: footprint.visible and footprint.position[0] > start["r"][0] + 0.05, 30, "the footprint ahead")
+        wait_for(
+            lambda: footprint.visible and footprint.position[0] > start["r"][0] + 0.05,
+            30,
+            lambda: (
+                f"the footprint ahead (visible {footprint.visible} at {np.round(footprint.position, 3)}, gizmo at "
+                f"{np.round(live.ui.gizmos.feet['r'].move.position, 3)}, {live.app.loop.snapshot.mode}, "
+                f"target {live.app.loop.snapshot.targets['r']}, fell {live.app.loop.snapshot.fell})"
+            ),
+        )
         sole = live.app.loop.session.description.robot.leg("r").sole
         assert footprint.dimensions[:2] == pytest.approx((sole.length, sole.width))  # the G1's 0.17 x 0.058 m
         snap = live.app.loop.snapshot

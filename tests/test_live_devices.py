@@ -17,7 +17,7 @@ from app.live.zenoh_config import add_zenoh_arguments
 from app.tracks.format import write_track
 from app.tracks.generator import TrackBuilder
 
-pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+pytestmark = pytest.mark.serial  # a live server in realtime, a network: the realtime lane (scripts/test.sh)
 
 TURN = -0.3  # [rad] the device turns the lifted right foot's toe out
 

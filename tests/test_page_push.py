@@ -19,7 +19,7 @@ from app.live.viewer import PageClient, connect
 from app.session.pushes import PUSH_TOPIC, parse_push
 from app.tracks.mcap_reader import read_mcap
 
-pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+pytestmark = pytest.mark.serial  # a live server in realtime, a network: the realtime lane (scripts/test.sh)
 
 
 @pytest.fixture(scope="module")

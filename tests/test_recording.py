@@ -141,7 +141,7 @@ from app.paths import RECORDINGS
 from app.recorder.recorder import Recorder
 from app.replay.replay import session_from_track
 session = session_from_track(RECORDINGS / "walk_forward_6.mcap")
-rec = Recorder(session, sys.argv[1], flush_s=0.05)
+rec = Recorder(session, sys.argv[1], flush_s=0.05, chunk_size=4096)  # chunks of 4 kB reach the disk whatever the pace
 session.listeners.append(rec)
 seen = rec.bytes_written
 while session.time < 30.0:
@@ -185,7 +185,7 @@ from app.recorder.recorder import Recorder
 from app.replay.replay import session_from_track
 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
 session = session_from_track(RECORDINGS / "steps_in_place_4.mcap")
-rec = Recorder(session, sys.argv[1], flush_s=0.05)
+rec = Recorder(session, sys.argv[1], flush_s=0.05, chunk_size=4096)  # chunks of 4 kB reach the disk whatever the pace
 errors = []
 rec.on_error = errors.append
 session.listeners.append(rec)
@@ -196,7 +196,6 @@ print(json.dumps({"t": session.time, "error": str(rec.error), "callbacks": len(e
 """
 
 
-@pytest.mark.serial  # its recorder flushes by wall clock: run alone (Makefile)
 def test_a_full_disk_stops_the_recorder_not_the_session(tmp_path) -> None:
     path = tmp_path / "full.mcap"
     r = subprocess.run([sys.executable, "-c", DISK_FULL_CHILD, str(path)], capture_output=True, text=True, env=ENV)

@@ -16,12 +16,14 @@ from browser import new_context, refused, wait_for
 
 from app.live.server import LiveServer, LiveSettings, free_port
 
-pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+pytestmark = [pytest.mark.serial, pytest.mark.browser]  # a real Chromium (scripts/test.sh: the realtime lane)
 
 
 @pytest.fixture(scope="module")
 def live():
-    server = LiveServer(LiveSettings(), port=free_port(), plain_light=True).start()  # (no look is tested here)
+    server = LiveServer(
+        LiveSettings(), port=free_port(), plain_light=True, frame_hz=10.0
+    ).start()  # (see test_browser.serve)
     yield server
     server.stop()
 

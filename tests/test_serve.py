@@ -21,7 +21,7 @@ from viser import _messages
 from app.live.server import LiveServer, LiveSettings, free_port
 from app.live.viewer import _camera_message, connect
 
-pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+pytestmark = pytest.mark.serial  # a live server in realtime, a network: the realtime lane (scripts/test.sh)
 
 SERVE = [sys.executable, "-m", "app.cli", "serve", "--no-zenoh"]  # (Zenoh: tests/test_zenoh*.py)
 
@@ -139,6 +139,7 @@ def test_a_page_cannot_open_a_public_share_tunnel(live):
     assert live.server._share_tunnel is None
 
 
+@pytest.mark.alone  # it measures the realtime factor: with no other test running
 def test_100_viewers_come_and_go_without_costing_realtime_or_memory(live):
     """Non-rendering viewers in another process connect, receive the scene and leave."""
     url = live.ws_url
@@ -243,7 +244,8 @@ def test_a_replay_builds_its_terrain_and_the_page_shows_it(live):
     live.app.start_replay("stairs")
     wait_for(lambda: live.app.replay is not None and live.app.loop.snapshot.t > 0.5, 30, "the replay to run")
     assert live.app.loop.session.cfg.sim.terrain == "stairs"
-    assert live.ui.gui.terrain.value == "stairs" and len(live.ui.scene.blocks) == 5
+    wait_for(lambda: live.ui.gui.terrain.value == "stairs", 30, "the page to show the replay's settings")
+    assert len(live.ui.scene.blocks) == 5
     assert live.ui.gui.rotator.value and live.ui.gui.model_errors.value  # the track's: the defaults
     t = live.app.loop.snapshot.t
     wait_for(lambda: live.app.loop.snapshot.t > t + 0.5, 30, "the replay to go on")

@@ -10,7 +10,7 @@ from app.errors import TrackError
 from app.live.server import LiveServer, LiveSettings, free_port
 from app.paths import shipped_tracks
 
-pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+pytestmark = pytest.mark.serial  # a live server in realtime, a network: the realtime lane (scripts/test.sh)
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,7 @@ import pytest
 from app.cli import main
 from app.replay.sweep.sweep import run_sweep
 
-pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+# (not serial: a cluster computes, nothing here runs against the wall clock)
 
 DASK = pathlib.Path(sys.executable).parent / "dask"
 SPEC = """

@@ -90,6 +90,7 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+@pytest.mark.alone  # it measures the realtime factor: with no other test running
 def test_malformed_samples_are_rejected_and_counted_and_a_flood_keeps_realtime():
     with Server() as srv, StateWatcher(srv.endpoint) as watch:
         first = wait_until(watch.latest, 10, "the first state")
@@ -124,7 +125,8 @@ def test_malformed_samples_are_rejected_and_counted_and_a_flood_keeps_realtime()
         assert rejected == expected
         assert len(MALFORMED) >= 12 and len(expected) >= 9
         assert state["pointers"]["left"]["position"] == good  # the last accepted target holds
-        assert state["devices"]["tester"]["refused"] == len(MALFORMED) + 1 + base.get("not the owner", 0)
+        superseded = state["rejected"].get("superseded", 0)  # (all the tester's: nobody else sent yet)
+        assert state["devices"]["tester"]["refused"] == len(MALFORMED) + 1 + base.get("not the owner", 0) + superseded
 
         # a flood of garbage: 10 000 samples a second for 2 s, from a second sender, against a
         # baseline of the same length just before (the machine is shared: compare, don't trust one window)

@@ -17,7 +17,7 @@ from app.live.zenoh_config import check_listen_auth, open_session, zenoh_config
 from app.live.zenoh_state import STATE_SCHEMA
 from app.session.pointers import POINTER_SCHEMA
 
-pytestmark = pytest.mark.serial  # timing-sensitive (realtime, a browser, a network, a cluster): run alone (Makefile)
+pytestmark = pytest.mark.serial  # a live server in realtime, a network: the realtime lane (scripts/test.sh)
 
 
 def _doc() -> str:

@@ -80,13 +80,15 @@ class LiveLoop:
     ``max_catch_up`` periods: a loop that fell behind runs at most that many ticks back to
     back to catch up; beyond, it gives up the debt (simulation time then lags the wall
     clock, which the realtime factor shows) rather than run physics faster than realtime.
+    The default, 20 periods (100 ms), makes up a stall of another thread (viser encoding a
+    new page's scene, a garbage collection) within about 10 ms: a tick costs ~0.3 ms.
     """
 
     def __init__(
         self,
         session: Session,
         clock: Callable[[], float] = time.perf_counter,
-        max_catch_up: int = 4,
+        max_catch_up: int = 20,
         on_tick: Callable[[Session], None] | None = None,
     ) -> None:
         self.session = session

@@ -25,7 +25,7 @@ from app.live.live_app import LiveApp
 from app.live.page_api import PageApi
 from app.live.page_gate import PageGate
 from app.live.settings import LiveSettings
-from app.live.ui import TeleopUI
+from app.live.ui import FRAME_HZ, TeleopUI
 from app.live.viser_hook import ViserGuard, quiet_viser_server
 from app.paths import resolve_track
 from app.replay.loading import load_recording
@@ -65,7 +65,8 @@ class LiveServer:
     ``tokens`` (default: random) open the page (:attr:`url`, :attr:`watch_url`); pages of
     ``allow_origins`` may connect besides the server's own; ``share``: a page may open a
     public share URL through viser's service; ``plain_light``: the page without an
-    environment map and shadows (for browsers that draw WebGL in software)."""
+    environment map and shadows (for browsers that draw WebGL in software); ``frame_hz``:
+    how often the scene is sent to the pages."""
 
     def __init__(
         self,
@@ -78,12 +79,13 @@ class LiveServer:
         tokens: Tokens | None = None,
         allow_origins: tuple[str, ...] = (),
         plain_light: bool = False,
+        frame_hz: float = FRAME_HZ,
     ) -> None:
         settings.check()
         self.host, self.port = host, port if port != 0 else free_port(host)
         self.access = Access(host, self.port, tokens or Tokens.random(), tuple(allow_origins))
         self.gate = PageGate(self.access, share=share)
-        self.zenoh_args, self.plain_light = zenoh_args, plain_light
+        self.zenoh_args, self.plain_light, self.frame_hz = zenoh_args, plain_light, frame_hz
         self.app = LiveApp(settings, record_dir=record_dir)
         self.server = self.guard = self.lock = self.bridge = self.ui = None
         self.insecure_zenoh: list[str] = []  # endpoints beyond loopback that listen without authentication
@@ -131,7 +133,7 @@ class LiveServer:
                 self.bridge.start()
             self.lock = ControlLock(self.server, self.guard.may_drive, self.guard.watch_link)
             page = PageApi(self.app, self.bridge, refused=self.gate.refusals.add)
-            self.ui = TeleopUI(self.server, page, self.lock, plain_light=self.plain_light)
+            self.ui = TeleopUI(self.server, page, self.lock, plain_light=self.plain_light, frame_hz=self.frame_hz)
             self.app.start()
             self.ui.start()
         except BaseException:

@@ -105,11 +105,15 @@ class GuiHandles:
 
 class TeleopUI:
     """The page of ``server``: the widgets, asking ``page``; ``lock`` says who drives.
-    ``plain_light``: no environment map and no shadows, for browsers without a GPU."""
+    ``plain_light``: no environment map and no shadows, for browsers without a GPU;
+    ``frame_hz``: how often the scene is sent (each update redraws every page)."""
 
-    def __init__(self, server: viser.ViserServer, page: PageApi, lock: ControlLock, plain_light: bool = False) -> None:
+    def __init__(
+        self, server: viser.ViserServer, page: PageApi, lock: ControlLock, plain_light: bool = False,
+        frame_hz: float = FRAME_HZ,
+    ) -> None:  # fmt: skip
         self.server, self.page, self.lock = server, page, lock
-        self._plain_light = plain_light
+        self._plain_light, self._frame_s = plain_light, 1.0 / frame_hz
         self.frames = 0  # scene updates drawn (for the benchmark)
         self._showing = False  # the page's settings are being set to what runs (no reset)
         self._show_lock = threading.Lock()
@@ -276,7 +280,7 @@ class TeleopUI:
     def _run(self) -> None:
         next_text, next_frame = 0.0, time.monotonic()
         while not self._stop.wait(max(0.0, next_frame - time.monotonic())):
-            next_frame = max(next_frame + 1.0 / FRAME_HZ, time.monotonic() - 1.0 / FRAME_HZ)  # by deadline
+            next_frame = max(next_frame + self._frame_s, time.monotonic() - self._frame_s)  # by deadline
             snap = self.page.snapshot
             if snap is None:
                 continue

@@ -44,6 +44,20 @@ def _workers_ignore_ctrl_c() -> Iterator[None]:
 
 
 @contextlib.contextmanager
+def _ctrl_c_sets(event: threading.Event) -> Iterator[None]:
+    """SIGINT sets ``event`` meanwhile (on the main thread): a Ctrl-C that lands while the main
+    thread runs a finalizer or a library's callback would otherwise be swallowed there."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, lambda *_: event.set())
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+@contextlib.contextmanager
 def cluster(address: str | None = None, workers: int | None = None) -> Iterator[tuple[object, str]]:
     """A Dask client, and a line that says what it runs on. Without ``address``: a local
     cluster of ``workers`` processes (default: every core) over TCP on 127.0.0.1."""
@@ -72,29 +86,39 @@ def cluster(address: str | None = None, workers: int | None = None) -> Iterator[
         yield client, f"a local Dask cluster of {n} worker processes ({local.scheduler_address})"
 
 
+def _row_of(future, run: Run) -> tuple[dict, bool]:
+    """The row of a finished ``future`` and whether to keep it (False: the cluster failed it)."""
+    from distributed.scheduler import KilledWorker
+
+    try:
+        row, keep = future.result(), True
+    except KilledWorker as exc:
+        row, keep = base_row(run) | {"error": f"the cluster lost every worker that ran it ({exc})"}, False
+    except Exception as exc:  # cancelled, lost dependencies: the cluster's failure, not the run's
+        row, keep = base_row(run) | {"error": f"{type(exc).__name__}: {exc} (the cluster)"}, False
+    future.release()
+    return row, keep
+
+
 def run_all(client, runs: list[Run], tracks: dict[str, bytes], on_row: Callable[[dict, bool], None]) -> None:
     """Submit every run of ``runs`` (distinct keys) and call ``on_row(row, keep)`` as each
     ends; ``keep`` is False for a row the cluster failed (run it again next time).
     Ctrl-C (KeyboardInterrupt) cancels what is still queued and propagates."""
     from dask.distributed import as_completed
-    from distributed.scheduler import KilledWorker
 
     data = {sha: client.submit(_track_bytes, b, key=f"biped-sweep-track-{sha}") for sha, b in tracks.items()}
     futures = {
         client.submit(execute, run, data[run.track_sha256], key=f"biped-sweep-run-{run.key}", retries=0): run
         for run in runs
     }
+    interrupted, finished = threading.Event(), as_completed(futures)
     try:
-        for future in as_completed(futures):
-            run = futures.pop(future)
-            try:
-                row, keep = future.result(), True
-            except KilledWorker as exc:
-                row, keep = base_row(run) | {"error": f"the cluster lost every worker that ran it ({exc})"}, False
-            except Exception as exc:  # cancelled, lost dependencies: the cluster's failure, not the run's
-                row, keep = base_row(run) | {"error": f"{type(exc).__name__}: {exc} (the cluster)"}, False
-            future.release()
-            on_row(row, keep)
+        with _ctrl_c_sets(interrupted):
+            while not finished.is_empty():
+                if interrupted.wait(0.1):
+                    raise KeyboardInterrupt
+                for future in finished.next_batch(block=False):
+                    on_row(*_row_of(future, futures.pop(future)))
     finally:
         if futures:
             client.cancel(list(futures))
