@@ -86,6 +86,18 @@ def test_a_recorded_live_push_replays_bit_for_bit(tmp_path) -> None:
     assert plain.sim.state_sha256() != summary["final_state_sha256"] == session.sim.state_sha256()
 
 
+def test_a_push_pressed_just_before_a_reset_never_reaches_the_new_robot() -> None:
+    mailbox = PointerMailbox(clock=lambda: 0.0)
+    mailbox.offer_push(Push((0.0, 300.0, 0.0), 0.1), "browser")
+    mailbox.clear()  # what a reset does between two ticks (app/live/live_app.py)
+    session = Session(mailbox)
+    session.run_until(0.2)
+    assert session.pushes == [] and session.push_force == (0.0, 0.0, 0.0)
+    mailbox.offer_push(Push((0.0, 300.0, 0.0), 0.1), "browser")  # after it: applied at the next tick
+    session.tick()
+    assert len(session.pushes) == 1 and session.push_force == (0.0, 300.0, 0.0)
+
+
 @pytest.mark.parametrize(
     ("message", "says"),
     [

@@ -209,9 +209,11 @@ class PointerMailbox:
             self.on_raw(side, source, message, False, reason)
 
     def clear(self) -> None:
-        """Forget every target (after a reset): the feet hold until a producer moves."""
+        """Forget every target and every push not yet applied (after a reset): the feet hold
+        until a producer moves, and a push pressed before the reset never reaches the new robot."""
         with self._lock:
             self._feed = {s: None for s in SIDES}
+            self._pushes = []
 
     def poll(self, t: float) -> dict[str, np.ndarray]:
         with self._lock:
