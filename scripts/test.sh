@@ -3,8 +3,9 @@
 #   compute   the tests that only compute (closed loops, models, tracks, a cluster): every core,
 #             at nice 15, so that it takes only what the other lane leaves;
 #   realtime  the tests that run a live server in realtime, a network or a real Chromium, one at
-#             a time (they mostly wait on the wall clock: 0.6 of a core on average);
-# both at once, then the tests that measure the realtime factor, with nothing else running.
+#             a time (they mostly wait on the wall clock: 0.6 of a core on average); the loop of
+#             their server keeps realtime beside the other lane, which yields to it (the tests
+#             that measure the realtime factor under a flood pass with it at 1.00 here).
 # Each lane writes its own log; a lane's log is printed when it ends, whole if it failed.
 # Arguments go to every lane (test files, -k ...): a lane that selects none of them passes.
 set -uo pipefail
@@ -33,7 +34,7 @@ report() {  # report NAME STATUS: the lane's summary line, or its whole log when
 args=("$@")
 declare -A pids
 lane compute nice -n 15 "$PYTEST" -n auto --dist loadfile -m "not serial"  # a module per worker: its fixtures once
-lane realtime "$PYTEST" -m "serial and not alone"
+lane realtime "$PYTEST" -m serial
 failed=0
 for name in compute realtime; do
     wait "${pids[$name]}"
@@ -41,10 +42,5 @@ for name in compute realtime; do
     report "$name" "$status"
     [ "$status" -eq 0 ] || [ "$status" -eq 5 ] || failed=1
 done
-lane alone "$PYTEST" -m alone
-wait "${pids[alone]}"
-status=$?
-report alone "$status"
-[ "$status" -eq 0 ] || [ "$status" -eq 5 ] || failed=1
 echo "== the suite took $((SECONDS - start)) s (logs in $logs)"
 exit $failed

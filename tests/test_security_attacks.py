@@ -224,7 +224,6 @@ def test_numbers_outside_a_controls_range_are_refused_not_clamped(live):
         live.app.set_speed(1000.0)
 
 
-@pytest.mark.alone  # it measures the realtime factor: with no other test running
 def test_a_flood_from_an_operator_page_keeps_realtime_and_the_state_rate():
     """10 000 messages a second for 5 s from one page that drives (in another process): the server
     reads no more of it than a page's budget (the rest waits in TCP, on the sender's side), and the

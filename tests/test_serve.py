@@ -139,7 +139,6 @@ def test_a_page_cannot_open_a_public_share_tunnel(live):
     assert live.server._share_tunnel is None
 
 
-@pytest.mark.alone  # it measures the realtime factor: with no other test running
 def test_100_viewers_come_and_go_without_costing_realtime_or_memory(live):
     """Non-rendering viewers in another process connect, receive the scene and leave."""
     url = live.ws_url

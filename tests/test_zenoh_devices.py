@@ -90,7 +90,6 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-@pytest.mark.alone  # it measures the realtime factor: with no other test running
 def test_malformed_samples_are_rejected_and_counted_and_a_flood_keeps_realtime():
     with Server() as srv, StateWatcher(srv.endpoint) as watch:
         first = wait_until(watch.latest, 10, "the first state")
