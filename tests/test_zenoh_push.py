@@ -105,7 +105,8 @@ def test_a_push_over_a_real_zenoh_link_reaches_the_mailbox():
 
         wait_until(sent, 10.0, "a push through Zenoh", poll=0.3)
         assert got[0].force == (0.0, -90.5, 0.0) and got[0].duration == 0.15
-        assert rejects.of_source("device:tester").get("push incomplete", 0) >= 1
+        # the malformed one, sent after it, is counted on Zenoh's thread when it arrives
+        wait_until(lambda: rejects.of_source("device:tester").get("push incomplete", 0) >= 1, 10.0, "the refusal")
     finally:
         device.close()
         bridge.close()

@@ -4,7 +4,9 @@ viser serves its page and its websocket from one ``websockets`` server and offer
 for either. :class:`ViserGuard` puts a :class:`~app.live.page_gate.PageGate` in front of them:
 
 - viser's ``websockets.asyncio.server.Server`` (the one running on viser's event loop) is
-  found once at start, and its ``process_request`` (viser's page server) wrapped: every HTTP
+  found once at start, and the process_request (viser's page server) that its connections'
+  opening handshake calls is wrapped (websockets 16 keeps it on the server, 17 in a closure:
+  the hook is on ``ServerConnection.handshake``, for the guarded servers only): every HTTP
   request and websocket handshake gets the gate's verdict first, and connections made
   before the guard was in place are closed;
 - each accepted websocket's ``recv`` is wrapped: viser's message loop reads through it, so a
@@ -34,6 +36,7 @@ from collections.abc import Callable
 import viser
 import websockets.asyncio.server
 from viser import _messages
+from websockets.asyncio.server import ServerConnection
 from websockets.datastructures import Headers
 from websockets.http11 import Request, Response
 
@@ -87,13 +90,27 @@ def _internal(obj: object, name: str):
 def _websockets_server(server: viser.ViserServer) -> websockets.asyncio.server.Server:
     """The websockets server that runs on ``server``'s event loop."""
     loop = _internal(_internal(server, "_websock_server"), "_background_event_loop")
-    found = [o for o in gc.get_objects() if isinstance(o, websockets.asyncio.server.Server) and o.loop is loop]
-    if len(found) != 1 or not callable(found[0].process_request):
+    found = [o for o in gc.get_objects() if isinstance(o, websockets.asyncio.server.Server) and o.get_loop() is loop]
+    if len(found) != 1:
         raise HookError(
-            f"viser {viser.__version__}: found {len(found)} websockets servers serving its page, not one serving "
-            "it through process_request: the page's access checks cannot be installed (see app/live/viser_hook.py)"
+            f"viser {viser.__version__}: found {len(found)} websockets servers serving its page, not one: the "
+            "page's access checks cannot be installed (see app/live/viser_hook.py)"
         )
     return found[0]
+
+
+# The guard of each guarded websockets server; every other server's handshakes go untouched.
+_GUARDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_HANDSHAKE = ServerConnection.handshake
+
+
+async def _guarded_handshake(connection: ServerConnection, process_request=None, *args, **kwargs):
+    """``ServerConnection.handshake`` with a guarded server's process_request behind its gate."""
+    guard = _GUARDS.get(connection.server)
+    if guard is not None:
+        inner = process_request
+        process_request = lambda c, request: guard._process_request(inner, c, request)  # noqa: E731
+    return await _HANDSHAKE(connection, process_request, *args, **kwargs)
 
 
 class ViserGuard:
@@ -109,11 +126,11 @@ class ViserGuard:
         gate.page = Page(self._widget, lambda: set(self._gizmos), share=gate.share)
         if isinstance(server, SharingViserServer):
             server.on_share = gate.allow_share
-        inner = self._ws.process_request
-        before = list(self._ws.handlers)
-        self._ws.process_request = lambda connection, request: self._process_request(inner, connection, request)
+        before = list(self._ws.connections)
+        _GUARDS[self._ws] = self
+        ServerConnection.handshake = _guarded_handshake
         for connection in before:  # made while nothing checked them
-            self._ws.loop.call_soon_threadsafe(connection.transport.abort)
+            self._ws.get_loop().call_soon_threadsafe(connection.transport.abort)
 
     # ------------------------------------------------------------------ what a page's client may do
     def connection(self, client_id: int | None) -> Connection | None:
@@ -136,11 +153,11 @@ class ViserGuard:
             if conn is None:
                 return _response(403, {"Content-Type": "text/plain"}, b"refused: open the URL serve printed")
             self._guard(connection, conn)
-            return inner(connection, request)
+            return None if inner is None else inner(connection, request)
         answer = self.gate.http(request.path, request.headers)
         if not answer.serve:
             return _response(answer.status, answer.headers, answer.body)
-        response = inner(connection, dataclasses.replace(request, path=answer.path))
+        response = None if inner is None else inner(connection, dataclasses.replace(request, path=answer.path))
         if response is not None:
             for name, value in answer.headers.items():
                 response.headers[name] = value
