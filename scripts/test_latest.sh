@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 venv=.venv-latest
 uv=.venv/bin/uv
 rm -rf "$venv"
-"$uv" venv --quiet --python "${PY:-python3.11}" "$venv"
+"$uv" venv --quiet --seed --python "${PY:-python3.11}" "$venv"
 "$venv/bin/python" scripts/unbounded_requirements.py > "$venv/overrides.txt"
 "$uv" pip install --quiet --python "$venv/bin/python" --upgrade --override "$venv/overrides.txt" -e '.[test]'
 "$venv/bin/python" scripts/unbounded_requirements.py --compare uv.lock

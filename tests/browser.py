@@ -23,8 +23,8 @@ CHROMIUM_ARGS = [
     "--no-first-run",
 ]
 VIEWPORT = {"width": 1200, "height": 800}
-# Chromium draws WebGL in software here (SwiftShader): at half the pixels per CSS pixel a frame
-# costs about a third, and the mouse, which moves in CSS pixels, is not affected.
+# Chromium draws WebGL in software here (SwiftShader): at device scale 0.5 a frame of the page
+# costs about a third (84 against 236 ms, measured), and the mouse moves in CSS pixels as before.
 DEVICE_SCALE = 0.5
 
 

@@ -331,7 +331,7 @@ def test_the_mouse_lifts_and_carries_a_g1_foot(chromium):
             lambda: (
                 f"the footprint ahead (visible {footprint.visible} at {np.round(footprint.position, 3)}, gizmo at "
                 f"{np.round(live.ui.gizmos.feet['r'].move.position, 3)}, {live.app.loop.snapshot.mode}, "
-                f"target {live.app.loop.snapshot.targets['r']}, fell {live.app.loop.snapshot.fell})"
+                f"target {live.app.loop.snapshot.targets['r']}, fell {live.app.loop.snapshot.fall_reason})"
             ),
         )
         sole = live.app.loop.session.description.robot.leg("r").sole

@@ -90,7 +90,8 @@ def _internal(obj: object, name: str):
 def _websockets_server(server: viser.ViserServer) -> websockets.asyncio.server.Server:
     """The websockets server that runs on ``server``'s event loop."""
     loop = _internal(_internal(server, "_websock_server"), "_background_event_loop")
-    found = [o for o in gc.get_objects() if isinstance(o, websockets.asyncio.server.Server) and o.get_loop() is loop]
+    servers = [o for o in gc.get_objects() if type(o) is websockets.asyncio.server.Server]  # (not a weak proxy)
+    found = [o for o in servers if o.get_loop() is loop]
     if len(found) != 1:
         raise HookError(
             f"viser {viser.__version__}: found {len(found)} websockets servers serving its page, not one: the "
