@@ -309,6 +309,11 @@ def test_take_over_a_replay_and_step_on_from_there(chromium, live):
     page.close()
 
 
+@pytest.mark.xfail(
+    reason="issue 17, open: the G1 falls in single support during some mouse carries on a loaded machine "
+    "(3 of about 7 runs: torso tilt, early in the carry); the same lift and carry headless does not",
+    strict=False,
+)
 def test_the_mouse_lifts_and_carries_a_g1_foot(chromium):
     """`serve --robot g1`: the gizmos on the G1's soles, a foot raised with the mouse and
     carried forward, the footprint of the G1's own sole where it would land. (A landing on the
