@@ -119,7 +119,7 @@ def _add_serve_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-model-errors", action="store_true", help="give the controller the exact model")
     p.add_argument("--share", action="store_true", help="allow a page to open a public viser share URL")
     p.add_argument("--plain-light", action="store_true", help="no environment map nor shadows: for a browser "
-                   "without a GPU (software WebGL draws the page in about 1 s, not 15)")  # fmt: skip
+                   "without a GPU (software WebGL then shows the page in about 1.5 s, not 15)")  # fmt: skip
     p.add_argument(
         "--token",
         default=None,

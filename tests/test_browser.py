@@ -26,7 +26,7 @@ RING_RADIUS = 0.65 * TURN_SCALE  # drei draws a rotation ring at 0.65 of the con
 
 
 def serve(settings: LiveSettings | None = None, **kwargs) -> LiveServer:
-    """A live server whose page has plain light (software WebGL draws it in about 1 s, not 15)
+    """A live server whose page has plain light (software WebGL draws it in about 1.5 s, not 15)
     and gets the scene 10 times a second, not 30 (each update costs a software-WebGL page
     40 ms of CPU: at 30 Hz the page takes more than one of this machine's two cores). The
     mouse, the buttons and the scene's handles are the same; the page as it is by default is

@@ -81,7 +81,7 @@ class LiveLoop:
     back to catch up; beyond, it gives up the debt (simulation time then lags the wall
     clock, which the realtime factor shows) rather than run physics faster than realtime.
     The default, 20 periods (100 ms), makes up a stall of another thread (viser encoding a
-    new page's scene, a garbage collection) within about 10 ms: a tick costs ~0.3 ms.
+    new page's scene, a garbage collection) within about 10 ms: a tick costs 0.3-0.5 ms.
     """
 
     def __init__(
