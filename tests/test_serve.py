@@ -19,7 +19,7 @@ from browser import wait_for
 from viser import _messages
 
 from app.live.server import LiveServer, LiveSettings, free_port
-from app.live.viewer import _camera_message, connect
+from app.live.viewer import PageClient, _camera_message, connect
 
 pytestmark = pytest.mark.serial  # a live server in realtime, a network: the realtime lane (scripts/test.sh)
 
@@ -254,3 +254,29 @@ def test_a_replay_builds_its_terrain_and_the_page_shows_it(live):
     assert live.app.loop.session.cfg.sim.terrain == "flat" and not live.ui.scene.blocks
     assert not live.ui.gui.rotator.value and not live.ui.gui.model_errors.value
     assert not live.app.loop.session.cfg.controller.rotator.enabled
+
+
+def test_plain_light_sends_no_environment_map_nor_shadows(live):
+    """`serve --plain-light` (for a browser that draws WebGL in software): the page's scene
+    takes away its environment map and has lights that cast no shadow; by default the page
+    keeps the environment map viser's client draws and its lights cast shadows."""
+    plain = LiveServer(LiveSettings(), port=free_port(), plain_light=True).start()
+
+    async def lighting(server: LiveServer) -> dict[str, dict]:
+        page = await PageClient(await connect(server.ws_url)).start()
+        try:
+            async with asyncio.timeout(30):  # (the page's reader runs on this event loop)
+                while not page.scene_sent:
+                    await asyncio.sleep(0.05)
+            return dict(page.lighting)
+        finally:
+            await page.close()
+
+    try:
+        default, bare = asyncio.run(lighting(live)), asyncio.run(lighting(plain))
+    finally:
+        plain.stop()
+    assert "EnvironmentMapMessage" not in default  # (the client's own map stays)
+    assert default["EnableLightsMessage"]["cast_shadow"] is True
+    assert bare["EnvironmentMapMessage"]["hdri_data"] is None
+    assert bare["EnableLightsMessage"]["cast_shadow"] is False

@@ -98,6 +98,8 @@ class PageClient:
     widgets: dict[str, dict] = field(default_factory=dict)  # label -> the widget's uuid and properties
     gizmos: set[str] = field(default_factory=set)
     updates: collections.Counter = field(default_factory=collections.Counter)  # uuid -> updates received
+    lighting: dict[str, dict] = field(default_factory=dict)  # the environment map and lights messages, by type
+    scene_sent: bool = False  # viser has sent the scene a page gets as it connects
     frames: int = 0
     _reader: asyncio.Task | None = None
 
@@ -118,6 +120,10 @@ class PageClient:
                     props[m["uuid"]] = {"value": m.get("value"), **m["props"]}
                 elif m["type"] == "TransformControlsMessage":
                     self.gizmos.add(m["name"])
+                elif m["type"] in ("EnvironmentMapMessage", "EnableLightsMessage"):
+                    self.lighting[m["type"]] = m
+                elif m["type"] == "ReplayDoneMessage":
+                    self.scene_sent = True
             self.widgets = {p["label"]: {"uuid": u, **p} for u, p in props.items() if isinstance(p.get("label"), str)}
 
     async def wait_for_widget(self, label: str, timeout: float = 30.0) -> str:
