@@ -70,6 +70,15 @@ class SharingViserServer(viser.ViserServer):
             self.on_share(url)
         return url
 
+    def stop(self) -> None:
+        """viser's stop, then wait until its server thread has ended (viser gives it 1 s, which a
+        loaded machine overruns: its port stayed bound, and its "Server stopped" line was printed
+        into whatever the process printed next, a ``bench --json`` among them)."""
+        super().stop()
+        thread = getattr(getattr(self, "_websock_server", None), "_server_thread", None)
+        if thread is not None:
+            thread.join(timeout=30.0)
+
 
 def quiet_viser_server(host: str, port: int) -> SharingViserServer:
     """A viser server without viser's banner (it prints the page's URL without its token)."""
