@@ -27,7 +27,7 @@ from app.robots import DEFAULT_ROBOT
 from app.session.loop import Session, SessionConfig
 from app.session.pushes import MAX_DURATION_S, MAX_FORCE_N
 from app.session.sources import SampleSource
-from app.tracks.generator import PAPER, Stance, TrackBuilder
+from app.tracks.builder import PAPER, Stance, TrackBuilder
 from controller import ControllerConfig
 
 DIRECTIONS = {"forward": (1.0, 0.0), "back": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}

@@ -113,7 +113,7 @@ def test_a_foot_sent_onto_the_other_lands_beside_it() -> None:
     """keep_feet_apart closed loop: without it the right sole lands on top of the left one."""
     from app.session.loop import Session
     from app.session.sources import SampleSource
-    from app.tracks.generator import TrackBuilder
+    from app.tracks.builder import TrackBuilder
 
     b = TrackBuilder().hold(1.0).step("r", 0.05, 0.16)  # the right pointer onto the left sole
     session = Session(SampleSource(b.samples))

@@ -14,8 +14,8 @@ from browser import replay_verify, wait_for
 from app.live.gizmos import yaw_of_wxyz
 from app.live.server import LiveServer, LiveSettings, free_port
 from app.live.zenoh_config import add_zenoh_arguments
+from app.tracks.builder import TrackBuilder
 from app.tracks.format import write_track
-from app.tracks.generator import TrackBuilder
 
 pytestmark = pytest.mark.serial  # a live server in realtime, a network: the realtime lane (scripts/test.sh)
 

@@ -9,8 +9,8 @@ from app.paths import resolve_track
 from app.replay.loading import load_recording
 from app.session.loop import Session, SessionConfig
 from app.session.sources import SampleSource
+from app.tracks.builder import TrackBuilder
 from app.tracks.format import read_track
-from app.tracks.generator import TrackBuilder
 
 
 def _run(samples, cfg: SessionConfig, until: float) -> Session:

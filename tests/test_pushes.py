@@ -18,7 +18,7 @@ from app.session.loop import Session, SessionConfig
 from app.session.pointers import parse_pointer
 from app.session.pushes import PUSH_TOPIC, InvalidPush, Push, parse_push
 from app.session.sources import PointerMailbox, SampleSource
-from app.tracks.generator import TrackBuilder
+from app.tracks.builder import TrackBuilder
 from app.tracks.mcap_reader import read_mcap
 from controller import ControllerConfig
 

@@ -22,7 +22,7 @@ from app.replay.verify import replay_file
 from app.session.loop import Session, SessionConfig
 from app.session.pointers import InvalidPointer, parse_pointer
 from app.session.sources import PointerMailbox
-from app.tracks.generator import TrackBuilder
+from app.tracks.builder import TrackBuilder
 from app.tracks.mcap_reader import read_mcap
 from controller import ControllerConfig
 

@@ -11,8 +11,8 @@ from app.recorder.recorder import Recorder
 from app.recorder.state import STATE_TOPIC
 from app.session.loop import Session, SessionConfig
 from app.session.sources import SampleSource
+from app.tracks.builder import TrackBuilder
 from app.tracks.format import read_track
-from app.tracks.generator import TrackBuilder
 from app.tracks.mcap_reader import read_mcap
 from controller import ControllerConfig
 from controller.model import CELL_NAMES

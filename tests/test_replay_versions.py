@@ -23,7 +23,7 @@ from app.recorder.state import STATE_TOPIC
 from app.replay.behaviour import Behaviour, compare, version_differences
 from app.session.loop import Session, SessionConfig
 from app.session.sources import SampleSource
-from app.tracks.generator import TrackBuilder
+from app.tracks.builder import TrackBuilder
 from controller import ControllerConfig
 
 

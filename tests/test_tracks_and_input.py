@@ -13,8 +13,8 @@ from app.paths import RECORDINGS
 from app.replay.replay import session_from_track
 from app.session.pointers import InvalidPointer, RejectCounter, parse_position
 from app.session.sources import PointerSample, SampleSource
+from app.tracks.builder import TrackBuilder
 from app.tracks.format import read_track, read_track_metadata, write_track
-from app.tracks.generator import TrackBuilder
 
 
 def test_a_track_round_trips_and_replays_on_simulation_time(tmp_path) -> None:

@@ -98,7 +98,7 @@ def generate(
     there already. A generator that takes a ``stance`` gets the robot's (its soles and size,
     :class:`app.tracks.generator.Stance`); the track then says which robot it is for."""
     from app.robots.sizes import robot_dimensions, size_scale
-    from app.tracks.generator import PAPER, Stance
+    from app.tracks.builder import PAPER, Stance
 
     known = generators()
     stance = PAPER if robot == "biped" else Stance(robot_dimensions(robot).stance_width / 2, size_scale(robot))
