@@ -9,8 +9,8 @@ import time
 from types import SimpleNamespace
 
 import zenoh
-from test_zenoh_units import _args, _Payload
-from zenoh_harness import free_port, wait_until
+from test_zenoh_units import _args
+from zenoh_harness import Payload, free_port, wait_until
 
 from app.live.zenoh_bridge import ZenohBridge
 from app.live.zenoh_push import PUSHES_PER_S
@@ -19,7 +19,7 @@ from app.session.sources import PointerMailbox
 
 
 def _push_sample(payload: bytes, name: bytes = b"pusher", kind=zenoh.SampleKind.PUT):
-    return SimpleNamespace(kind=kind, payload=_Payload(payload), attachment=_Payload(name))
+    return SimpleNamespace(kind=kind, payload=Payload(payload), attachment=Payload(name))
 
 
 def _bridge(t: list[float], loop=None):
