@@ -1,5 +1,5 @@
 """The estimated COM's velocity, for the COM shifter (37) of a robot whose feet can roll
-(``Deviations.com_velocity_follow_tau``)."""
+(``Deviations.com_velocity_follow_tau``) and of a pushed robot (``Deviations.push_velocity_band``)."""
 
 from __future__ import annotations
 
@@ -28,3 +28,18 @@ class ComRate:
             self.value = self.value + self.alpha * ((com_xy - self._prev) / self.dt - self.value)
         self._prev = com_xy.copy()
         return self.value
+
+
+class PushLatch:
+    """Whether the robot is being pushed (``Deviations.push_velocity_band``): set when the
+    estimated COM velocity leaves the commanded v_Gd by more than ``band`` [m/s], released
+    once they agree within ``release`` times ``band``."""
+
+    def __init__(self, band: float, release: float = 0.2) -> None:
+        self.band, self.release = band, release * band
+        self.on = False
+
+    def update(self, gap: float) -> bool:
+        """After this step's gap ``|v_G - v_Gd|`` [m/s]: pushed or not."""
+        self.on = gap > (self.release if self.on else self.band)
+        return self.on

@@ -266,7 +266,8 @@ def size_rules(b: BodyDimensions) -> dict:
       units above, the room the ZMP has for the same motion; 0.157 on the paper's robot):
       the estimated COM velocity that (37) follows (``Deviations.com_velocity_follow_tau``)
       is off with the paper's robot's room or more and follows faster the less room the
-      robot has, ``0.18 tau / lack`` with ``lack`` the share of that room it lacks;
+      robot has, ``0.18 tau / lack`` with ``lack`` the share of that room it lacks; the
+      push it notices (``Deviations.push_velocity_band``) is a velocity, ``0.0913 sqrt(g H_G)``;
     - what follows the ankle roll's Chan-Dubey threshold ``q_roll`` (``Deviations.ankle_roll_relief``):
       the share it lacks of 0.3 rad, ``roll_lack = max(0, 1 - q_roll / 0.3)`` (0 on the paper's
       robot, 0.5 rad, and the larger humanoid of assets/robots/, 0.42; 0.30 on the smaller,
@@ -321,6 +322,8 @@ def size_rules(b: BodyDimensions) -> dict:
             "rotator_leak_tau": 1.7902 * tau,
             "com_velocity_follow_tau": 0.18 * tau / lack if lack > 1e-6 else math.inf,
             "com_rate_tau": 0.07162 * tau,
+            "push_velocity_band": 0.0913 * speed,
+            "push_follow_tau": 0.3581 * tau,
             "torso_lean": 0.5 * roll_lack,
             "zmp_inset": 0.6 * roll_lack * b.sole_width / 2,
         },

@@ -223,6 +223,24 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
     base's centre; the inset keeps the COM 5 mm inside the sole's centre (of 29 mm of room).
     Neither makes that robot's second transfer (a step onto the landed sole) stand:
     walk_forward_6 and side_steps_2 still fall there (assets/robots/README.md).
+
+    ``push_velocity_band`` [m/s]: where (37) runs on its own v_Gd (the follow above off), a
+    push is noticed: once the estimated COM's velocity (its rate, as for the follow) leaves
+    v_Gd by more than this, (37) damps that velocity and v_Gd follows it with
+    ``push_follow_tau`` [s], until the two agree within a fifth of the band
+    (:class:`controller.com_velocity.PushLatch`; paper: the actual p_dot_G always; None:
+    never). A push changes the COM's velocity and not v_Gd, so (37) saw only the COM's
+    position move: it drove the ZMP to the toe, then swung the COM back through the heel at
+    0.4 m/s, and the paper's robot fell backward a second after a 19 N s push forward
+    (docs/pushes-and-turns.md). With the band (0.25 m/s there, ``0.0913 sqrt(g H_G)``) the
+    largest 0.1 s push withstood standing went from 18.8 to 28.9 N s forward and back, 39.8
+    to 60.9 left and 39.1 to 63.3 right (seed 0; ``biped-teleop push-limits``), about where
+    the capture point reaches the soles' edge; 25 N s forward or back and 55 N s left
+    thrown without it and withstood with it on seeds 0-4. Sized above what the shipped
+    tracks ask: their largest gap, seeds 0-4, is 0.21 m/s (careless_quick_steps), median
+    0.02, so none of them changes. 0.3 m/s noticed a 21.9 N s push, too late. Not with
+    preview control, which plans from its own state: fed the followed velocity it withstood
+    less (22.3 instead of 34.8 N s forward, 33.6 instead of 66.0 right).
     """
 
     grounded_foot_hard: bool = True
@@ -262,6 +280,8 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
     com_velocity_tau: float = 0.01
     com_velocity_follow_tau: float | None = math.inf
     com_rate_tau: float = 0.02
+    push_velocity_band: float | None = 0.25
+    push_follow_tau: float = 0.1
     ankle_roll_relief: bool = True
     zmp_inset: float = 0.0
     torso_lean: float = 0.0
@@ -306,6 +326,7 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
             abort_before_liftoff=False,
             lift_capture_point=False,
             com_velocity_follow_tau=None,
+            push_velocity_band=None,
             ankle_roll_relief=False,
             landing_yaw_tol=None,
         )

@@ -4,6 +4,7 @@ channel or the live mailbox, applied by the session on simulation time, recorded
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import mujoco
@@ -138,6 +139,8 @@ def test_the_catching_step_goes_with_the_foot_on_the_side_the_capture_point_left
     assert np.linalg.norm(np.subtract(far.position, _feet()[far.side][:2])) == pytest.approx(0.45)  # within reach
     turned = catching_step(np.array([0.0, 0.4]), _feet(), {"l": 0.3, "r": 0.3}, 0.16)
     assert turned.yaw == 0.3  # it keeps its heading
+    for xi in ([0.30, 0.05], [0.0, -0.35], [-0.3, 0.0]):  # in single support the lifted foot steps, wherever
+        assert catching_step(np.array(xi), _feet(), yaw, 0.16, swing="l").side == "l"
 
 
 def test_the_capture_point_leaves_the_feet_under_a_push_and_the_state_says_where_to_step() -> None:
@@ -160,6 +163,23 @@ def test_the_capture_point_leaves_the_feet_under_a_push_and_the_state_says_where
     msg = state_message(outside, {}, {}, {})
     assert msg["capture"]["step"]["side"] == "left" and msg["capture"]["margin_m"] < 0.0
     assert "Step the left foot" in catch_text(outside)
+
+
+@pytest.mark.parametrize(
+    ("direction", "force", "seed"),
+    [("forward", 250.0, 0), ("forward", 250.0, 3), ("back", 250.0, 1), ("back", 250.0, 4), ("left", 550.0, 2)],
+)
+def test_a_push_noticed_by_the_com_velocity_is_withstood_where_the_shifter_alone_falls(direction, force, seed) -> None:
+    """``Deviations.push_velocity_band``: standing, a 0.1 s push of 25 N s ahead or back (55
+    N s left) throws the robot whose COM shifter runs on its own v_Gd alone, and not once
+    (37) follows the COM's velocity the push changed."""
+    from app.push_limits import trial
+
+    cfg = SessionConfig.seeded(ControllerConfig.default(), seed, "flat")
+    assert cfg.controller.dev.push_velocity_band == pytest.approx(0.25, abs=0.001)
+    assert trial("double", direction, force, 0.1, cfg).withstood
+    off = dataclasses.replace(cfg, controller=cfg.controller.with_dev(push_velocity_band=None))
+    assert not trial("double", direction, force, 0.1, off).withstood
 
 
 def test_push_limits_brackets_the_largest_push_withstood_and_prints_a_table(capsys) -> None:

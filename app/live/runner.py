@@ -200,6 +200,7 @@ class LiveLoop:
         feet = {side: sim.sole_position(side) for side in ("l", "r")}
         loaded = [side for side in ("l", "r") if sim.mean_wrench(side)[0] > 20.0] or ["l", "r"]
         support = convex_hull(sim.cell_xy(tuple(loaded)))
+        swing = ctl.mode.other if ctl.mode.single else None  # in single support the lifted foot steps
         if self._stance is None or self._stance[0] is not s:
             self._stance = (s, robot_dimensions(s.cfg.robot).stance_width / 2, size_scale(s.cfg.robot))
         q = d.qpos[sim.q_adr]
@@ -231,7 +232,7 @@ class LiveLoop:
             joints=dict(zip(sim.names.joints, q.tolist(), strict=True)),
             realtime_factor=self.realtime_factor,
             steps=s.metrics.steps,
-            capture=measure_capture(sim, support, self._stance[1], self._stance[2]),
+            capture=measure_capture(sim, support, self._stance[1], self._stance[2], swing),
             push_force=s.push_force,
         )
         if out is not None:

@@ -1,0 +1,99 @@
+"""Push the biped, then step as an operator would to the footprint the page shows (issue 18).
+
+    python scripts/catching_step_trials.py forward 400            # standing, 40 N s forward
+    python scripts/catching_step_trials.py right,forward 350 --single --carry 0.3
+    python scripts/catching_step_trials.py forward 400 --trace    # the mode, COM, ZMP, capture point every 50 ms
+
+A push of FORCE [N] for 0.1 s at 1.5 s (``--single``: the right foot lifted 7 cm at 1.0 s,
+pushed at 2.5 s). The operator sees the catching step of the live page's snapshot
+(:func:`app.session.capture.measure_capture` through ``LiveLoop``), reacts ``--reaction``
+[s] later, carries that foot to the footprint (following it as it moves) in ``--carry`` [s]
+and lowers it. Each trial is printed with and without the step.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from app.live.runner import LiveLoop
+from app.session.loop import Session, SessionConfig
+from app.session.pushes import Push
+from controller import ControllerConfig
+
+DIRECTIONS = {"forward": (1, 0), "back": (-1, 0), "left": (0, 1), "right": (0, -1)}
+
+
+class Operator:
+    """A pointer source the trial moves between ticks, and the push."""
+
+    def __init__(self, push: Push) -> None:
+        self.targets = {"l": np.array([0.0, 0.16, 0.0]), "r": np.array([0.0, -0.16, 0.0])}
+        self.push: list[Push] = [push]
+
+    def poll(self, t: float) -> dict[str, np.ndarray]:
+        return {k: v.copy() for k, v in self.targets.items()}
+
+    def poll_yaw(self, t: float) -> dict[str, float | None]:
+        return {}
+
+    def poll_pushes(self, t: float) -> list[Push]:
+        due, self.push = [p for p in self.push if p.t <= t + 1e-9], [p for p in self.push if p.t > t + 1e-9]
+        return due
+
+
+def trial(force: float, direction: str, seed: int, single: bool, step: bool, reaction: float, carry: float,
+          trace: bool = False) -> dict:  # fmt: skip
+    cfg = SessionConfig.seeded(ControllerConfig.default(), seed, "flat", "biped")
+    ux, uy = DIRECTIONS[direction]
+    t_push = 2.5 if single else 1.5
+    op = Operator(Push((force * ux, force * uy, 0.0), 0.1, t_push))
+    s = Session(op, cfg)
+    loop = LiveLoop(s)
+    seen = plan = None
+    while s.time < t_push + 4.5 and not s.metrics.fell:
+        if single and plan is None and s.time >= 1.0:
+            op.targets["r"] = np.array([0.0, -0.16, 0.07 * min(1.0, (s.time - 1.0) / 0.25)])
+        loop._tick(0.0)
+        c = loop.snapshot.capture
+        if step and seen is None and c.step is not None and s.time >= t_push:
+            seen = (s.time, c.step)
+        if seen is not None and plan is None and s.time >= seen[0] + reaction:
+            plan = (s.time, seen[1].side, op.targets[seen[1].side].copy())
+        if plan is not None:
+            t0, side, a = plan
+            if c.step is not None and c.step.side == side:  # follow the footprint shown
+                goal = np.array([*c.step.position, 0.0])
+            f = min(1.0, (s.time - t0) / carry)
+            p = a + (goal - a) * f
+            z = (a[2] if single else 0.05 * min(1.0, 4 * f)) if f < 1.0 else -0.03
+            op.targets[side] = np.array([p[0], p[1], z])
+        if trace and round(s.time * 1000) % 50 == 0 and s.time > t_push - 0.1:
+            sn = loop.snapshot
+            print(f"t={s.time:.2f} {s.controller.mode.value:2} com=({sn.com[0]:+.3f},{sn.com[1]:+.3f}) "
+                  f"zmp=({sn.zmp[0]:+.3f},{sn.zmp[1]:+.3f}) cp=({c.point[0]:+.3f},{c.point[1]:+.3f}) "
+                  f"margin={c.margin:+.3f} swing={sn.feet['r'].round(3).tolist()}")  # fmt: skip
+    return {"fell": s.metrics.fell, "t": round(s.time, 2), "steps": s.metrics.steps,
+            "footprint_seen_at": None if seen is None else round(seen[0], 3)}  # fmt: skip
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("directions", help="forward,back,left,right")
+    ap.add_argument("forces", help="push forces [N] for 0.1 s, comma-separated")
+    ap.add_argument("--single", action="store_true", help="pushed in single support")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--reaction", type=float, default=0.15)
+    ap.add_argument("--carry", type=float, default=0.5)
+    ap.add_argument("--trace", action="store_true")
+    a = ap.parse_args()
+    for d in a.directions.split(","):
+        for f in (float(x) for x in a.forces.split(",")):
+            for step in (False, True):
+                r = trial(f, d, a.seed, a.single, step, a.reaction, a.carry, a.trace)
+                print(d, f"{f * 0.1:g} N s", "step" if step else "no step", r, flush=True)
+
+
+if __name__ == "__main__":
+    main()
