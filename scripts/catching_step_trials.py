@@ -3,12 +3,13 @@
     python scripts/catching_step_trials.py forward 400            # standing, 40 N s forward
     python scripts/catching_step_trials.py right,forward 350 --single --carry 0.3
     python scripts/catching_step_trials.py forward 400 --trace    # the mode, COM, ZMP, capture point every 50 ms
+    python scripts/catching_step_trials.py forward 360 --single --fixed --set landing_speed=none
 
 A push of FORCE [N] for 0.1 s at 1.5 s (``--single``: the right foot lifted 7 cm at 1.0 s,
 pushed at 2.5 s). The operator sees the catching step of the live page's snapshot
 (:func:`app.session.capture.measure_capture` through ``LiveLoop``), reacts ``--reaction``
-[s] later, carries that foot to the footprint (following it as it moves) in ``--carry`` [s]
-and lowers it. Each trial is printed with and without the step.
+[s] later, carries that foot to the footprint (following it as it moves; ``--fixed``: to the
+first one shown) in ``--carry`` [s] and lowers it. Each trial is printed with and without the step.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import argparse
 import numpy as np
 
 from app.live.runner import LiveLoop
+from app.replay.settings import apply_settings
 from app.session.loop import Session, SessionConfig
 from app.session.pushes import Push
 from controller import ControllerConfig
@@ -44,10 +46,11 @@ class Operator:
 
 
 def trial(force: float, direction: str, seed: int, single: bool, step: bool, reaction: float, carry: float,
-          trace: bool = False) -> dict:  # fmt: skip
-    cfg = SessionConfig.seeded(ControllerConfig.default(), seed, "flat", "biped")
+          trace: bool = False, follow: bool = True, settings: tuple[str, ...] = ()) -> dict:  # fmt: skip
+    cfg = apply_settings(SessionConfig.seeded(ControllerConfig.default(), seed, "flat", "biped"), settings)
     ux, uy = DIRECTIONS[direction]
     t_push = 2.5 if single else 1.5
+    goal = np.zeros(3)
     op = Operator(Push((force * ux, force * uy, 0.0), 0.1, t_push))
     s = Session(op, cfg)
     loop = LiveLoop(s)
@@ -63,7 +66,7 @@ def trial(force: float, direction: str, seed: int, single: bool, step: bool, rea
             plan = (s.time, seen[1].side, op.targets[seen[1].side].copy())
         if plan is not None:
             t0, side, a = plan
-            if c.step is not None and c.step.side == side:  # follow the footprint shown
+            if c.step is not None and c.step.side == side and (follow or s.time <= t0):  # the footprint shown
                 goal = np.array([*c.step.position, 0.0])
             f = min(1.0, (s.time - t0) / carry)
             p = a + (goal - a) * f
@@ -73,7 +76,8 @@ def trial(force: float, direction: str, seed: int, single: bool, step: bool, rea
             sn = loop.snapshot
             print(f"t={s.time:.2f} {s.controller.mode.value:2} com=({sn.com[0]:+.3f},{sn.com[1]:+.3f}) "
                   f"zmp=({sn.zmp[0]:+.3f},{sn.zmp[1]:+.3f}) cp=({c.point[0]:+.3f},{c.point[1]:+.3f}) "
-                  f"margin={c.margin:+.3f} swing={sn.feet['r'].round(3).tolist()}")  # fmt: skip
+                  f"margin={c.margin:+.3f} swing={sn.feet['r'].round(3).tolist()}"
+                  f" ref={sn.swing_ref.round(3).tolist()} pointer={op.targets['r'].round(3).tolist()}")  # fmt: skip
     return {"fell": s.metrics.fell, "t": round(s.time, 2), "steps": s.metrics.steps,
             "footprint_seen_at": None if seen is None else round(seen[0], 3)}  # fmt: skip
 
@@ -87,11 +91,13 @@ def main() -> None:
     ap.add_argument("--reaction", type=float, default=0.15)
     ap.add_argument("--carry", type=float, default=0.5)
     ap.add_argument("--trace", action="store_true")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="as replay --set")
+    ap.add_argument("--fixed", action="store_true", help="step to the first footprint shown, not following it")
     a = ap.parse_args()
     for d in a.directions.split(","):
         for f in (float(x) for x in a.forces.split(",")):
             for step in (False, True):
-                r = trial(f, d, a.seed, a.single, step, a.reaction, a.carry, a.trace)
+                r = trial(f, d, a.seed, a.single, step, a.reaction, a.carry, a.trace, not a.fixed, tuple(a.set))
                 print(d, f"{f * 0.1:g} N s", "step" if step else "no step", r, flush=True)
 
 
