@@ -77,7 +77,7 @@ def trial(force: float, direction: str, seed: int, single: bool, step: bool, rea
             print(f"t={s.time:.2f} {s.controller.mode.value:2} com=({sn.com[0]:+.3f},{sn.com[1]:+.3f}) "
                   f"zmp=({sn.zmp[0]:+.3f},{sn.zmp[1]:+.3f}) cp=({c.point[0]:+.3f},{c.point[1]:+.3f}) "
                   f"margin={c.margin:+.3f} swing={sn.feet['r'].round(3).tolist()}"
-                  f" ref={sn.swing_ref.round(3).tolist()} pointer={op.targets['r'].round(3).tolist()}")  # fmt: skip
+                  f" estimated={[round(x, 3) for x in s.controller.estimate.sole_xyz['r']]}")  # fmt: skip
     return {"fell": s.metrics.fell, "t": round(s.time, 2), "steps": s.metrics.steps,
             "footprint_seen_at": None if seen is None else round(seen[0], 3)}  # fmt: skip
 
