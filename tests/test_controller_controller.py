@@ -30,9 +30,12 @@ def _up(z: float) -> np.ndarray:
 
 
 class Harness:
+    """The controller on readings of a robot held in its pose: its COM never follows v_Gd,
+    which ``Deviations.push_velocity_band`` would take for a push: that rule is off here."""
+
     def __init__(self, cfg: ControllerConfig) -> None:
         self.robot = RobotModel(load_robot().robot, ModelErrors.off())
-        self.ctl = Controller(self.robot, cfg)
+        self.ctl = Controller(self.robot, cfg.with_dev(push_velocity_band=None))
         self.t, self.q = 0.0, Q0.copy()
 
     def step(self, left: float = MG_CELL, right: float = MG_CELL):
