@@ -26,6 +26,7 @@ from controller.robot import BodyDimensions
 
 G = 9.81  # gravitational acceleration [m/s^2]
 PAPER_ZMP_ROOM = 0.12 / 0.765  # the paper's robot's sole half width over its COM height [-]
+ROLLING_LACK = 2.0 / 3.0  # lacking more of that room: follow slower in D (Deviations.com_velocity_follow_slower_double)
 ANKLE_ROLL_ROOM = 0.3  # [rad]: an ankle roll threshold below this is spared (Deviations.ankle_roll_relief)
 
 
@@ -266,7 +267,11 @@ def size_rules(b: BodyDimensions) -> dict:
       units above, the room the ZMP has for the same motion; 0.157 on the paper's robot):
       the estimated COM velocity that (37) follows (``Deviations.com_velocity_follow_tau``)
       is off with the paper's robot's room or more and follows faster the less room the
-      robot has, ``0.18 tau / lack`` with ``lack`` the share of that room it lacks;
+      robot has, ``0.18 tau / lack`` with ``lack`` the share of that room it lacks; where it lacks
+      more than ``ROLLING_LACK`` (2/3; the smaller humanoid of assets/robots/ lacks 0.72, the
+      larger 0.50), three times slower in D (``Deviations.com_velocity_follow_slower_double``:
+      there both soles rolled on their edges after a landing and the follow took the rolling
+      over; measured on these two robots only, the threshold sits between them);
     - what follows the ankle roll's Chan-Dubey threshold ``q_roll`` (``Deviations.ankle_roll_relief``):
       the share it lacks of 0.3 rad, ``roll_lack = max(0, 1 - q_roll / 0.3)`` (0 on the paper's
       robot, 0.5 rad, and the larger humanoid of assets/robots/, 0.42; 0.30 on the smaller,
@@ -320,6 +325,7 @@ def size_rules(b: BodyDimensions) -> dict:
             "rotator_swing_delay": 1.7902 * tau,
             "rotator_leak_tau": 1.7902 * tau,
             "com_velocity_follow_tau": 0.18 * tau / lack if lack > 1e-6 else math.inf,
+            "com_velocity_follow_slower_double": 3.0 if lack > ROLLING_LACK else 1.0,
             "com_rate_tau": 0.07162 * tau,
             "torso_lean": 0.5 * roll_lack,
             "zmp_inset": 0.6 * roll_lack * b.sole_width / 2,

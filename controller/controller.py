@@ -383,7 +383,9 @@ class Controller:
         v = com_vel[:2] if cfg.dev.com_velocity_source == "measured" else self.v_gd
         if self.com_rate is not None:  # the plan follows the COM, which the soles' rolling also moves
             v = self.com_rate.update(np.array(com[:2]))
-            self.v_gd += low_pass_alpha(cfg.dt, cfg.dev.com_velocity_follow_tau) * (v - self.v_gd)
+            tau = cfg.dev.com_velocity_follow_tau  # in D times com_velocity_follow_slower_double (rolling soles)
+            tau = tau * cfg.dev.com_velocity_follow_slower_double if self.mode is Mode.D else tau
+            self.v_gd += low_pass_alpha(cfg.dt, tau) * (v - self.v_gd)
         if self.preview is not None:
             ax, ay = self.preview.step(r_ref, np.array(com[:2]), v).tolist()
             return ax, ay

@@ -204,6 +204,26 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
     off (inf) on the paper's robot, where it changes little and the tuned "desired" stays
     (with it, stairs seed 0 landed up to 2.8 cm off instead of 1.8).
 
+    ``com_velocity_follow_slower_double``: in D the follow of ``com_velocity_follow_tau`` has
+    this many times its time constant (paper: no follow; 1: the same in every mode). On the
+    smaller humanoid of assets/robots/ the robot fell in D 2.3-2.6 s after every landing
+    (lift_hold_right with 6 s more of standing: 0 of seeds 0-4), never standing alone. Traced
+    (MuJoCo, seed 0): r_ref of D at the midpoint, (37) accelerated the COM from the landed-on
+    sole at a_lim; from the midpoint on both soles' lateral centres of pressure sat at their
+    edges (2.9 cm of 2.9), both soles rolled together (0.02-0.04 rad/s) and the real COM ran
+    10-15 % faster than v_Gd and the encoders' velocity of (12) (the joints tracked their
+    commands). Followed at 0.065 s, v_Gd took that velocity over and cancelled the braking of
+    (37): asked to brake at a_lim = 0.23 m/s^2 with the CT-ZMP 1.5-2 cm beyond the COM, the COM
+    crossed the midpoint at 0.16 m/s and kept accelerating (0.16 -> 0.21 m/s) past the other
+    sole's centre until it tipped over its outer edge. Followed 3 times slower in D (0.195 s
+    instead of 0.065 s): lift_hold_right + 12 s of standing 5 of 5 (0.13 s and 0.5 s also 5 of
+    5; v_Gd not following in D at all (inf): 4 of 5, one fall after 13.8 s; r_ref of D
+    approaching the midpoint at 0.03 m/s instead: 5 of 5, at 0.05 m/s 4 of 5). It does not make
+    that robot's next transfer stand (assets/robots/README.md). Sized by the ZMP room
+    (:func:`controller.config.size_rules`): only where the robot lacks more than two thirds of
+    the paper's robot's room; the larger humanoid (it lacks half) stands and walks without it,
+    and at 3 times its own follow (0.3 s) its walk_forward_6 fell on 1 of seeds 0-2.
+
     ``ankle_roll_relief``: where the ankle roll's range is narrow, the support ankle is
     spared in the transfer and single support by ``zmp_inset`` [m] (r_ref of (15a) in
     TL/TR/SL/SR is the support sole's centre moved that far toward the other sole) and
@@ -262,6 +282,7 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
     com_velocity_tau: float = 0.01
     com_velocity_follow_tau: float | None = math.inf
     com_rate_tau: float = 0.02
+    com_velocity_follow_slower_double: float = 1.0
     ankle_roll_relief: bool = True
     zmp_inset: float = 0.0
     torso_lean: float = 0.0

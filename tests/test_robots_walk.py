@@ -28,7 +28,9 @@ WALKED = (
     ("talos", "lift_hold_right", 1, 1),
     ("talos", "walk_forward_6", 6, 2),
     ("talos", "side_steps_2", 2, 3),
-)  # the G1 lands its first step and falls in double support 2.3-2.6 s later: assets/robots/README.md
+    ("g1", "stand_10s", 0, 4),
+    ("g1", "lift_hold_right", 1, 0),  # lands, then stands 4 s (it fell 2.3-2.6 s after landing before)
+)  # the G1's second transfer falls (walk_forward_6, side_steps_2): assets/robots/README.md
 STAND_AFTER_S = 3.0  # the robot still stands this long after the track's last sample
 
 
