@@ -271,7 +271,8 @@ def size_rules(b: BodyDimensions) -> dict:
       more than ``ROLLING_LACK`` (2/3; the smaller humanoid of assets/robots/ lacks 0.72, the
       larger 0.50), three times slower in D (``Deviations.com_velocity_follow_slower_double``:
       there both soles rolled on their edges after a landing and the follow took the rolling
-      over; measured on these two robots only, the threshold sits between them);
+      over; measured on these two robots only, the threshold sits between them); the
+      push it notices (``Deviations.push_velocity_band``) is a velocity, ``0.0913 sqrt(g H_G)``;
     - what follows the ankle roll's Chan-Dubey threshold ``q_roll`` (``Deviations.ankle_roll_relief``):
       the share it lacks of 0.3 rad, ``roll_lack = max(0, 1 - q_roll / 0.3)`` (0 on the paper's
       robot, 0.5 rad, and the larger humanoid of assets/robots/, 0.42; 0.30 on the smaller,
@@ -327,6 +328,8 @@ def size_rules(b: BodyDimensions) -> dict:
             "com_velocity_follow_tau": 0.18 * tau / lack if lack > 1e-6 else math.inf,
             "com_velocity_follow_slower_double": 3.0 if lack > ROLLING_LACK else 1.0,
             "com_rate_tau": 0.07162 * tau,
+            "push_velocity_band": 0.0913 * speed,
+            "push_follow_tau": 0.3581 * tau,
             "torso_lean": 0.5 * roll_lack,
             "zmp_inset": 0.6 * roll_lack * b.sole_width / 2,
         },
