@@ -77,6 +77,8 @@ class Controller:
         self.swing = SwingShaper(d, self.cfg.dt)  # (17c) in single support
         follow = d.com_velocity_follow_tau is not None and math.isfinite(d.com_velocity_follow_tau)
         self._follow_alpha = low_pass_alpha(self.cfg.dt, d.com_velocity_follow_tau) if follow else None
+        slower = d.com_velocity_follow_slower_double  # Deviations.com_velocity_follow_slower_double, in D
+        self._follow_alpha_d = low_pass_alpha(self.cfg.dt, d.com_velocity_follow_tau * slower) if follow else None
         band = d.push_velocity_band
         shifter = self.cfg.com_generator != "preview"  # preview control keeps its own state (it withstood less)
         noticed = band is not None and math.isfinite(band) and shifter and not follow
@@ -392,7 +394,7 @@ class Controller:
         v = com_vel[:2] if cfg.dev.com_velocity_source == "measured" else self.v_gd
         if self.com_rate is not None:  # the plan follows the COM, which the soles' rolling or a push moves
             rate = self.com_rate.update(np.array(com[:2]))
-            alpha = self._follow_alpha
+            alpha = self._follow_alpha_d if self.mode is Mode.D else self._follow_alpha  # rolling soles
             if self.push_latch is not None:
                 gap = rate - self.v_gd
                 alpha = self._push_alpha if self.push_latch.update(math.hypot(gap[0], gap[1])) else None
