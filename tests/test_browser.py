@@ -310,14 +310,16 @@ def test_take_over_a_replay_and_step_on_from_there(chromium, live):
 
 
 @pytest.mark.xfail(
-    reason="issue 17, open: the G1 falls in single support during some mouse carries on a loaded machine "
-    "(3 of about 7 runs: torso tilt, early in the carry); the same lift and carry headless does not",
+    reason="issue 17, open: the G1 holding its foot 0.2 m up (the page's lift, 29 % of its leg) falls in single "
+    "support at times (torso tilt): 1 of 3 browser runs before the carry, seed 2 of 0-4 headless after a 0.1 m "
+    "carry (/tmp-free: scripts/robots_walk.py does not lift that high); it stands after the landing since "
+    "Deviations.com_velocity_follow_slower_double",
     strict=False,
 )
-def test_the_mouse_lifts_and_carries_a_g1_foot(chromium):
+def test_the_mouse_makes_a_whole_step_on_a_g1(chromium):
     """`serve --robot g1`: the gizmos on the G1's soles, a foot raised with the mouse and
-    carried forward, the footprint of the G1's own sole where it would land. (A landing on the
-    G1 is not tested here: it falls in double support after a step, assets/robots/README.md.)"""
+    carried forward, the footprint of the G1's own sole where it would land, the foot lowered:
+    it lands there and the G1 stands on (3 s)."""
     live = serve(LiveSettings(robot="g1"))
     try:
         page, client = open_page(chromium, live)
@@ -344,6 +346,13 @@ def test_the_mouse_lifts_and_carries_a_g1_foot(chromium):
         snap = live.app.loop.snapshot
         assert modes[:3] == ["D", "TL", "SL"] and snap.mode == "SL" and not snap.fell, (modes, snap.fall_reason)
         assert snap.feet["r"][2] > start["r"][2] + 0.03 and snap.feet["r"][0] > start["r"][0] + 0.03, snap.feet["r"]
+        landing = np.array(footprint.position[:2])
+        mouse.lower()
+        landed = live.app.loop.snapshot
+        wait_for(lambda: live.app.loop.snapshot.t > landed.t + 3.0 or live.app.loop.snapshot.fell, 60, "3 s standing")
+        snap = live.app.loop.snapshot
+        assert snap.steps == 1 and not snap.fell, (snap.steps, snap.fall_reason)
+        assert np.linalg.norm(snap.feet["r"][:2] - landing) < 0.03, (snap.feet["r"], landing)  # where it showed
         page.close()
     finally:
         live.stop()
