@@ -47,9 +47,11 @@ class Kinematics:
     def update(self, q: np.ndarray) -> None:
         """Forward kinematics, frame Jacobians and the centroidal map at ``q`` (base at 0)."""
         m, d = self.robot.model, self.robot.data
-        pin.computeJointJacobians(m, d, q)
-        pin.updateFramePlacements(m, d)
+        # One pass for all three: computeCentroidalMap runs forward kinematics and fills the
+        # joint Jacobians ``data.J`` on its way to ``data.Ag`` (Pinocchio's ccrba backward step,
+        # ``J_cols = oMi.act(S)``), the same floats computeJointJacobians gives (tested).
         pin.computeCentroidalMap(m, d, q)
+        pin.updateFramePlacements(m, d)
         # The COM of the placements just computed: the values of centerOfMass(m, d, q), without
         # a third forward pass; it returns a new array.
         self.com = pin.centerOfMass(m, d, POSITION, False)

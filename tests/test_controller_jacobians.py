@@ -84,3 +84,27 @@ def test_constrained_momentum_matches_the_simulated_robot(setup) -> None:
         assert np.allclose(jac_p @ d.qvel, 0, atol=1e-9) and np.allclose(jac_r @ d.qvel, 0, atol=1e-9)
         assert np.allclose(d.subtree_linvel[1], rows[0:3] @ u, atol=1e-9)
         assert np.allclose(d.subtree_angmom[1], rows[3:6] @ u, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["biped", "g1", "talos"])
+def test_one_pass_gives_the_joint_jacobians_of_compute_joint_jacobians(name: str) -> None:
+    """``Kinematics.update`` leaves the joint Jacobians to ``computeCentroidalMap`` (one
+    forward pass for both): the frame Jacobians and placements are the floats that
+    ``computeJointJacobians`` + ``updateFramePlacements`` give, for every frame."""
+    robot = RobotModel(load_robot(name).robot)
+    kin, m = Kinematics(robot), robot.model
+    ref = m.createData()
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q = pin.neutral(m)
+        q[7:] += rng.normal(0.0, 0.4, m.nq - 7)
+        quat = rng.normal(size=4)
+        q[3:7] = quat / np.linalg.norm(quat)
+        kin.update(q)
+        pin.computeJointJacobians(m, ref, q)
+        pin.updateFramePlacements(m, ref)
+        assert np.array_equal(robot.data.J, ref.J)
+        for f in range(m.nframes):
+            assert np.array_equal(robot.data.oMf[f].homogeneous, ref.oMf[f].homogeneous)
+            lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            assert np.array_equal(pin.getFrameJacobian(m, robot.data, f, lwa), pin.getFrameJacobian(m, ref, f, lwa))
