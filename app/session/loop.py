@@ -21,7 +21,7 @@ import numpy as np
 
 from app.robots import DEFAULT_ROBOT, load_robot
 from app.robots.sizes import robot_dimensions
-from app.session.metrics import RunMetrics, convex_hull_xy
+from app.session.metrics import RunMetrics, convex_hull_xy, quad_hull_xy
 from app.session.pushes import Push
 from app.session.sources import PointerSource
 from app.sim.simulation import SimConfig, Simulation
@@ -35,6 +35,7 @@ from controller.sensors import SensorReading
 SOLE_CONTACT_N = 20.0  # a sole carrying more than this [N] is part of the support polygon
 NO_FORCE = (0.0, 0.0, 0.0)
 ZMP_MIN_LOAD_N = 100.0  # below this total load (a bounce) the cells' ZMP is noise, not measured
+SOLE_CYCLE = (0, 2, 3, 1)  # a sole's cells (fl, fr, rl, rr) in turn around it: fl, rl, rr, fr
 
 
 @dataclass(frozen=True)
@@ -165,7 +166,8 @@ class Session:
             forces = np.concatenate([reading.cells_left, reading.cells_right])
             total = forces.sum()
         zmp = forces.dot(pts) / total if total > ZMP_MIN_LOAD_N else None  # .dot: the values of @
-        return convex_hull_xy(pts.tolist()), zmp
+        corners = pts.tolist()
+        return (quad_hull_xy(corners, SOLE_CYCLE) if len(sides) == 1 else convex_hull_xy(corners)), zmp
 
     RISER_DEPTH = 0.005  # a sole contact this far [m] below a block's top is on its side (a riser, an edge)
 
