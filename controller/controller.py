@@ -270,8 +270,7 @@ class Controller:
         v2 = np.array([l_x, l_y, *w_bd, *v_s])
         w_a2 = np.array([*w_a[:5], 0.0, 0.0, 0.0] if hard else w_a)  # the foot's rows: already a hard constraint
         q_legs = s.q[:12]
-        w_b = self._chan_dubey.weights(q_legs, self.u)
-        s_b = 1.0 / np.sqrt(w_b)  # W_B^-1/2
+        s_b = self._chan_dubey.inv_sqrt_weights(q_legs, self.u)  # W_B^-1/2
         rows_w = rows * s_b  # (22a-b) for every task row at once
         u = pdik_weighted(rows_w[TASK_1_HARD if hard else TASK_1], v1, rows_w[TASK_2], v2, w_a2, s_b, cfg.pdik.damping)
         if not all(map(math.isfinite, u.tolist())):

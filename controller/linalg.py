@@ -25,4 +25,4 @@ def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     if _umath_linalg is None:  # pragma: no cover
         return np.linalg.solve(a, b)
     gesv = _umath_linalg.solve1 if b.ndim == 1 else _umath_linalg.solve
-    return gesv(a, b, signature="dd->d")
+    return gesv(a, b)  # float64 in: the "dd->d" loop, as np.linalg.solve's signature picks

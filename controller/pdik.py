@@ -9,6 +9,7 @@ Solves  min ||J_2 u - v_d2||^2_{W_A} + ||u||^2_{W_B}  s.t.  J_1 u = v_d1  (20) b
 
 from __future__ import annotations
 
+import math
 from functools import cache
 
 import numpy as np
@@ -55,6 +56,19 @@ class ChanDubey:
             else:
                 w.append(1.0 if cap >= 1.0 else cap)
         return np.array(w)
+
+    def inv_sqrt_weights(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        """``W_B^-1/2``, ``1 / np.sqrt(self.weights(q, qdot))`` in the same loop (IEEE square
+        root and division are correctly rounded: ``math.sqrt`` gives numpy's floats)."""
+        outside, cap, s = self.outside, self.cap, []
+        inside = 1.0 / math.sqrt(1.0 if cap >= 1.0 else cap)
+        for (lo, hi, mid, range2), qi, vi in zip(self._joints, q.tolist(), qdot.tolist(), strict=True):
+            if (qi - mid) * vi > 0.0:  # moving away from the midpoint
+                wi = range2 / (4.0 * (hi - qi) * (qi - lo)) if lo < qi < hi else outside
+                s.append(1.0 / math.sqrt(cap if cap < wi else wi))
+            else:
+                s.append(inside)
+        return np.array(s)
 
 
 @cache

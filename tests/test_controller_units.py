@@ -113,6 +113,22 @@ def test_solve_of_a_singular_system_gives_nan_not_a_wrong_answer() -> None:
     assert np.isnan(x).all()
 
 
+@pytest.mark.parametrize(("outside", "cap"), [(1.0, np.inf), (1e4, 1e4), (1e4, 0.5)])
+def test_chan_dubey_inverse_square_roots_are_numpys_of_the_weights(outside: float, cap: float) -> None:
+    """``ChanDubey.inv_sqrt_weights``, what the controller uses, is ``1 / np.sqrt`` of the
+    weights bit for bit: inside, beyond and at the thresholds, moving either way."""
+    from controller.pdik import ChanDubey
+
+    rng = np.random.default_rng(11)
+    q_min, q_max = -rng.uniform(0.2, 1.5, 12), rng.uniform(0.2, 1.5, 12)
+    cd = ChanDubey(q_min, q_max, outside, cap)
+    for _ in range(300):
+        q = rng.uniform(-1.8, 1.8, 12)
+        q[:2] = q_min[:2]  # on a threshold
+        qdot = rng.normal(0.0, 1.0, 12)
+        assert np.array_equal(cd.inv_sqrt_weights(q, qdot), 1.0 / np.sqrt(cd.weights(q, qdot)))
+
+
 def test_chan_dubey_weight_grows_toward_a_threshold_and_is_one_moving_back() -> None:
     q_min, q_max = np.array([0.0]), np.array([1.0])
     qs = np.array([0.5, 0.7, 0.9, 0.99])
