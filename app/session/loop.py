@@ -99,7 +99,7 @@ class Session:
         self._push(sim.time)
         prev_mode = ctl.mode
         reading = self.reading = sim.sensors()
-        loaded = {side: sim.mean_normal_force(side) > SOLE_CONTACT_N for side in ("l", "r")}
+        loaded = {"l": sim.mean_normal_force("l") > SOLE_CONTACT_N, "r": sim.mean_normal_force("r") > SOLE_CONTACT_N}
         support = self._support(reading, loaded)  # at the instant the controller senses
         out = ctl.step(reading)
         sim.step(out.u)

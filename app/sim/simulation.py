@@ -63,6 +63,23 @@ def _quat_mul_floats(a: list[float], b: list[float]) -> tuple[float, float, floa
     )
 
 
+def _sole_wrench(
+    cfrc: list[float], xpos: list[float], xmat: list[float], com: list[float]
+) -> tuple[float, float, float]:
+    """Normal force and moments about the sole centre's x, y in the sole frame, from the foot
+    body's ``cfrc_ext`` (about the root subtree's COM ``com``), the sole site's position and
+    its row-major attitude (local = R^T world), as plain floats."""
+    tx, ty, tz, fx, fy, fz = cfrc
+    (px, py, pz), (cx, cy, cz), r = xpos, com, xmat
+    rx, ry, rz = cx - px, cy - py, cz - pz
+    mx, my, mz = tx + ry * fz - rz * fy, ty + rz * fx - rx * fz, tz + rx * fy - ry * fx
+    return (
+        r[2] * fx + r[5] * fy + r[8] * fz,
+        r[0] * mx + r[3] * my + r[6] * mz,
+        r[1] * mx + r[4] * my + r[7] * mz,
+    )
+
+
 def _index(ids: np.ndarray) -> slice | np.ndarray:
     """``ids`` as a slice when evenly spaced (basic indexing costs a fraction of fancy indexing)."""
     steps = np.diff(ids)
@@ -183,20 +200,12 @@ class Simulation:
         than the arithmetic here. ``cfrc_ext`` (filled by ``mj_rnePostConstraint``) is the
         contact wrench on each foot body about the root subtree's COM; only the soles collide."""
         mujoco.mj_rnePostConstraint(self.model, self.data)
-        cx, cy, cz = self._root_com.tolist()
-        out: list[float] = []
-        for cfrc, xpos, xmat in self._wrench_rows:
-            tx, ty, tz, fx, fy, fz = cfrc.tolist()
-            px, py, pz = xpos.tolist()
-            rx, ry, rz = cx - px, cy - py, cz - pz
-            mx, my, mz = tx + ry * fz - rz * fy, ty + rz * fx - rx * fz, tz + rx * fy - ry * fx
-            r = xmat.tolist()  # row-major 3x3; local = R^T world
-            out += (
-                r[2] * fx + r[5] * fy + r[8] * fz,
-                r[0] * mx + r[3] * my + r[6] * mz,
-                r[1] * mx + r[4] * my + r[7] * mz,
-            )
-        return tuple(out)
+        com = self._root_com.tolist()
+        (cfrc_l, xpos_l, xmat_l), (cfrc_r, xpos_r, xmat_r) = self._wrench_rows
+        return (
+            *_sole_wrench(cfrc_l.tolist(), xpos_l.tolist(), xmat_l.tolist(), com),
+            *_sole_wrench(cfrc_r.tolist(), xpos_r.tolist(), xmat_r.tolist(), com),
+        )
 
     def sole_wrench(self, side: str) -> tuple[float, float, float]:
         """Normal force [N] and moments about the sole centre's x, y [N m] of one sole now."""
@@ -241,9 +250,10 @@ class Simulation:
             gyro, quat = self._gyro.copy(), self._quat.copy()
         else:
             gn = c.gyro_noise
-            gyro = np.array([g + k * gn for g, k in zip(self._gyro.tolist(), z[8:11], strict=True)])
+            (g0, g1, g2), (e0, e1, e2) = self._gyro.tolist(), self.attitude_error.tolist()
+            gyro = np.array([g0 + z[8] * gn, g1 + z[9] * gn, g2 + z[10] * gn])
             phi, drive = self._att_phi, self._att_drive
-            ae = [phi * e + k * drive for e, k in zip(self.attitude_error.tolist(), z[11:14], strict=True)]
+            ae = [phi * e0 + z[11] * drive, phi * e1 + z[12] * drive, phi * e2 + z[13] * drive]
             self.attitude_error = np.array(ae)
             ex, ey, ez = 0.5 * ae[0], 0.5 * ae[1], 0.5 * ae[2]
             n = math.sqrt(1.0 + ex * ex + ey * ey + ez * ez)
