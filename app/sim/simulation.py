@@ -138,6 +138,7 @@ class Simulation:
         d = self.data
         self._q_index, self._pos_index, self._vel_index = _index(self.q_adr), _index(self.pos_act), _index(self.vel_act)
         self._root_com = d.subtree_com[self._root]
+        self._ctrl = d.ctrl
         self._wrench_rows = [
             (d.cfrc_ext[self.foot_body[s]], d.site_xpos[self.sole_site[s]], d.site_xmat[self.sole_site[s]])
             for s in ("l", "r")
@@ -175,9 +176,9 @@ class Simulation:
     # ------------------------------------------------------------------ actuation
     def step(self, u: np.ndarray) -> None:
         """Send leg joint velocity commands ``u`` (12) [rad/s] and advance one control period."""
-        m, d = self.model, self.data
-        d.ctrl[self._pos_index] = u
-        d.ctrl[self._vel_index] = u
+        m, d, ctrl = self.model, self.data, self._ctrl
+        ctrl[self._pos_index] = u
+        ctrl[self._vel_index] = u
         n = self.cfg.substeps
         step, wrench = mujoco.mj_step, self._wrench_floats
         # Both soles' wrenches summed over the substeps (from 0.0, in order), as plain floats.
