@@ -85,10 +85,12 @@ def signed_margin(point: np.ndarray, hull: np.ndarray | list[list[float]]) -> fl
     px, py = point.tolist() if isinstance(point, np.ndarray) else point
     corners = hull.tolist() if isinstance(hull, np.ndarray) else hull  # plain floats: numpy scalars cost more
     d = math.inf
-    for (ax, ay), (bx, by) in zip(corners, corners[1:] + corners[:1], strict=True):
+    ax, ay = corners[-1]  # each edge from the corner before (the last corner's closes the polygon)
+    for bx, by in corners:
         ex, ey = bx - ax, by - ay
         e = (ex * (py - ay) - ey * (px - ax)) / math.hypot(ex, ey)
         d = e if e < d else d  # min(d, e), cheaper than the builtin
+        ax, ay = bx, by
     return np.float64(d)  # a numpy scalar as before, so the summary rounds it the same way
 
 
