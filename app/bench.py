@@ -41,7 +41,7 @@ from app.sim.simulation import Simulation
 
 CONTROL_PARTS = {  # label: what it times
     "model": "Pinocchio: kinematics, frame Jacobians, centroidal map, constrained task rows (Kinematics)",
-    "pdik": "prioritized IK and its Chan-Dubey weights (pdik_weighted, chan_dubey_weights)",
+    "pdik": "prioritized IK and its Chan-Dubey weights (pdik_weighted, ChanDubey.inv_sqrt_weights)",
     "references_and_modes": "references, reach and workspace rules, ground map, mode machine (_refs, next_mode)",
     "estimator": "state estimation from the sensors, without its Pinocchio calls (Estimator.update)",
     "rest": "the rest of Controller.step: P controllers, COM shifter, body rotator, weights, output",
@@ -143,6 +143,15 @@ def _per_tick(calls: list[float], ticks: int) -> float:
     return sum(kept) / len(kept) * len(calls) / ticks
 
 
+def _chan_dubey_hook(ctl) -> tuple[Any, str]:
+    """What computes the step's Chan-Dubey weights in this revision: W_B^-1/2 in one loop
+    (``ChanDubey.inv_sqrt_weights``), W_B (``ChanDubey.weights``), or the function."""
+    cd = getattr(ctl, "_chan_dubey", None)
+    if cd is None:
+        return controller_module, "chan_dubey_weights"
+    return cd, "inv_sqrt_weights" if hasattr(cd, "inv_sqrt_weights") else "weights"
+
+
 def _parts_pass(track, seconds: float) -> tuple[dict[str, float], dict[str, float]]:
     """Time per tick [us] of the parts of a control step and of a tick (:func:`_per_tick`)."""
     s = session_from_track(track)
@@ -156,9 +165,7 @@ def _parts_pass(track, seconds: float) -> tuple[dict[str, float], dict[str, floa
         "task_rows": (ctl.kin, "task_rows"),
         "refs": (ctl, "_refs"),
         "modes": (controller_module, "next_mode"),
-        "chan_dubey": (ctl._chan_dubey, "weights")
-        if hasattr(ctl, "_chan_dubey")
-        else (controller_module, "chan_dubey_weights"),
+        "chan_dubey": _chan_dubey_hook(ctl),
         "pdik": (controller_module, "pdik_weighted"),
         "sim_step": (sim, "step"),
         "sole_wrench": (sim, "_wrench_floats"),
