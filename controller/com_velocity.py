@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from controller.rotations import low_pass_alpha
 
 
@@ -19,14 +17,16 @@ class ComRate:
         self.reset()
 
     def reset(self) -> None:
-        self._prev: np.ndarray | None = None
-        self.value = np.zeros(2)
+        self._prev: tuple[float, float] | None = None
+        self.value = (0.0, 0.0)
 
-    def update(self, com_xy: np.ndarray) -> np.ndarray:
-        """The velocity after this step's COM estimate ``com_xy`` [m] (zero at the first)."""
+    def update(self, x: float, y: float) -> tuple[float, float]:
+        """The velocity after this step's COM estimate (``x``, ``y``) [m] (zero at the first);
+        plain floats: numpy's per-call cost is many times this arithmetic."""
         if self._prev is not None:
-            self.value = self.value + self.alpha * ((com_xy - self._prev) / self.dt - self.value)
-        self._prev = com_xy.copy()
+            (px, py), (vx, vy), a, dt = self._prev, self.value, self.alpha, self.dt
+            self.value = (vx + a * ((x - px) / dt - vx), vy + a * ((y - py) / dt - vy))
+        self._prev = (x, y)
         return self.value
 
 

@@ -392,13 +392,13 @@ class Controller:
         cfg = self.cfg
         v = com_vel[:2] if cfg.dev.com_velocity_source == "measured" else self.v_gd
         if self.com_rate is not None:  # the plan follows the COM, which the soles' rolling or a push moves
-            rate = self.com_rate.update(np.array(com[:2]))
+            rx, ry = self.com_rate.update(com[0], com[1])
             alpha = self._follow_alpha_d if self.mode is Mode.D else self._follow_alpha  # rolling soles
             if self.push_latch is not None:
-                gap = rate - self.v_gd
-                alpha = self._push_alpha if self.push_latch.update(math.hypot(gap[0], gap[1])) else None
+                vx, vy = self.v_gd.tolist()
+                alpha = self._push_alpha if self.push_latch.update(math.hypot(rx - vx, ry - vy)) else None
             if alpha is not None:
-                v = rate
+                v = np.array([rx, ry])
                 self.v_gd += alpha * (v - self.v_gd)
         if self.preview is not None:
             ax, ay = self.preview.step(r_ref, np.array(com[:2]), v).tolist()
