@@ -102,32 +102,3 @@ def test_support_polygon_margin_is_signed_distance_to_the_nearest_edge() -> None
     assert signed_margin(np.array([0.5, 0.5]), square) == pytest.approx(0.5)
     assert signed_margin(np.array([0.9, 0.5]), square) == pytest.approx(0.1)
     assert signed_margin(np.array([1.2, 0.5]), square) == pytest.approx(-0.2)
-
-
-def test_a_soles_quad_hull_has_the_monotone_chains_edges_and_margins() -> None:
-    """The single-sole fast path (``quad_hull_xy``): for soles turned, tilted over, mirrored
-    or squashed flat, the same directed edges as the monotone chain, so the same margin."""
-    import math
-
-    import numpy as np
-
-    from app.session.loop import SOLE_CYCLE
-    from app.session.metrics import convex_hull_xy, quad_hull_xy, signed_margin
-
-    rng = np.random.default_rng(5)
-    for k in range(3000):
-        yaw, a, b = rng.uniform(-4.0, 4.0), rng.uniform(0.0, 0.2), rng.uniform(0.0, 0.1)
-        squash = [1.0, 1.0, -1.0, 0.0, 1e-7][k % 5]  # a sole tilted about its x axis, up to on edge
-        c, s = math.cos(yaw), math.sin(yaw)
-        x0, y0 = rng.uniform(-1.0, 1.0, 2)
-        cells = [(a, b), (a, -b), (-a, b), (-a, -b)]  # fl, fr, rl, rr
-        pts = [[x0 + c * x - s * y * squash, y0 + s * x + c * y * squash] for x, y in cells]
-        chain, quad = convex_hull_xy(pts), quad_hull_xy(pts, SOLE_CYCLE)
-
-        def edges(h: list) -> set:
-            return {(tuple(p), tuple(q)) for p, q in zip(h, h[1:] + h[:1], strict=True)}
-
-        assert edges(chain) == edges(quad)
-        if len(chain) >= 3:
-            z = rng.uniform(-1.0, 1.0, 2)
-            assert signed_margin(z, chain) == signed_margin(z, quad)

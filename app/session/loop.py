@@ -21,7 +21,7 @@ import numpy as np
 
 from app.robots import DEFAULT_ROBOT, load_robot
 from app.robots.sizes import robot_dimensions
-from app.session.metrics import RunMetrics, convex_hull_xy, quad_hull_xy
+from app.session.metrics import RunMetrics, convex_hull_xy
 from app.session.pushes import Push
 from app.session.sources import PointerSource
 from app.sim.simulation import SimConfig, Simulation
@@ -35,7 +35,6 @@ from controller.sensors import SensorReading
 SOLE_CONTACT_N = 20.0  # a sole carrying more than this [N] is part of the support polygon
 NO_FORCE = (0.0, 0.0, 0.0)
 ZMP_MIN_LOAD_N = 100.0  # below this total load (a bounce) the cells' ZMP is noise, not measured
-SOLE_CYCLE = (0, 2, 3, 1)  # a sole's cells (fl, fr, rl, rr) in turn around it: fl, rl, rr, fr
 
 
 @dataclass(frozen=True)
@@ -99,7 +98,7 @@ class Session:
         self._push(sim.time)
         prev_mode = ctl.mode
         reading = self.reading = sim.sensors()
-        loaded = {"l": sim.mean_normal_force("l") > SOLE_CONTACT_N, "r": sim.mean_normal_force("r") > SOLE_CONTACT_N}
+        loaded = {side: sim.mean_normal_force(side) > SOLE_CONTACT_N for side in ("l", "r")}
         support = self._support(reading, loaded)  # at the instant the controller senses
         out = ctl.step(reading)
         sim.step(out.u)
@@ -166,8 +165,7 @@ class Session:
             forces = np.concatenate([reading.cells_left, reading.cells_right])
             total = forces.sum()
         zmp = forces.dot(pts) / total if total > ZMP_MIN_LOAD_N else None  # .dot: the values of @
-        corners = pts.tolist()
-        return (quad_hull_xy(corners, SOLE_CYCLE) if len(sides) == 1 else convex_hull_xy(corners)), zmp
+        return convex_hull_xy(pts.tolist()), zmp
 
     RISER_DEPTH = 0.005  # a sole contact this far [m] below a block's top is on its side (a riser, an edge)
 

@@ -51,31 +51,6 @@ def _half_hull(seq: list[list[float]]) -> list[list[float]]:
     return h
 
 
-QUAD_TURN_MIN = 1e-12  # [m^2]: far above the rounding of a turn's cross product (~1e-18 for a sole)
-
-
-def quad_hull_xy(points: list[list[float]], cycle: tuple[int, int, int, int]) -> list[list[float]]:
-    """The counter-clockwise hull of four points that ``cycle`` orders around a convex
-    quadrilateral (a sole's load cells: front-left, rear-left, rear-right, front-right), when
-    every turn is clearly convex; else :func:`convex_hull_xy`. The same corners and edges as
-    :func:`convex_hull_xy` (any three of the four are a turn, so the monotone chain decides as
-    these turns do), starting at another corner: :func:`signed_margin` gives the same value."""
-    i, j, k, m = cycle
-    a, b, c, d = points[i], points[j], points[k], points[m]
-    (ax, ay), (bx, by), (cx, cy), (dx, dy) = a, b, c, d
-    # _cross(d, a, b), _cross(a, b, c), _cross(b, c, d), _cross(c, d, a), written out
-    t0 = (ax - dx) * (by - dy) - (ay - dy) * (bx - dx)
-    t1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-    t2 = (cx - bx) * (dy - by) - (cy - by) * (dx - bx)
-    t3 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
-    lo = QUAD_TURN_MIN
-    if t0 > lo and t1 > lo and t2 > lo and t3 > lo:
-        return [a, b, c, d]
-    if t0 < -lo and t1 < -lo and t2 < -lo and t3 < -lo:
-        return [d, c, b, a]
-    return convex_hull_xy(points)
-
-
 def signed_margin(point: np.ndarray, hull: np.ndarray | list[list[float]]) -> float:
     """Signed distance [m] from ``point`` to the edges of a CCW convex polygon (an array or
     :func:`convex_hull_xy`'s lists), positive inside (the distance to the nearest edge line;
