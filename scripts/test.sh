@@ -34,7 +34,7 @@ report() {  # report NAME STATUS: the lane's summary line, or its whole log when
 args=("$@")
 declare -A pids
 lane compute nice -n 15 "$PYTEST" -n auto --dist loadfile -m "not serial"  # a module per worker: its fixtures once
-lane realtime "$PYTEST" -m serial
+lane realtime "$PYTEST" -m serial --durations=12  # the slowest in its log: this lane is the suite's critical path
 failed=0
 for name in compute realtime; do
     wait "${pids[$name]}"
