@@ -102,7 +102,7 @@ class Mouse:
         z = self.live.app.loop.snapshot.feet[self.side][2]
         self.drag((0, 0, 0.15), (0, 0, 0.2), lambda q: q[2] > z + 0.1, "the handle to rise")
         single = "SL" if self.side == "r" else "SR"
-        wait_for(lambda: self.live.app.loop.snapshot.mode == single, 60, f"the {self.side} foot to lift ({single})")
+        self.until_mode(single, "the lift")
 
     def carry(self, forward: float) -> None:
         x = np.asarray(self.gizmo.position)[0]
@@ -129,7 +129,12 @@ class Mouse:
     def lower(self) -> None:
         landed = lambda q: q[2] < -0.02 or self.live.app.loop.snapshot.mode == "D"  # noqa: E731 (it snaps back on landing)
         self.drag((0, 0, 0.15), (0, 0, -0.35), landed, "the handle to go below the ground")
-        wait_for(lambda: self.live.app.loop.snapshot.mode == "D", 60, "the foot to land (D)")
+        self.until_mode("D", "the landing")
+
+    def until_mode(self, mode: str, what: str) -> None:
+        """Wait for ``mode``; a fall ends the wait at once, with its reason."""
+        snap = wait_for(lambda: s if (s := self.live.app.loop.snapshot).mode == mode or s.fell else None, 60, what)
+        assert not snap.fell, f"fell before {what} ({mode}): {snap.fall_reason}"
 
 
 def mouse_step(page, client, live: LiveServer, side: str, forward: float) -> None:
@@ -312,8 +317,7 @@ def test_take_over_a_replay_and_step_on_from_there(chromium, live):
 @pytest.mark.xfail(
     reason="issue 17, open: the G1 holding its foot 0.2 m up (the page's lift, 29 % of its leg) falls in single "
     "support at times (torso tilt): 1 of 3 browser runs before the carry, seed 2 of 0-4 headless after a 0.1 m "
-    "carry (/tmp-free: scripts/robots_walk.py does not lift that high); it stands after the landing since "
-    "Deviations.com_velocity_follow_slower_double",
+    "carry; it stands after the landing since Deviations.com_velocity_follow_slower_double",
     strict=False,
 )
 def test_the_mouse_makes_a_whole_step_on_a_g1(chromium):
@@ -332,8 +336,9 @@ def test_the_mouse_makes_a_whole_step_on_a_g1(chromium):
         mouse.lift()
         mouse.carry(0.1)
         footprint = live.ui.gizmos.feet["r"].footprint
+        fell = lambda: live.app.loop.snapshot.fell  # noqa: E731 (a fall ends the waits: no timeout to sit out)
         wait_for(
-            lambda: footprint.visible and footprint.position[0] > start["r"][0] + 0.05,
+            lambda: (footprint.visible and footprint.position[0] > start["r"][0] + 0.05) or fell(),
             30,
             lambda: (
                 f"the footprint ahead (visible {footprint.visible} at {np.round(footprint.position, 3)}, gizmo at "
@@ -341,6 +346,7 @@ def test_the_mouse_makes_a_whole_step_on_a_g1(chromium):
                 f"target {live.app.loop.snapshot.targets['r']}, fell {live.app.loop.snapshot.fall_reason})"
             ),
         )
+        assert not fell(), live.app.loop.snapshot.fall_reason
         sole = live.app.loop.session.description.robot.leg("r").sole
         assert footprint.dimensions[:2] == pytest.approx((sole.length, sole.width))  # the G1's 0.17 x 0.058 m
         snap = live.app.loop.snapshot
