@@ -28,7 +28,9 @@ def test_bench_prints_the_ratios_of_two_robots_side_by_side(capsys: pytest.Captu
 
 def test_bench_json_of_one_robot_has_its_ratios(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "--seconds", "0.2", "--rounds", "1", "--no-latency", "--json"]) == 0
-    r = json.loads(capsys.readouterr().out)
+    *before, line = capsys.readouterr().out.splitlines()
+    assert all(x.startswith("(viser)") for x in before), before  # only an earlier test's viser thread may print
+    r = json.loads(line)
     assert r["robot"] == "biped" and r["fall_time_s"] is None
     ratios = r["ratios"]
     assert ratios["control_step_in_physics_steps"] == pytest.approx(

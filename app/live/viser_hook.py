@@ -71,13 +71,15 @@ class SharingViserServer(viser.ViserServer):
         return url
 
     def stop(self) -> None:
-        """viser's stop, then wait until its server thread has ended (viser gives it 1 s, which a
-        loaded machine overruns: its port stayed bound, and its "Server stopped" line was printed
-        into whatever the process printed next, a ``bench --json`` among them)."""
+        """viser's stop, then up to 5 s more for its server thread to end (viser gives it 1 s,
+        which a loaded machine overruns: its port stayed bound, and its "Server stopped" line was
+        printed into whatever the process printed next, a test's ``bench --json`` among them).
+        Not longer: after a flood of messages on a loaded machine the thread was still alive
+        after 30 s (the guard holds an over-budget page's messages back; measured 4 ms idle)."""
         super().stop()
         thread = getattr(getattr(self, "_websock_server", None), "_server_thread", None)
         if thread is not None:
-            thread.join(timeout=30.0)
+            thread.join(timeout=5.0)
 
 
 def quiet_viser_server(host: str, port: int) -> SharingViserServer:
