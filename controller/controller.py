@@ -8,7 +8,7 @@ import numpy as np
 
 from controller.body_rotator import AngularMomentumIntegrator, rotator_rate_xy, task_weights_floats
 from controller.com_shifter import com_shifter_xy
-from controller.com_velocity import ComRate, PushLatch
+from controller.com_velocity import ComFollow
 from controller.config import ControllerConfig
 from controller.estimator import Estimate, Estimator
 from controller.ground import Footprint, GroundMap, SupportLevel
@@ -75,17 +75,8 @@ class Controller:
         }
         self.momentum = AngularMomentumIntegrator(d)
         self.swing = SwingShaper(d, self.cfg.dt)  # (17c) in single support
-        follow = d.com_velocity_follow_tau is not None and math.isfinite(d.com_velocity_follow_tau)
-        self._follow_alpha = low_pass_alpha(self.cfg.dt, d.com_velocity_follow_tau) if follow else None
-        slower = d.com_velocity_follow_slower_double  # Deviations.com_velocity_follow_slower_double, in D
-        self._follow_alpha_d = low_pass_alpha(self.cfg.dt, d.com_velocity_follow_tau * slower) if follow else None
-        band = d.push_velocity_band
         shifter = self.cfg.com_generator != "preview"  # preview control keeps its own state (it withstood less)
-        noticed = band is not None and math.isfinite(band) and shifter and not follow
-        self.push_latch = PushLatch(band) if noticed else None
-        self._push_alpha = low_pass_alpha(self.cfg.dt, d.push_follow_tau)
-        # Deviations.com_velocity_follow_tau and .push_velocity_band: the estimated COM's velocity
-        self.com_rate = ComRate(self.cfg.dt, d.com_rate_tau) if follow or self.push_latch else None
+        self.com_follow = ComFollow(d, self.cfg.dt, shifter)  # the soles' rolling or a push moves the COM
         self.preview = (
             PreviewController(self.cfg.com.h_g, self.cfg.dt, self.cfg.preview_n)
             if self.cfg.com_generator == "preview"
@@ -107,10 +98,7 @@ class Controller:
         self.u = np.zeros(12)
         self.h_lower = 0.0
         self.swing.reset()
-        if self.com_rate is not None:
-            self.com_rate.reset()
-        if self.push_latch is not None:
-            self.push_latch.on = False
+        self.com_follow.reset()
         self._w_bd = (0.0, 0.0, 0.0)
         self._behind_liftoff = 0.0
         self.t_single = -math.inf
@@ -391,15 +379,9 @@ class Controller:
         """The desired COM acceleration (x, y) [m/s^2]; ``com`` [m] as plain floats."""
         cfg = self.cfg
         v = com_vel[:2] if cfg.dev.com_velocity_source == "measured" else self.v_gd
-        if self.com_rate is not None:  # the plan follows the COM, which the soles' rolling or a push moves
-            rx, ry = self.com_rate.update(com[0], com[1])
-            alpha = self._follow_alpha_d if self.mode is Mode.D else self._follow_alpha  # rolling soles
-            if self.push_latch is not None:
-                vx, vy = self.v_gd.tolist()
-                alpha = self._push_alpha if self.push_latch.update(math.hypot(rx - vx, ry - vy)) else None
-            if alpha is not None:
-                v = np.array([rx, ry])
-                self.v_gd += alpha * (v - self.v_gd)
+        if self.com_follow.active:
+            followed = self.com_follow.update(com[0], com[1], self.v_gd, self.mode is Mode.D)
+            v = v if followed is None else followed
         if self.preview is not None:
             ax, ay = self.preview.step(r_ref, np.array(com[:2]), v).tolist()
             return ax, ay
