@@ -33,7 +33,7 @@ from collections.abc import Callable
 import numpy as np
 import zenoh
 
-from app.live.zenoh_config import DEFAULT_PREFIX, DEVICE_NAME, check_prefix, open_session, zenoh_config
+from app.live.zenoh_config import DEFAULT_PREFIX, DEVICE_NAME, check_prefix, device_of, open_session, zenoh_config
 from app.live.zenoh_devices import MAX_DEVICES, DeviceRegistry
 from app.live.zenoh_push import PushIntake
 from app.live.zenoh_state import state_message
@@ -48,7 +48,6 @@ from app.session.pointers import (
 
 log = logging.getLogger("biped.zenoh")
 STATE_HZ = 50.0
-ANONYMOUS = "anonymous"  # the device name of samples without a (valid) attachment
 RING_SIZE = 1024  # pointer samples kept between two drains (100 ms of a 10 kHz flood; then the oldest go)
 INTAKE_POLL_S = 0.0005  # the intake thread's sleep between drains under a flood [s]
 INTAKE_MIN_GAP_S = 0.0005  # samples closer than this count as a flood [s]
@@ -218,7 +217,7 @@ class ZenohBridge:
         streams: dict[tuple[str, str], list[zenoh.Sample]] = {}
         for sample in batch:
             side = self._sides.get(str(sample.key_expr))
-            name = self._device_of(sample)
+            name = device_of(sample)
             if side is None:
                 self._handle(self._unknown_key, sample, name)
             else:
@@ -250,20 +249,10 @@ class ZenohBridge:
         raw = sample.payload.to_bytes() if n <= MAX_PAYLOAD_BYTES else f"<{n} bytes>"
         self._refuse(name, f"device:{name}", SUPERSEDED, "superseded", side, raw)
 
-    def _device_of(self, sample: zenoh.Sample) -> str:
-        att = sample.attachment
-        if att is None or len(att) > 64:
-            return ANONYMOUS
-        try:
-            name = att.to_bytes().decode("ascii")
-        except UnicodeDecodeError:
-            return ANONYMOUS
-        return name if DEVICE_NAME.fullmatch(name) else ANONYMOUS
-
     def _on_pointer(self, side: str, sample: zenoh.Sample, name: str | None = None) -> bool:
         """Validate one sample and offer it to the mailbox; whether it got that far."""
         self.samples_seen += 1
-        name = self._device_of(sample) if name is None else name
+        name = device_of(sample) if name is None else name
         source = f"device:{name}"
         if sample.kind != zenoh.SampleKind.PUT:
             self._refuse(name, source, "a delete, not a pointer message", "delete", side, "<delete>")

@@ -22,6 +22,22 @@ from app.live.access import is_loopback
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
 DEFAULT_PREFIX = "biped"
 DEVICE_NAME = re.compile(r"[A-Za-z0-9_.-]{1,64}")
+ANONYMOUS = "anonymous"  # the device name of samples without a (valid) attachment
+
+
+def device_of(sample: zenoh.Sample) -> str:
+    """The sender's device name: the sample's attachment when it is one (ASCII, ``DEVICE_NAME``),
+    else ``ANONYMOUS``."""
+    att = sample.attachment
+    if att is None or len(att) > 64:
+        return ANONYMOUS
+    try:
+        name = att.to_bytes().decode("ascii")
+    except UnicodeDecodeError:
+        return ANONYMOUS
+    return name if DEVICE_NAME.fullmatch(name) else ANONYMOUS
+
+
 _PREFIX = re.compile(r"[A-Za-z0-9_.-]+(/[A-Za-z0-9_.-]+)*")
 _ENDPOINT = re.compile(r"(?P<proto>[a-z0-9-]+)/(?P<addr>[^?#]+)(?P<rest>[?#].*)?")
 _PORTED = ("tcp", "udp", "tls", "quic", "ws")

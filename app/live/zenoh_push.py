@@ -19,6 +19,7 @@ from collections.abc import Callable
 
 import zenoh
 
+from app.live.zenoh_config import device_of
 from app.session.pushes import MAX_PAYLOAD_BYTES, InvalidPush, parse_push, push_reason_kind
 
 PUSHES_PER_S = 5  # accepted per device in any second of wall clock
@@ -44,7 +45,7 @@ class PushIntake:
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
         b = self.bridge
-        name = b._device_of(sample)
+        name = device_of(sample)
         source = f"device:{name}"
         if sample.kind != zenoh.SampleKind.PUT:
             return self._refuse(name, source, "a delete, not a push message", "push delete", "<delete>")
