@@ -20,14 +20,7 @@ from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.output import ControlOutput
 from controller.pdik import ChanDubey, pdik_weighted
 from controller.preview import PreviewController
-from controller.references import (
-    References,
-    clamp_to_reach_xyz,
-    clamp_to_workspace_xyz,
-    keep_feet_apart_xyz,
-    swing_reference,
-    zmp_reference_xy,
-)
+from controller.references import References, swing_reference, zmp_reference_xy
 from controller.rotations import (
     log_rotation_xyz,
     low_pass_alpha,
@@ -36,11 +29,11 @@ from controller.rotations import (
     rot_z_shared,
     sat_scalar,
     sat_xyz,
-    wrap_angle,
     yaw_of,
 )
 from controller.sensors import SensorReading
 from controller.swing import SwingShaper
+from controller.swing_workspace import SwingWorkspace
 
 
 class Controller:
@@ -75,6 +68,7 @@ class Controller:
         }
         self.momentum = AngularMomentumIntegrator(d)
         self.swing = SwingShaper(d, self.cfg.dt)  # (17c) in single support
+        self.workspace = SwingWorkspace(d, self.cfg.rotator.foot_length, self.cfg.rotator.foot_width, self.cfg.dt)
         shifter = self.cfg.com_generator != "preview"  # preview control keeps its own state (it withstood less)
         self.com_follow = ComFollow(d, self.cfg.dt, shifter)  # the soles' rolling or a push moves the COM
         self.preview = (
@@ -96,18 +90,16 @@ class Controller:
         self.fall_reason = ""
         self.v_gd = np.zeros(2)
         self.u = np.zeros(12)
-        self.h_lower = 0.0
         self.swing.reset()
+        self.workspace.reset()
         self.com_follow.reset()
         self._w_bd = (0.0, 0.0, 0.0)
-        self._behind_liftoff = 0.0
         self.t_single = -math.inf
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
         self.pointer_yaw: dict[str, float | None] = {"l": None, "r": None}
         self.headings = Headings(self.cfg.dev.swing_yaw_max)
         self.yaw_b_ref, self.yaw_s_ref = 0.0, 0.0
         self.ground = GroundMap()  # where the soles have stood (Deviations.ground_map)
-        self.ground_target: float | None = None  # ground level under the swing target [m], None: unknown
         self.support_level = SupportLevel(self.cfg.dev.ground_level_rate)  # what the COM height follows
         self.momentum.reset()
         self.est.reset("l", anchor)
@@ -181,7 +173,7 @@ class Controller:
                 (sx, sy, _), (lx, ly, _) = sole[tr.mode.support], sole[tr.mode.other]
                 r_sup = e.sole_R[tr.mode.support]
                 behind = -(float(r_sup[0, 0]) * (lx - sx) + float(r_sup[1, 0]) * (ly - sy))
-                self._behind_liftoff = max2(0.0, behind)  # how far behind the support sole it lifted off [m]
+                self.workspace.lifted_off(behind)
                 self.touchdown[tr.mode.other].reset()
         if landed is not None:
             self.headings.touched_down(landed, self._yaw[landed])
@@ -219,8 +211,8 @@ class Controller:
         (w0, w1), alpha = self._w_l, self._w_l_alpha  # W_A,1-2 low-passed from the last step's
         w_a[0], w_a[1] = w0 + alpha * (w_a[0] - w0), w1 + alpha * (w_a[1] - w1)
         if yielding and dev.rotator_swing_weight is not None and dev.rotator_swing_hold_height is not None:
-            known = dev.ground_map and self.ground_target is not None
-            level = self.ground_target if known else sole[sup][2]
+            known = dev.ground_map and self.workspace.ground_target is not None
+            level = self.workspace.ground_target if known else sole[sup][2]
             held = 1.0 - (sole[sw][2] - level) / dev.rotator_swing_hold_height
             if held > 0.0:  # landing: the swing foot's x, y rows back toward w_S1
                 w_s1 = rot.w_s1 if dev.w_s1 is None else dev.w_s1
@@ -255,7 +247,7 @@ class Controller:
                 z_sup,
                 e.force[sw],
                 self.touchdown[sw].armed,
-                self.ground_target if dev.ground_map else z_sup,
+                self.workspace.ground_target if dev.ground_map else z_sup,
                 self._yaw[sw],
                 refs.yaw_s_ref if dev.turning else self._yaw[sw],  # R_S_ref = I: no heading to wait for
             )
@@ -300,71 +292,31 @@ class Controller:
         return min2(cfg.rotator.foot_width / 2.0, cfg.dev.r_lift_fraction * d)
 
     def _refs(self, e: Estimate) -> References:
-        cfg, mode = self.cfg, self.mode
+        cfg, mode, sole = self.cfg, self.mode, e.sole_xyz
         p_s_ref = swing_reference(mode, e.sole["l"], e.sole["r"], self.pointer["l"], self.pointer["r"])
         yaw_b, yaw_s, yaw_sup = (
             self.headings.refs(mode, self._yaw, self.pointer_yaw[mode.other]) if cfg.dev.turning else (0.0, 0.0, 0.0)
         )
         self.yaw_b_ref, self.yaw_s_ref = yaw_b, yaw_s
-        clamped, sole = False, e.sole_xyz
-        if mode.single and cfg.dev.reach_clamp:  # the swing workspace, on plain floats
-            d = cfg.dev
+        hip = []
+        if mode.single and cfg.dev.reach_clamp:
             (hx, hy, hz), (ox, oy, oz) = self.kin.position(f"{mode.other}_hip").tolist(), e.offset.tolist()
             hip = [hx + ox, hy + oy, hz + oz]
-            target, support = p_s_ref.tolist(), sole[mode.support]
-            pointer_below = target[2] < sole[mode.other][2] - 0.01
-            side = 1.0 if mode.other == "l" else -1.0
-            rot = cfg.rotator
-            relative_yaw = wrap_angle(yaw_s - yaw_sup)
-
-            def apart(p: list[float]) -> list[float]:
-                return keep_feet_apart_xyz(
-                    p,
-                    support,
-                    side,
-                    rot.foot_length,
-                    rot.foot_width,
-                    min_apart=d.feet_min_apart,
-                    support_yaw=yaw_sup,
-                    relative_yaw=relative_yaw,
-                )
-
-            target = apart(target)
-            high = False
-            if d.swing_height_max is not None:
-                target, high = clamp_to_workspace_xyz(
-                    target,
-                    support,
-                    self._yaw[mode.support],
-                    d.swing_height_max,
-                    d.swing_height_back_slope,
-                    d.swing_height_min,
-                    d.swing_reach_ahead,
-                    max2(d.swing_reach_behind, self._behind_liftoff if d.swing_reach_behind_liftoff else 0.0),
-                    self.swing.z_liftoff + d.swing_height_min if d.ground_map else -math.inf,
-                    side,
-                    math.inf if d.swing_reach_out is None else d.swing_reach_out,
-                    d.swing_reach_out_raised,
-                )
-                if high and d.keep_apart_after_workspace:  # the clamp may have moved it beside the support sole
-                    target = apart(target)
-            drop = d.reach_lower_max - self.h_lower if pointer_below else 0.0
-            floor = support[2]
-            if d.ground_map:
-                self.ground_target = self._ground(target)
-                floor = floor if self.ground_target is None else self.ground_target
-            reach = clamp_to_reach_xyz(target, hip, d.reach_max, d.reach_lateral, drop, floor, yaw_sup, d.ankle_height)
-            target, sideways, beyond = reach
-            p_s_ref = np.array(target)
-            clamped = sideways or beyond or high
-            if beyond and pointer_below:  # lowering the COM lengthens the reach, not the abduction
-                self.h_lower = min2(d.reach_lower_max, self.h_lower + d.reach_lower_rate * cfg.dt)
-        elif mode is Mode.D:
-            self.h_lower = max2(0.0, self.h_lower - cfg.dev.reach_lower_rate * cfg.dt)
-        if mode.single and cfg.dev.ground_map and not cfg.dev.reach_clamp:
-            self.ground_target = self._ground(p_s_ref)
+        support_heading = self._yaw[mode.support]
+        target, clamped = self.workspace.target(
+            mode,
+            p_s_ref.tolist(),
+            sole,
+            hip,
+            yaw_sup,
+            support_heading,
+            yaw_s - yaw_sup,
+            self.swing.z_liftoff,
+            self._ground,
+        )
         r_ref = np.array(zmp_reference_xy(mode, sole["l"], sole["r"], cfg.dev.zmp_inset))
-        return References(r_ref, cfg.com.h_g - self.h_lower + self._ground_level(e), p_s_ref, clamped, yaw_b, yaw_s)
+        p_gz = cfg.com.h_g - self.workspace.h_lower + self._ground_level(e)
+        return References(r_ref, p_gz, np.array(target), clamped, yaw_b, yaw_s)
 
     def _ground_level(self, e: Estimate) -> float:
         """The level [m] under the COM height of (15b) (0 without

@@ -99,14 +99,14 @@ def test_over_unknown_ground_the_swing_sole_descends_at_unknown_ground_speed() -
     h.to_single_support_left()
     h.ctl.set_pointer("r", np.array([0.25, -0.16, -0.3]))  # far below, where no sole has stood
     out = h.step(2 * MG_CELL, 0.0)
-    assert h.ctl.ground_target is None
+    assert h.ctl.workspace.ground_target is None
     for _ in range(40):
         out = h.step(2 * MG_CELL, 0.0)
     assert out.v_sd[2] == pytest.approx(-dev.unknown_ground_speed)
     h.ctl.set_pointer("r", np.array([0.0, -0.16, -0.3]))  # back over its own footprint: known ground
     out = h.step(2 * MG_CELL, 0.0)
-    assert h.ctl.ground_target == pytest.approx(h.ctl.footprints[1].centre[2])  # the right sole's first print
-    height = out.swing[2] - h.ctl.ground_target
+    assert h.ctl.workspace.ground_target == pytest.approx(h.ctl.footprints[1].centre[2])  # the right sole's first print
+    height = out.swing[2] - h.ctl.workspace.ground_target
     assert out.v_sd[2] >= -(dev.landing_speed + dev.landing_approach_gain * max(height, 0.0)) - 1e-9
 
 
