@@ -68,6 +68,11 @@ class ComFollow:
         self.rate = ComRate(dt, dev.com_rate_tau) if follow or self.push_latch else None
 
     @property
+    def pushed(self) -> bool:
+        """Whether the push latch is on (``Deviations.push_velocity_band``)."""
+        return self.push_latch is not None and self.push_latch.on
+
+    @property
     def active(self) -> bool:
         return self.rate is not None
 

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from controller.body_rotator import AngularMomentumIntegrator, rotator_rate_xy, task_weights_floats
+from controller.catching import capture_outside
 from controller.com_shifter import com_shifter_xy
 from controller.com_velocity import ComFollow
 from controller.config import ControllerConfig
@@ -158,6 +159,9 @@ class Controller:
         if dev.abort_before_liftoff and self.mode.single:  # the swing sole has not been unloaded yet
             sw = self.mode.other
             grounded = not self.touchdown[sw].armed and e.force[sw] > dev.touchdown_fire_n
+        catch = dev.catch_lift and self.mode in (Mode.TL, Mode.TR) and self._capture_outside(e) > 0.0
+        if catch:  # a catching step lifts at once: the push loads the support sole
+            zmp_error = capture_error = 0.0
         raised_l, raised_r = self._raised("l", e), self._raised("r", e)
         inputs = ModeInputs(raised_l, raised_r, zmp_error, r_lift, touchdown_l, touchdown_r, capture_error, grounded)
         tr = next_mode(self.mode, inputs, dev.abort_transfer, dev.abort_before_liftoff)
@@ -169,7 +173,7 @@ class Controller:
             self.swing.mode_changed()
             if tr.mode.single:
                 self.t_single = s.t
-                self.swing.lifted_off(sole[tr.mode.other][2])
+                self.swing.lifted_off(sole[tr.mode.other][2], catch)
                 (sx, sy, _), (lx, ly, _) = sole[tr.mode.support], sole[tr.mode.other]
                 r_sup = e.sole_R[tr.mode.support]
                 behind = -(float(r_sup[0, 0]) * (lx - sx) + float(r_sup[1, 0]) * (ly - sy))
@@ -317,6 +321,15 @@ class Controller:
         r_ref = np.array(zmp_reference_xy(mode, sole["l"], sole["r"], cfg.dev.zmp_inset))
         p_gz = cfg.com.h_g - self.workspace.h_lower + self._ground_level(e)
         return References(r_ref, p_gz, np.array(target), clamped, yaw_b, yaw_s)
+
+    def _capture_outside(self, e: Estimate) -> float:
+        """How far [m] the estimated capture point (the estimated COM's rate) lies outside
+        the soles' support polygon (-inf where no rate is estimated)."""
+        if self.com_follow.rate is None:
+            return -math.inf
+        rot = self.cfg.rotator
+        v = self.com_follow.rate.value
+        return capture_outside(e.com.tolist(), v, self._omega, e.sole_xyz, self._yaw, rot.foot_length, rot.foot_width)
 
     def _ground_level(self, e: Estimate) -> float:
         """The level [m] under the COM height of (15b) (0 without

@@ -24,6 +24,7 @@ class SwingShaper:
 
     def reset(self) -> None:
         self.z_liftoff = 0.0  # swing sole height at lift-off [m]
+        self.catching = False  # a catching step (Deviations.catch_swing)
         self.landing = False  # the landing latch: set at first load, held until the mode changes
         self._z_latched = 0.0  # swing sole height when the landing latch was set [m]
         self._cleared = True
@@ -34,8 +35,11 @@ class SwingShaper:
         self._stalled_s = 0.0  # time since the last progress [s]
         self._risen = False  # the sole has been above the heading hold's level since lift-off
 
-    def lifted_off(self, z: float) -> None:
+    def lifted_off(self, z: float, catching: bool = False) -> None:
+        """At e_TS, the sole at height ``z`` [m]; ``catching``: a catching step lifted at once
+        (``Deviations.catch_lift``)."""
         self.z_liftoff, self._cleared = z, False
+        self.catching = catching and self.dev.catch_swing
         self._yaw_prev, self._turned, self._stalled_s, self._risen = None, 0.0, 0.0, False
 
     def mode_changed(self) -> None:
@@ -70,6 +74,8 @@ class SwingShaper:
         if not single:
             self.idle()
             return np.array([vx, vy, vz])
+        if self.catching:  # no clearance to wait for; unknown ground: the support sole's level
+            self._cleared, ground = True, z_sup if ground is None else ground
         if dev.liftoff_clearance is not None and not self._cleared:
             risen = z_sw - self.z_liftoff
             self._cleared = risen >= dev.liftoff_clearance

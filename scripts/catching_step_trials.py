@@ -45,6 +45,25 @@ class Operator:
         return due
 
 
+def _r(v, n: int = 3) -> list[float]:
+    return np.round(np.asarray(v, dtype=float), n).tolist()
+
+
+def print_trace(s: Session, sn, o, side: str, op: Operator) -> None:
+    """One line: the mode, the true COM, ZMP and capture point, the stepping sole (true and
+    estimated), its target, v_Sd, a_Gd, the soles' loads, the pointer, v_Gd, the COM rate and
+    the push latch, the estimated COM, r_ref and the left sole (estimated and true)."""
+    c, ctl = sn.capture, s.controller
+    print(
+        f"t={s.time:.3f} {o.mode.value:2} com={_r(sn.com[:2])} zmp={_r(sn.zmp)} cp={_r(c.point)} "
+        f"margin={c.margin:+.3f} {side}={_r(sn.feet[side])} est={_r(ctl.estimate.sole_xyz[side])} "
+        f"ref={_r(o.swing_ref)}{'*' if o.clamped else ''} v_sd={_r(o.v_sd, 2)} a_gd={_r(o.a_gd, 2)} "
+        f"N={round(sum(s.reading.cells_left))},{round(sum(s.reading.cells_right))} ptr={_r(op.targets[side])} "
+        f"v_gd={_r(ctl.v_gd, 2)} rate={_r(ctl.com_follow.rate.value, 2)} pushed={ctl.com_follow.pushed} "
+        f"est_com={_r(o.com)} r_ref={_r(o.zmp_ref)} est_l={_r(ctl.estimate.sole_xyz['l'])} true_l={_r(sn.feet['l'])}"
+    )
+
+
 def trial(force: float, direction: str, seed: int, single: bool, step: bool, reaction: float, carry: float,
           trace: bool = False, follow: bool = True, settings: tuple[str, ...] = ()) -> dict:  # fmt: skip
     cfg = apply_settings(SessionConfig.seeded(ControllerConfig.default(), seed, "flat", "biped"), settings)
@@ -54,12 +73,16 @@ def trial(force: float, direction: str, seed: int, single: bool, step: bool, rea
     op = Operator(Push((force * ux, force * uy, 0.0), 0.1, t_push))
     s = Session(op, cfg)
     loop = LiveLoop(s)
-    seen = plan = None
+    last: list = [None]
+    s.listeners.append(lambda ss, out: last.__setitem__(0, out))
+    seen = plan = landed = None
     while s.time < t_push + 4.5 and not s.metrics.fell:
         if single and plan is None and s.time >= 1.0:
             op.targets["r"] = np.array([0.0, -0.16, 0.07 * min(1.0, (s.time - 1.0) / 0.25)])
         loop._tick(0.0)
         c = loop.snapshot.capture
+        if landed is None and plan is not None and last[0].event in ("e_SDL", "e_SDR"):
+            landed = (round(s.time, 3), round(c.margin, 3))  # the capture point against both soles
         if step and seen is None and c.step is not None and s.time >= t_push:
             seen = (s.time, c.step)
         if seen is not None and plan is None and s.time >= seen[0] + reaction:
@@ -72,14 +95,12 @@ def trial(force: float, direction: str, seed: int, single: bool, step: bool, rea
             p = a + (goal - a) * f
             z = (a[2] if single else 0.05 * min(1.0, 4 * f)) if f < 1.0 else -0.03
             op.targets[side] = np.array([p[0], p[1], z])
-        if trace and round(s.time * 1000) % 50 == 0 and s.time > t_push - 0.1:
-            sn = loop.snapshot
-            print(f"t={s.time:.2f} {s.controller.mode.value:2} com=({sn.com[0]:+.3f},{sn.com[1]:+.3f}) "
-                  f"zmp=({sn.zmp[0]:+.3f},{sn.zmp[1]:+.3f}) cp=({c.point[0]:+.3f},{c.point[1]:+.3f}) "
-                  f"margin={c.margin:+.3f} swing={sn.feet['r'].round(3).tolist()}"
-                  f" estimated={[round(x, 3) for x in s.controller.estimate.sole_xyz['r']]}")  # fmt: skip
+        if trace and round(s.time * 1000) % 25 == 0 and s.time > t_push - 0.05:
+            print_trace(s, loop.snapshot, last[0], (plan or (0, "r" if ux else ("l" if uy > 0 else "r")))[1], op)
     return {"fell": s.metrics.fell, "t": round(s.time, 2), "steps": s.metrics.steps,
-            "footprint_seen_at": None if seen is None else round(seen[0], 3)}  # fmt: skip
+            "footprint_seen_at": None if seen is None else round(seen[0], 3),
+            "landed_at": None if landed is None else landed[0],
+            "margin_at_landing": None if landed is None else landed[1]}  # fmt: skip
 
 
 def main() -> None:

@@ -196,3 +196,73 @@ def test_push_limits_brackets_the_largest_push_withstood_and_prints_a_table(caps
     assert "| COM shifter | double support |" in format_push_limits(r)
     assert main(["push-limits", "--directions", "sideways"]) == 2
     assert "unknown direction sideways" in capsys.readouterr().err
+
+
+class _Operator:
+    """Pointers an operator moves between ticks (a pointer source), and one push."""
+
+    def __init__(self, push: Push) -> None:
+        self.targets = {"l": np.array([0.0, 0.16, 0.0]), "r": np.array([0.0, -0.16, 0.0])}
+        self.pending = [push]
+
+    def poll(self, t: float) -> dict[str, np.ndarray]:
+        return {k: v.copy() for k, v in self.targets.items()}
+
+    def poll_yaw(self, t: float) -> dict[str, float | None]:
+        return {}
+
+    def poll_pushes(self, t: float) -> list[Push]:
+        due = [p for p in self.pending if p.t <= t + 1e-9]
+        self.pending = [p for p in self.pending if p.t > t + 1e-9]
+        return due
+
+
+def _catching_step(cfg: SessionConfig, force: tuple[float, float, float], reaction: float = 0.15, carry: float = 0.2):
+    """Standing, a 0.1 s push at 1.5 s; the operator sees the footprint the page shows
+    (``LiveLoop``'s snapshot), reacts ``reaction`` [s] later and carries that foot to it in
+    ``carry`` [s] (lifted 5 cm on the way), then lowers it 3 cm under the floor. Returns the
+    time the footprint showed, the time of the lift-off, of the touchdown and the capture
+    point's margin [m] against both soles then (None: not reached), and when the robot fell."""
+    from app.live.runner import LiveLoop
+
+    op = _Operator(Push(force, 0.1, 1.5))
+    s = Session(op, cfg)
+    loop, out = LiveLoop(s), [None]
+    s.listeners.append(lambda ss, o: out.__setitem__(0, o))
+    seen = plan = lift = landed = None
+    while s.time < 3.5 and not s.metrics.fell and landed is None:
+        loop._tick(0.0)
+        c, o = loop.snapshot.capture, out[0]
+        if seen is None and c.step is not None and s.time >= 1.5:
+            seen = (s.time, c.step)
+        if seen is not None and plan is None and s.time >= seen[0] + reaction:
+            plan = (s.time, seen[1].side, op.targets[seen[1].side].copy(), np.array([*seen[1].position, 0.0]))
+        if plan is not None:
+            t0, side, start, goal = plan
+            f = min(1.0, (s.time - t0) / carry)
+            x, y, _ = start + (goal - start) * f
+            op.targets[side] = np.array([x, y, 0.05 * min(1.0, 4.0 * f) if f < 1.0 else -0.03])
+            if lift is None and o.mode.single:
+                lift = s.time
+            if o.event in ("e_SDL", "e_SDR"):
+                landed = (s.time, c.margin)  # the capture point against both soles now
+    fell_at = s.time if s.metrics.fell else None
+    return seen and seen[0], lift, landed, fell_at
+
+
+@pytest.mark.parametrize(("force", "seed"), [((350.0, 0.0, 0.0), 0), ((-350.0, 0.0, 0.0), 1)])
+def test_a_catching_step_lifts_at_once_and_lands_with_the_capture_point_inside_the_new_stance(force, seed) -> None:
+    """``Deviations.catch_lift`` and ``catch_swing``: standing, a 35 N s push ahead or back
+    (beyond the double-support limit, 29.3 / 28.1 N s) throws the robot whatever it does;
+    an operator who steps to the footprint shown 0.15 s after it appears, carrying the foot
+    there in 0.2 s, gets a lift within 0.05 s of raising the pointer and a touchdown with the
+    capture point back inside the soles. Without the two rules the transfer waits for a ZMP
+    the fall holds at the toes (or heels) and the foot never lands before the fall."""
+    cfg = SessionConfig.seeded(ControllerConfig.default(), seed, "flat")
+    seen, lift, landed, _ = _catching_step(cfg, force)
+    assert seen is not None and 1.5 < seen < 1.75  # the footprint shows within 0.25 s of the push
+    assert lift is not None and lift - (seen + 0.15) < 0.05
+    assert landed is not None and landed[0] - seen < 0.75 and landed[1] > 0.0
+    off = dataclasses.replace(cfg, controller=cfg.controller.with_dev(catch_lift=False, catch_swing=False))
+    _, _, landed_off, fell_off = _catching_step(off, force)
+    assert fell_off is not None and (landed_off is None or landed_off[1] < 0.0)
