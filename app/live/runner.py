@@ -225,7 +225,7 @@ class LiveLoop:
             feet_yaw={side: sim.heading(sim.sole_site[side]) for side in ("l", "r")},
             target_yaw=dict(ctl.pointer_yaw),
             swing_yaw_ref=out.yaw_s_ref if out is not None else 0.0,
-            swing_ground=min(feet["l"][2], feet["r"][2]) if ctl.workspace.ground_target is None else ctl.ground_target,
+            swing_ground=min(feet["l"][2], feet["r"][2]) if ctl.workspace.ground_target is None else ctl.workspace.ground_target,
             support=support,
             body_pos=d.xpos.copy(),
             body_quat=d.xquat.copy(),
