@@ -267,7 +267,8 @@ def size_rules(b: BodyDimensions) -> dict:
       units above, the room the ZMP has for the same motion; 0.157 on the paper's robot):
       the estimated COM velocity that (37) follows (``Deviations.com_velocity_follow_tau``)
       is off with the paper's robot's room or more and follows faster the less room the
-      robot has, ``0.18 tau / lack`` with ``lack`` the share of that room it lacks; where it lacks
+      robot has, ``0.18 tau / lack`` with ``lack`` the share of that room it lacks (the COM
+      shifter's only: preview control plans v_Gd from its own cart-table state); where it lacks
       more than ``ROLLING_LACK`` (2/3; the smaller humanoid of assets/robots/ lacks 0.72, the
       larger 0.50), three times slower in D (``Deviations.com_velocity_follow_slower_double``:
       there both soles rolled on their edges after a landing and the follow took the rolling

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -70,7 +71,10 @@ class Controller:
         self.swing = SwingShaper(d, self.cfg.dt)  # (17c) in single support
         self.workspace = SwingWorkspace(d, self.cfg.rotator.foot_length, self.cfg.rotator.foot_width, self.cfg.dt)
         shifter = self.cfg.com_generator != "preview"  # preview control keeps its own state (it withstood less)
-        self.com_follow = ComFollow(d, self.cfg.dt, shifter)  # the soles' rolling or a push moves the COM
+        # The follow of the estimated COM's velocity is (37)'s: preview control plans v_Gd from its
+        # own cart-table state, which the follow would move v_Gd off unseen (Deviations.com_velocity_follow_tau).
+        follow = d if shifter else replace(d, com_velocity_follow_tau=math.inf)
+        self.com_follow = ComFollow(follow, self.cfg.dt, shifter)  # the soles' rolling or a push moves the COM
         self.preview = (
             PreviewController(self.cfg.com.h_g, self.cfg.dt, self.cfg.preview_n)
             if self.cfg.com_generator == "preview"

@@ -202,7 +202,14 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
     estimated velocity alone, not followed: fell at the first lift, 3.3 s). Sized by the
     ZMP room the robot lacks against the paper's robot (:func:`controller.config.size_rules`):
     off (inf) on the paper's robot, where it changes little and the tuned "desired" stays
-    (with it, stairs seed 0 landed up to 2.8 cm off instead of 1.8).
+    (with it, stairs seed 0 landed up to 2.8 cm off instead of 1.8). (37)'s only, never with
+    preview control (``Controller``): that integrates v_Gd from its own cart-table state,
+    which the follow moved v_Gd off unseen and nothing brought back. Followed, preview control
+    (N = 240) fell in scenario 2 on both humanoids, never lifting: on the larger the v_Gd it
+    commanded ran 0.05 m/s backward from D on and 0.1-0.3 m/s sideways past its own plan (0.01
+    m/s at the sole), the COM went 9 cm back to the heel's edge while the ZMP error stayed
+    0.07-0.12 m against r_lift = 0.038 m; without it both lift 1.265-1.30 s (seeds 0-4; the
+    FIFO's N T = 1.2 s and the ramp), as the paper's robot does (1.235 s).
 
     ``com_velocity_follow_slower_double``: in D the follow of ``com_velocity_follow_tau`` has
     this many times its time constant (paper: no follow; 1: the same in every mode). On the
