@@ -1,9 +1,14 @@
-"""The catching step of a pushed robot (``Deviations.catch_lift``, ``Deviations.catch_descent``):
-where the estimated capture point lies against the soles' support polygon."""
+"""The catching step of a pushed robot (``Deviations.catch_lift``, ``catch_swing``,
+``catch_stance``): where the estimated capture point lies against the soles' support
+polygon, and the stance after the step's touchdown."""
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
+
+from controller.rotations import log_rotation_xyz, rot_z, sat_xyz
 
 
 def sole_corners(center: list[float], yaw: float, length: float, width: float) -> list[tuple[float, float]]:
@@ -63,3 +68,11 @@ def capture_outside(
     xi = (com[0] + com_velocity[0] / omega, com[1] + com_velocity[1] / omega)
     corners = sole_corners(soles["l"], yaws["l"], length, width) + sole_corners(soles["r"], yaws["r"], length, width)
     return outside_by(xi, convex_hull(corners))
+
+
+def level_rate(sole_r: np.ndarray, yaw: float, gain: float, limit: float) -> tuple[float, float, float]:
+    """The angular velocity [rad/s] of (17d) that levels a sole of attitude ``sole_r``:
+    ``sat(limit, gain log(Rz(yaw) R^T))`` with ``yaw`` [rad] its own heading, so that only
+    its roll and pitch are corrected (``Deviations.catch_stance``)."""
+    ox, oy, oz = log_rotation_xyz(rot_z(yaw).dot(sole_r.T))
+    return sat_xyz(limit, gain * ox, gain * oy, gain * oz)

@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 
 from controller.body_rotator import AngularMomentumIntegrator, rotator_rate_xy, task_weights_floats
-from controller.catching import capture_outside
+from controller.catching import capture_outside, level_rate
 from controller.com_shifter import com_shifter_xy
 from controller.com_velocity import ComFollow
 from controller.config import ControllerConfig
@@ -100,6 +100,7 @@ class Controller:
         self.com_follow.reset()
         self._w_bd = (0.0, 0.0, 0.0)
         self.t_single = -math.inf
+        self.catch_side: str | None = None  # the sole a catching step landed on, while D lasts (catch_stance)
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
         self.pointer_yaw: dict[str, float | None] = {"l": None, "r": None}
         self.headings = Headings(self.cfg.dev.swing_yaw_max)
@@ -185,6 +186,10 @@ class Controller:
                 self.touchdown[tr.mode.other].reset()
         if landed is not None:
             self.headings.touched_down(landed, self._yaw[landed])
+            if dev.catch_stance and self.swing.catching:
+                self.catch_side = landed
+        if self.mode is not Mode.D:
+            self.catch_side = None
         if dev.ground_map:
             self.ground.update(e.sole, self._yaw, landed, self.mode is Mode.D)
         refs = self._refs(e)
@@ -192,6 +197,9 @@ class Controller:
 
         # Constrained Jacobians (12)-(13) of this step's support foot: every task row in one product.
         sw, sup = self.mode.other, self.mode.support
+        stance = self.catch_side is not None and dev.grounded_foot_hard
+        if stance:  # after a catching step: the landed sole is the constraint (10)
+            sup, sw = self.catch_side, "l" if self.catch_side == "r" else "r"
         rows = self.kin.task_rows(sup, sw)
         com_vel = rows[TASK_COM].dot(e.qdot_legs)  # measured COM velocity: encoders through (12)
 
@@ -245,6 +253,8 @@ class Controller:
         if hard:  # a grounded foot is a contact: it keeps its position and attitude (17c-d unused)
             self.swing.idle()
             v_sd, w_sd = np.zeros(3), (0.0, 0.0, 0.0)
+            if stance:  # the other grounded sole levelled against it, its centre held
+                w_sd = level_rate(e.sole_R[sw], self._yaw[sw], dev.catch_level_gain, cfg.p.omega_lim)
         else:
             (sx, sy, sz), z_sup = sole[sw], sole[sup][2]
             (tx, ty, tz), k_v = refs.p_s_ref.tolist(), cfg.p.k_v

@@ -9,17 +9,19 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from controller.catch_deviations import CatchDeviations
 from controller.rotator_deviations import RotatorDeviations
 from controller.swing_deviations import SwingDeviations
 from controller.workspace_deviations import WorkspaceDeviations
 
 
 @dataclass(frozen=True)
-class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
+class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, CatchDeviations):
     """The project's departures from the paper, each with its reason (all off = the paper).
     The body rotator's are in :class:`~controller.rotator_deviations.RotatorDeviations`, the
     swing workspace's in :class:`~controller.workspace_deviations.WorkspaceDeviations`, the
-    swing sole's landing heading in :class:`~controller.swing_deviations.SwingDeviations`.
+    swing sole's landing heading in :class:`~controller.swing_deviations.SwingDeviations`, the
+    catching step's in :class:`~controller.catch_deviations.CatchDeviations`.
 
     ``grounded_foot_hard``: in D/TL/TR the grounded "S" foot is a contact: its velocity and
     angular velocity are held at zero in the high-priority task, instead of the low-priority
@@ -268,29 +270,6 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
     0.02, so none of them changes. 0.3 m/s noticed a 21.9 N s push, too late. Not with
     preview control, which plans from its own state: fed the followed velocity it withstood
     less (22.3 instead of 34.8 N s forward, 33.6 instead of 66.0 right).
-
-    ``catch_lift``: in TL/TR, once the estimated capture point ``p_G + v_G / omega`` (v_G the
-    estimated COM's rate, as for ``push_velocity_band``) is outside the support polygon of
-    both soles (``controller.catching.capture_outside``), e_TS fires at once: the raised foot
-    lifts and the other sole, the one the push loads, supports (paper: e_TS waits for the ZMP
-    within r_lift of the support sole's centre). Standing, pushed 35-40 N s ahead or back
-    (beyond the double-support limit, 29.3 / 28.1 N s), the ZMP sits at the toes (heels) of
-    both soles until the fall, so a transfer to a sole's centre never completed: the robot
-    fell in TL 0.9 s after the push with the foot never lifted (seeds 0-4, every trial of
-    ``scripts/catching_step_trials.py``). With it the foot lifts 0.01-0.03 s after the
-    operator raises its pointer. ``catch_swing``: in the swing such a lift starts (a catching
-    step), the lift-off clearance (``liftoff_clearance``) is not waited for and unknown ground
-    under the target is taken at the support sole's level, so the landing approach
-    (``landing_approach_gain``) brings the sole down fast (paper: neither rule; with them the
-    catching sole came down at ``unknown_ground_speed``, 0.15 m/s, and its x, y motion stalled
-    once the pointer was lowered before the sole had risen 3 cm, while the estimate, the
-    support sole rolled onto its toe, put it 1.5-3 cm lower than it was). With both, an
-    operator who reacts 0.15 s after the footprint shows and carries the foot to it in 0.2 s
-    lands 0.50-0.71 s after it showed, with the capture point 5.6-12.8 cm inside the new
-    stance at 35 N s (forward 4 of seeds 0-4, the fifth's footprint showed 1.4 s late; back
-    5 of 5); without them no trial landed. The robot still falls 0.9-1.9 s after that
-    landing (docs/pushes-and-turns.md). The shipped tracks never meet the condition: none
-    changes.
     """
 
     grounded_foot_hard: bool = True
@@ -333,8 +312,6 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
     com_velocity_follow_slower_double: float = 1.0
     push_velocity_band: float | None = 0.25
     push_follow_tau: float = 0.1
-    catch_lift: bool = True
-    catch_swing: bool = True
     ankle_roll_relief: bool = True
     zmp_inset: float = 0.0
     torso_lean: float = 0.0
@@ -382,6 +359,7 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
             push_velocity_band=None,
             catch_lift=False,
             catch_swing=False,
+            catch_stance=False,
             ankle_roll_relief=False,
             landing_yaw_tol=None,
         )

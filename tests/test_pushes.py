@@ -217,20 +217,22 @@ class _Operator:
         return due
 
 
-def _catching_step(cfg: SessionConfig, force: tuple[float, float, float], reaction: float = 0.15, carry: float = 0.2):
+def _catching_step(cfg: SessionConfig, force: tuple[float, float, float], until: float | None = None):
     """Standing, a 0.1 s push at 1.5 s; the operator sees the footprint the page shows
-    (``LiveLoop``'s snapshot), reacts ``reaction`` [s] later and carries that foot to it in
-    ``carry`` [s] (lifted 5 cm on the way), then lowers it 3 cm under the floor. Returns the
-    time the footprint showed, the time of the lift-off, of the touchdown and the capture
-    point's margin [m] against both soles then (None: not reached), and when the robot fell."""
+    (``LiveLoop``'s snapshot), reacts 0.15 s later and carries that foot to it in 0.2 s
+    (lifted 5 cm on the way), then lowers it 3 cm under the floor. Runs to the
+    touchdown (``until`` None) or to ``until`` [s]. Returns the time the footprint showed, the
+    time of the lift-off, of the touchdown and the capture point's margin [m] against both
+    soles then (None: not reached), when the robot fell (None: it did not) and the soles'
+    largest tilt [rad] at the end."""
     from app.live.runner import LiveLoop
 
     op = _Operator(Push(force, 0.1, 1.5))
     s = Session(op, cfg)
-    loop, out = LiveLoop(s), [None]
+    loop, out, reaction, carry = LiveLoop(s), [None], 0.15, 0.2
     s.listeners.append(lambda ss, o: out.__setitem__(0, o))
     seen = plan = lift = landed = None
-    while s.time < 3.5 and not s.metrics.fell and landed is None:
+    while s.time < (3.5 if until is None else until) and not s.metrics.fell and (landed is None or until is not None):
         loop._tick(0.0)
         c, o = loop.snapshot.capture, out[0]
         if seen is None and c.step is not None and s.time >= 1.5:
@@ -244,10 +246,12 @@ def _catching_step(cfg: SessionConfig, force: tuple[float, float, float], reacti
             op.targets[side] = np.array([x, y, 0.05 * min(1.0, 4.0 * f) if f < 1.0 else -0.03])
             if lift is None and o.mode.single:
                 lift = s.time
-            if o.event in ("e_SDL", "e_SDR"):
+            if landed is None and o.event in ("e_SDL", "e_SDR"):
                 landed = (s.time, c.margin)  # the capture point against both soles now
     fell_at = s.time if s.metrics.fell else None
-    return seen and seen[0], lift, landed, fell_at
+    d = s.sim.data
+    tilt = max(float(np.arccos(np.clip(d.site_xmat[s.sim.sole_site[k]][8], -1.0, 1.0))) for k in ("l", "r"))
+    return seen and seen[0], lift, landed, fell_at, tilt
 
 
 @pytest.mark.parametrize(("force", "seed"), [((350.0, 0.0, 0.0), 0), ((-350.0, 0.0, 0.0), 1)])
@@ -259,10 +263,27 @@ def test_a_catching_step_lifts_at_once_and_lands_with_the_capture_point_inside_t
     capture point back inside the soles. Without the two rules the transfer waits for a ZMP
     the fall holds at the toes (or heels) and the foot never lands before the fall."""
     cfg = SessionConfig.seeded(ControllerConfig.default(), seed, "flat")
-    seen, lift, landed, _ = _catching_step(cfg, force)
+    seen, lift, landed, _, _ = _catching_step(cfg, force)
     assert seen is not None and 1.5 < seen < 1.75  # the footprint shows within 0.25 s of the push
     assert lift is not None and lift - (seen + 0.15) < 0.05
     assert landed is not None and landed[0] - seen < 0.75 and landed[1] > 0.0
     off = dataclasses.replace(cfg, controller=cfg.controller.with_dev(catch_lift=False, catch_swing=False))
-    _, _, landed_off, fell_off = _catching_step(off, force)
+    _, _, landed_off, fell_off, _ = _catching_step(off, force)
     assert fell_off is not None and (landed_off is None or landed_off[1] < 0.0)
+
+
+@pytest.mark.parametrize("seed", [0, 2])
+def test_an_operator_who_steps_to_the_footprint_shown_after_a_push_beyond_the_double_support_limit_recovers(seed):
+    """Issue 18's goal, with ``Deviations.catch_stance``: standing, pushed 35 N s ahead (beyond
+    the double-support limit of 29.3 N s), the operator steps to the footprint the page
+    shows (0.15 s to react, 0.2 s to carry the foot there) and the robot stands 3.5 s after
+    the push, both soles flat again. Without the rule it falls 1.4-1.5 s after the touchdown:
+    D holds the rear sole as it landed, rolled onto its toe, against the one the COM shifter
+    takes as fixed, and the two rock on their toes and heels until the robot tips over."""
+    cfg = SessionConfig.seeded(ControllerConfig.default(), seed, "flat")
+    seen, _, landed, fell, tilt = _catching_step(cfg, (350.0, 0.0, 0.0), until=5.0)
+    assert seen is not None and landed is not None and landed[0] - seen < 0.75
+    assert fell is None and tilt < 0.02
+    off = dataclasses.replace(cfg, controller=cfg.controller.with_dev(catch_stance=False))
+    _, _, landed_off, fell_off, _ = _catching_step(off, (350.0, 0.0, 0.0), until=5.0)
+    assert landed_off is not None and fell_off is not None
