@@ -24,7 +24,12 @@ class CatchDeviations:
     (beyond the double-support limit, 29.3 / 28.1 N s), the ZMP sits at the toes (heels) of
     both soles until the fall, so a transfer to a sole's centre never completed: the robot
     fell in TL 0.9 s after the push with the foot never lifted (seeds 0-4, every trial). With
-    it the foot lifts 0.01-0.03 s after the operator raises its pointer.
+    it the foot lifts 0.01-0.03 s after the operator raises its pointer. Only where the push
+    latch of ``push_velocity_band`` is in effect ((37) on its own v_Gd: the paper's robot):
+    on the G1 of assets/robots/, which follows the estimated COM's velocity, the capture point
+    leaves the soles in the second transfer of walk_forward_6 (a fall the robot takes without
+    it too), the foot lifted there and the robot fell in single support instead (at 5.56 s
+    instead of 5.39 s), a change no one measured the humanoids for.
 
     ``catch_swing``: in the swing such a lift starts (a catching step), the lift-off
     clearance (``liftoff_clearance``) is not waited for and unknown ground under the target

@@ -338,8 +338,8 @@ class Controller:
 
     def _capture_outside(self, e: Estimate) -> float:
         """How far [m] the estimated capture point (the estimated COM's rate) lies outside
-        the soles' support polygon (-inf where no rate is estimated)."""
-        if self.com_follow.rate is None:
+        the soles' support polygon (-inf where the push latch is not in effect)."""
+        if self.com_follow.push_latch is None or self.com_follow.rate is None:
             return -math.inf
         rot = self.cfg.rotator
         v = self.com_follow.rate.value
