@@ -21,7 +21,7 @@ from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.output import ControlOutput
 from controller.pdik import ChanDubey, pdik_weighted
 from controller.preview import PreviewController
-from controller.references import References, swing_reference, zmp_reference_xy
+from controller.references import References, offset_toward, swing_reference, zmp_reference_xy
 from controller.rotations import (
     log_rotation_xyz,
     low_pass_alpha,
@@ -29,6 +29,7 @@ from controller.rotations import (
     min2,
     rot_z_shared,
     sat_scalar,
+    sat_tilt_first,
     sat_xyz,
     yaw_of,
 )
@@ -158,7 +159,14 @@ class Controller:
         if dev.lift_capture_point and self.mode in (Mode.TL, Mode.TR):  # xi = p_G + v_Gd / omega
             vx, vy = self.v_gd.tolist()
             omega = self._omega
-            capture_error = math.hypot(com[0] + vx / omega - r_ref_now[0], com[1] + vy / omega - r_ref_now[1])
+            ex, ey = com[0] + vx / omega - r_ref_now[0], com[1] + vy / omega - r_ref_now[1]
+            capture_error = math.hypot(ex, ey)
+            share = dev.lift_capture_toward_swing
+            if (
+                share is not None
+                and offset_toward(ex, ey, sole[self.mode.support], sole[self.mode.other]) > share * r_lift
+            ):
+                capture_error = math.inf  # the COM still moves toward the foot to be lifted
         if dev.abort_before_liftoff and self.mode.single:  # the swing sole has not been unloaded yet
             sw = self.mode.other
             grounded = not self.touchdown[sw].armed and e.force[sw] > dev.touchdown_fire_n
@@ -257,7 +265,8 @@ class Controller:
             )
             r_s_err = rot_z_shared(refs.yaw_s_ref).dot(e.sole_R[sw].T) if dev.turning else e.sole_R[sw].T
             ox, oy, oz = log_rotation_xyz(r_s_err)
-            w_sd = sat_xyz(w_lim, k_w * ox, k_w * oy, k_w * oz)  # (17d)
+            sat_w = sat_tilt_first if dev.swing_tilt_first else sat_xyz
+            w_sd = sat_w(w_lim, k_w * ox, k_w * oy, k_w * oz)  # (17d)
 
         # PDIK (19)-(23).
         v_s = v_sd.tolist()

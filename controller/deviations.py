@@ -178,6 +178,21 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
     0.23 m from the right sole (its toe is 0.15 m ahead of its centre): the lifted foot had
     to come down again, e_SDR and e_DTR fired together and the robot fell in D at 7.9 s.
 
+    ``lift_capture_toward_swing``: with ``lift_capture_point``, e_TS also waits while that
+    capture point lies more than this share of ``r_lift`` past r_ref toward the foot to be
+    lifted (None: off; paper: the ZMP alone). A foot raised right after the other landed,
+    while D's reference still drew the COM toward the midpoint, met both radii with the COM
+    moving toward the lifted foot: on a square turned at an operator's pace
+    (``walk_square(carry=0.3, lower=0.3)``, seed 3, the first straight step after the
+    second turn) e_TS fired 0.005 s into TL with the COM 0.02 m past the sole's centre at
+    0.20 m/s and the capture point 0.07 m past it (r_lift 0.093 at the turn's 0.41 m
+    stance); the ZMP went to the sole's inner edge, the sole rolled onto it, the COM came
+    back at 0.18 m/s, ran past the outer edge and the robot fell at 46.1 s. With it that
+    run walks its square. The capture point of a transfer from rest lies on the support
+    sole's far side, so no shipped track waits (the final states of the 18 shipped tracks
+    of the three robots unchanged); bounding the whole error instead (a capture radius of
+    half r_lift) made the larger humanoid fall in walk_forward_6.
+
     ``com_velocity_source``: the COM velocity in (37): "measured" (kinematics and joint
     encoder differences, low-passed with ``com_velocity_tau``) or "desired" (the shifter's
     own integrated v_Gd). The paper writes the actual ``p_dot_G``.
@@ -303,6 +318,7 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
     abort_transfer: bool = True
     abort_before_liftoff: bool = True
     lift_capture_point: bool = True
+    lift_capture_toward_swing: float | None = 0.5
     com_velocity_source: str = "desired"
     com_velocity_tau: float = 0.01
     com_velocity_follow_tau: float | None = math.inf
@@ -353,8 +369,10 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
             abort_transfer=False,
             abort_before_liftoff=False,
             lift_capture_point=False,
+            lift_capture_toward_swing=None,
             com_velocity_follow_tau=None,
             push_velocity_band=None,
             ankle_roll_relief=False,
             landing_yaw_tol=None,
+            swing_tilt_first=False,
         )

@@ -44,6 +44,14 @@ def zmp_reference_xy(mode: Mode, p_l: Sequence[float], p_r: Sequence[float], ins
     return p[0] + k * dx, p[1] + k * dy
 
 
+def offset_toward(ex: float, ey: float, frm: Sequence[float], to: Sequence[float]) -> float:
+    """The length [m] of the offset (ex, ey) along the horizontal direction from ``frm`` to
+    ``to`` (0 where the two points coincide)."""
+    dx, dy = to[0] - frm[0], to[1] - frm[1]
+    n = math.hypot(dx, dy)
+    return (ex * dx + ey * dy) / n if n > 0.0 else 0.0
+
+
 def swing_reference(
     mode: Mode, p_l: np.ndarray, p_r: np.ndarray, dev_l: np.ndarray | None, dev_r: np.ndarray | None
 ) -> np.ndarray:

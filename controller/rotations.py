@@ -25,6 +25,21 @@ def sat_xyz(limit: float, x: float, y: float, z: float) -> tuple[float, float, f
     return x * k, y * k, z * k
 
 
+def sat_tilt_first(limit: float, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """Eq. (18) for an angular velocity with its tilt (x, y) first: the tilt saturated at
+    ``limit``, the yaw ``z`` clipped to what is left, ``sqrt(limit^2 - |tilt|^2)``
+    (:func:`sat` keeps the direction instead, so a large yaw error shrinks the tilt
+    correction with it; ``Deviations.swing_tilt_first``). The same as :func:`sat` within
+    the limit; never longer than ``limit``."""
+    if x * x + y * y + z * z <= limit * limit:
+        return x, y, z
+    tilt = math.hypot(x, y)
+    if tilt > limit:
+        k = limit / tilt
+        return x * k, y * k, 0.0
+    return x, y, sat_scalar(math.sqrt(limit * limit - tilt * tilt), z)
+
+
 def sat_scalar(limit: float, x: float) -> float:
     """Eq. (18) for a scalar: clip ``x`` to ``[-limit, limit]``."""
     return limit if x > limit else -limit if x < -limit else x

@@ -4,6 +4,7 @@ ground a slow descent until touchdown, and a landing that waits for the sole's h
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -33,10 +34,12 @@ class SwingShaper:
         self._turned = 0.0  # turned toward its heading since the last progress [rad]
         self._stalled_s = 0.0  # time since the last progress [s]
         self._risen = False  # the sole has been above the heading hold's level since lift-off
+        self._z_peak = -math.inf  # the swing sole's highest since lift-off [m]
 
     def lifted_off(self, z: float) -> None:
         self.z_liftoff, self._cleared = z, False
         self._yaw_prev, self._turned, self._stalled_s, self._risen = None, 0.0, 0.0, False
+        self._z_peak = z
 
     def mode_changed(self) -> None:
         self.landing = False
@@ -91,13 +94,14 @@ class SwingShaper:
             height = max2(0.0, z_sw - ground)
             vz = max2(vz, -(dev.landing_speed + dev.landing_approach_gain * height))
         if dev.landing_yaw_tol is not None:
-            above = z_sw - ((z_sup if ground is None else ground) + dev.landing_yaw_hold_height)
-            self._risen = self._risen or above >= 0.0
+            level = (z_sup if ground is None else ground) + dev.landing_yaw_hold_height
+            self._risen = self._risen or z_sw >= level
+            self._z_peak = max2(self._z_peak, z_sw)
             if not self.landing and self._waits_for_heading(yaw, yaw_ref):
-                if not self._risen:  # lifting off: the hold is for the way down
-                    above = max2(above, 0.0)
+                if not self._risen:  # not yet up to the hold level: held where it has risen to
+                    level = self._z_peak
                 gain = 10.0 if dev.landing_approach_gain is None else dev.landing_approach_gain
-                vz = max2(vz, -gain * above)  # down to the hold level, back up to it after a sag
+                vz = max2(vz, -gain * (z_sw - level))  # down to the hold level, back up to it after a sag
                 self.heading_hold = True
         if dev.landing_speed is not None:
             if self.landing and dev.landing_unlatch_height is not None:  # lifted clear again: no longer landing

@@ -1,4 +1,4 @@
-"""The swing sole's landing heading: departures from the paper about when a turning sole lands.
+"""The swing sole's attitude and landing heading: departures from the paper about when a turning sole lands.
 
 Part of :class:`controller.deviations.Deviations` (a base class of it: every field is
 ``Deviations.<name>``); :meth:`Deviations.none` turns them off with the rest.
@@ -37,8 +37,29 @@ class SwingDeviations:
     docs/pushes-and-turns.md. A faster turn alone (the swing sole's omega limit at 1.6 or
     2.4 rad/s) also landed turn_at_pace_90 and square_at_pace within 0.01 rad, but a
     faster operator still outruns any limit, and it changes every turning track.
+
+    A sole that has not yet risen to the hold level (the pointer lowered before the sole
+    left the ground) is held where it has risen to (paper: no hold): on a square turned at
+    0.4 s / 0.25 s (seed 0) the last sole rose 1.6 cm, sagged while (17d) turned it with
+    v_z = 0 commanded, and landed 0.18 rad short; held at its highest it lands within 0.013.
+
+    ``swing_tilt_first``: (17d) saturates the swing sole's tilt (x, y) first and gives its
+    yaw what is left of omega_lim (:func:`controller.rotations.sat_tilt_first`; paper: (18)
+    of the whole vector, keeping its direction). Turning at an operator's pace the yaw error
+    is up to 1 rad, k_omega times it many times omega_lim, and the whole vector's saturation
+    shrank the tilt correction with it: on a square whose turning steps are carried in
+    0.4 s and lowered in 0.25 s (``walk_square(carry=0.4, lower=0.25)``, seed 0) the swing
+    sole tilted 0.08 rad in the carry, landed 0.031 rad tilted and in D
+    (``grounded_foot_hard``: a grounded sole keeps its attitude) rolled to 0.096 rad with
+    the ankle roll at its 150 N m limit; the first straight step after the turn fell (24.1
+    s). With it the swing sole stays within 0.02 rad of level. Over five such squares at
+    other paces (docs/pushes-and-turns.md, seeds 0-4) 7 of 21 runs fell without it, 1 of
+    25 with it and the rules below. Of the shipped tracks only the turning ones move
+    (turn_in_place_90, turn_at_pace_90, square_at_pace, walk_square: the largest landing
+    error 0.1-0.4 cm smaller, the headings within 0.001 rad of before).
     """
 
+    swing_tilt_first: bool = True
     landing_yaw_tol: float | None = 0.04
     landing_yaw_hold_height: float = 0.03
     landing_yaw_stall_s: float = 0.3

@@ -12,20 +12,31 @@ against the last asked [rad]."""
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 import numpy as np
 
 from app.session.loop import Session, SessionConfig
 from app.session.sources import SampleSource
-from app.tracks.generator import SHIPPED
+from app.tracks.generator import SHIPPED, TrackBuilder, walk_square
 from controller import ControllerConfig
 from controller.rotations import mean_yaw, wrap_angle
 
 
+def track(name: str) -> TrackBuilder:
+    """A shipped track, or ``square[_right]_CARRY_LOWER``: :func:`walk_square` turning left
+    (right) with each turning step carried in CARRY [s] and lowered in LOWER [s]."""
+    if not name.startswith("square_") or name in SHIPPED:
+        return SHIPPED[name]()
+    *words, carry, lower = name.split("_")
+    turn = -math.pi / 2 if "right" in words else math.pi / 2
+    return walk_square(turn=turn, carry=float(carry), lower=float(lower))
+
+
 def run(name: str, seed: int, dev: dict) -> dict:
-    """One closed-loop run of a shipped track; the numbers of the module's docstring."""
-    b = SHIPPED[name]()
+    """One closed-loop run of :func:`track` ``name``; the numbers of the module's docstring."""
+    b = track(name)
     cfg = ControllerConfig.default().with_dev(**dev) if dev else ControllerConfig.default()
     s = Session(SampleSource(b.samples), SessionConfig.seeded(cfg, seed))
     t0 = time.perf_counter()
@@ -58,7 +69,7 @@ def _value(text: str) -> object:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-4", help="e.g. 0-4 or 0,2")
-    ap.add_argument("--tracks", default="turn_at_pace_90,square_at_pace")
+    ap.add_argument("--tracks", default="turn_at_pace_90,square_at_pace", help="names of run(), comma-separated")
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="a Deviations field")
     a = ap.parse_args()
     lo, _, hi = a.seeds.partition("-")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import itertools
 
 import numpy as np
@@ -18,7 +20,7 @@ from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.pdik import chan_dubey_weights, pdik
 from controller.preview import PreviewController
 from controller.references import clamp_to_reach
-from controller.rotations import log_rotation, sat
+from controller.rotations import log_rotation, sat, sat_tilt_first
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)
 
@@ -31,6 +33,23 @@ def test_saturation_never_exceeds_its_bound_and_keeps_direction(limit: float, x:
         assert np.array_equal(y, x)
     else:
         assert np.allclose(y / np.linalg.norm(y), x / np.linalg.norm(x))
+
+
+@given(st.floats(1e-3, 1e3), st.tuples(finite, finite, finite))
+def test_tilt_first_saturation_keeps_the_tilt_and_gives_the_yaw_what_is_left(limit: float, w: tuple) -> None:
+    """``Deviations.swing_tilt_first``: the swing sole's (17d) with a large yaw error still levels it."""
+    x, y, z = w
+    sx, sy, sz = sat_tilt_first(limit, x, y, z)
+    assert math.sqrt(sx * sx + sy * sy + sz * sz) <= limit * (1 + 1e-12)
+    tilt = math.hypot(x, y)
+    if x * x + y * y + z * z <= limit * limit:
+        assert (sx, sy, sz) == (x, y, z)  # within the limit: eq. (18)'s own result
+    elif tilt <= limit:
+        assert (sx, sy) == (x, y)  # the tilt correction whole, whatever the yaw error
+        assert sz * z >= 0.0 and abs(sz) <= abs(z)
+        assert math.sqrt(sx * sx + sy * sy + sz * sz) == pytest.approx(limit)  # the yaw takes the rest
+    else:
+        assert sz == 0.0 and np.allclose([sx, sy], np.array([x, y]) * limit / tilt)
 
 
 @pytest.mark.parametrize(

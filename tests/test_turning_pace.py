@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from app.session.loop import Session, SessionConfig
 from app.session.sources import SampleSource
-from app.tracks.generator import SHIPPED, TrackBuilder, turn_in_place
+from app.tracks.generator import SHIPPED, TrackBuilder, turn_in_place, walk_square
 from controller import ControllerConfig
 from controller.deviations import Deviations
 from controller.rotations import mean_yaw, wrap_angle
@@ -25,7 +25,8 @@ from controller.swing import SwingShaper
 
 DT = 0.005
 TOL = 0.05  # [rad] what the issue asks of every landing
-OFF = ControllerConfig.default().with_dev(landing_yaw_tol=None)
+ON = ControllerConfig.default()
+OFF = ON.with_dev(landing_yaw_tol=None)
 
 # ------------------------------------------------------------------ the shaper alone
 
@@ -103,10 +104,13 @@ def test_without_the_rule_the_turn_at_pace_lands_short() -> None:
     assert _worst_landing(s) > 0.2  # 0.28 rad on seed 0: (17d) turns at omega_lim, the sole came down first
 
 
-def test_a_square_walked_turning_at_pace_comes_back_where_it_started() -> None:
-    """Four 90-degree turns in four steps each, turned while carried (seeds 0-4:
-    scripts/turning_pace.py). 22 s of wall time: the evidence issue 18 asks for."""
-    b = SHIPPED["square_at_pace"]()
+def test_a_square_walked_turning_faster_than_the_shipped_pace_comes_back_where_it_started() -> None:
+    """Four 90-degree turns in four steps each, each turning step carried in 0.4 s and
+    lowered in 0.25 s (the shipped square_at_pace: 0.6 and 0.35; paces and seeds 0-4:
+    scripts/turning_pace.py). Before ``swing_tilt_first`` it fell at step 8; before the
+    heading hold kept a sole that had not yet risen 3 cm where it had risen to, its last
+    sole sagged from 1.6 cm while turning and landed 0.18 rad short."""
+    b = walk_square(carry=0.4, lower=0.25)
     s = _run(b, ControllerConfig.default(), seed=0)
     m = s.metrics
     assert not m.fell and m.steps == 32, m.fall_reason
@@ -116,6 +120,39 @@ def test_a_square_walked_turning_at_pace_comes_back_where_it_started() -> None:
     assert np.linalg.norm(mid) < 0.10  # it started about the origin
     heading = mean_yaw(sim.heading(sim.sole_site["l"]), sim.heading(sim.sole_site["r"]))
     assert abs(wrap_angle(heading)) < TOL
+
+
+def _tilt(s: Session, side: str) -> float:
+    """The true tilt [rad] of a sole from level (MuJoCo's site frame)."""
+    return math.acos(min(1.0, float(s.sim.data.site_xmat[s.sim.sole_site[side]][8])))
+
+
+@pytest.mark.parametrize(("tilt_first", "t_end"), [(True, 12.0), (False, 26.0)])
+def test_without_tilt_first_a_sole_turned_at_pace_tilts_and_the_square_falls(tilt_first: bool, t_end: float) -> None:
+    """``Deviations.swing_tilt_first``: (17d) saturated as one vector gave a large yaw error
+    most of omega_lim and starved the tilt correction (the square at 0.4 s / 0.25 s, seed 0)."""
+    b = walk_square(carry=0.4, lower=0.25)
+    s = Session(SampleSource(b.samples), SessionConfig.seeded(ON.with_dev(swing_tilt_first=tilt_first), 0))
+    tilts: list[float] = []
+    s.listeners.append(lambda s, out: tilts.append(_tilt(s, out.mode.other)) if out.mode.single else None)
+    s.run_until(t_end)
+    if tilt_first:  # through the first turn (steps 5-8): the swing sole stays level
+        assert max(tilts) < 0.03 and not s.metrics.fell, max(tilts)
+    else:  # it tilts 0.08 rad in the carry, lands tilted, rolls in D and the robot falls at step 8
+        assert max(tilts) > 0.06 and s.metrics.fell, (max(tilts), s.metrics.fell)
+
+
+def test_a_foot_raised_while_the_com_still_moves_toward_it_waits_for_the_capture_point() -> None:
+    """``Deviations.lift_capture_toward_swing``: the first straight step after the second
+    turn of a square walked at 0.3 s / 0.3 s (seed 3) was raised while the COM still moved
+    toward it. Without the rule e_TS fired with the capture point 0.07 m past the support
+    sole's centre and the robot fell at 46.1 s; with it every step so far lands."""
+    b = walk_square(carry=0.3, lower=0.3)
+    s = Session(SampleSource(b.samples), SessionConfig.seeded(ON, 3))
+    s.run_until(47.0)
+    m = s.metrics
+    assert not m.fell, m.fall_reason
+    assert m.steps == 17 and max(m.landing_error_m) < 0.02, m.landing_error_m
 
 
 @settings(max_examples=3, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
