@@ -6,14 +6,19 @@ between the markers (``tests/test_robots_readme.py`` fails when the two differ);
 (``[stance] com_height``, ``width``) and prints the ``[stance.joints]`` block to paste;
 ``--servos NAME`` prints, per joint, the inertia its servo drives and ``kv dt / I``;
 ``--stand`` releases each robot at its stance under its servos alone for 5 s and prints how
-it stood.
+it stood; ``--scenarios [1,2,3,4]`` runs the paper's scenarios on each robot's shipped tracks
+(``biped-teleop scenario N --robot NAME``, seed 0; scenario 4 seeds 0-2) and prints one row per
+scenario, the robots side by side (the README's robot table).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import pathlib
 import sys
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")  # scenario 1's snapshots render offscreen; before mujoco loads
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
@@ -121,13 +126,79 @@ def stand_lines() -> str:
     return "\n".join(lines)
 
 
+def _s1(m: dict) -> str:
+    d = m["default"]
+    contacts = f"{d['swing_obstacle_contacts']} swing-obstacle contacts"
+    steps = f"{d['steps']} step{'s' if d['steps'] != 1 else ''}"
+    if d["crossed"]:
+        return f"crosses ({steps}, {contacts})"
+    return f"falls after {steps} ({contacts})" if d["fell"] else f"does not cross ({steps})"
+
+
+def _s2(m: dict) -> str:
+    t = m["time_to_lift_s"]
+    cells = [f"{t[k]:g} s" if t[k] is not None else "never lifts" for k in ("com_shifter", "preview_240")]
+    return " / ".join(cells)
+
+
+def _s3(m: dict) -> str:
+    cells = []
+    for timing in ("1.2s", "1.7s", "2.2s"):
+        d = m[timing]["default"]
+        if d["fell"] or not d["reached_SR"]:
+            cells.append("falls" if d["fell"] else "no SR")
+        else:
+            cells.append(f"{d['e_DTR_to_e_TS_s']:g}")
+    return " / ".join(cells) + (" s" if any(c[0].isdigit() for c in cells) else "")
+
+
+def _s4(m: dict) -> str:
+    cells = []
+    for axis in ("swing_x", "swing_y"):
+        rms, fell = m[axis]["zmp_error_rms_m"], m[axis]["fell"]
+        on, off = (f"{1000 * rms[k]:.0f}" for k in ("body_rotator_on", "body_rotator_off"))
+        falls = [w for w, k in (("on", "body_rotator_on"), ("off", "body_rotator_off")) if fell[k]]
+        cells.append(f"{on} / {off}" + (f" ({' and '.join(falls)} falls)" if falls else ""))
+    return ", ".join(cells) + " mm"
+
+
+SCENARIO_ROWS = {
+    1: ("scenario 1: obstacle course (default configuration)", _s1),
+    2: ("scenario 2: time to lift, COM shifter / preview N = 240", _s2),
+    3: ("scenario 3: e_DTR at 1.2 / 1.7 / 2.2 s: from e_DTR to e_TS", _s3),
+    4: ("scenario 4: ZMP error RMS along x, y, rotator on / off", _s4),
+}
+
+
+def scenario_lines(numbers: list[int]) -> str:
+    """One row per scenario in ``numbers``, a column per robot, from the scenarios' metrics."""
+    import tempfile
+
+    from app.paper.scenarios import run_scenario
+
+    names = [n for n in ("biped", "talos", "g1") if n in available_robots()]  # the README's order
+    lines = ["| | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in numbers:
+            label, cell = SCENARIO_ROWS[n]
+            cells = [cell(run_scenario(n, pathlib.Path(tmp) / name, robot=name)) for name in names]
+            lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--update", action="store_true", help="write the table into assets/robots/README.md")
     ap.add_argument("--stance", metavar="NAME", help="solve and print the stance of robot NAME")
     ap.add_argument("--servos", metavar="NAME", help="print the servos' inertias and kv dt / I of robot NAME")
     ap.add_argument("--stand", action="store_true", help="stand each robot 5 s under its servos and print how")
+    ap.add_argument(
+        "--scenarios", nargs="?", const="1,2,3,4", metavar="N,N", help="run the paper's scenarios on each robot"
+    )
     args = ap.parse_args()
+    if args.scenarios:
+        print(scenario_lines([int(n) for n in args.scenarios.split(",")]))
+        return
     if args.stand:
         print(stand_lines())
         return
