@@ -161,12 +161,10 @@ class Controller:
             omega = self._omega
             ex, ey = com[0] + vx / omega - r_ref_now[0], com[1] + vy / omega - r_ref_now[1]
             capture_error = math.hypot(ex, ey)
-            share = dev.lift_capture_toward_swing
-            if (
-                share is not None
-                and offset_toward(ex, ey, sole[self.mode.support], sole[self.mode.other]) > share * r_lift
-            ):
-                capture_error = math.inf  # the COM still moves toward the foot to be lifted
+            if dev.lift_capture_toward_swing is not None:
+                past = offset_toward(ex, ey, sole[self.mode.support], sole[self.mode.other])
+                if past > dev.lift_capture_toward_swing * r_lift:
+                    capture_error = math.inf  # the COM still moves toward the foot to be lifted
         if dev.abort_before_liftoff and self.mode.single:  # the swing sole has not been unloaded yet
             sw = self.mode.other
             grounded = not self.touchdown[sw].armed and e.force[sw] > dev.touchdown_fire_n

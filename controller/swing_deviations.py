@@ -52,11 +52,12 @@ class SwingDeviations:
     sole tilted 0.08 rad in the carry, landed 0.031 rad tilted and in D
     (``grounded_foot_hard``: a grounded sole keeps its attitude) rolled to 0.096 rad with
     the ankle roll at its 150 N m limit; the first straight step after the turn fell (24.1
-    s). With it the swing sole stays within 0.02 rad of level. Over five such squares at
-    other paces (docs/pushes-and-turns.md, seeds 0-4) 11 of 25 runs fell before it and the
-    two rules beside it, 5 of 35 over seven paces with them (the right turns at 0.3-0.5 s). Of the shipped tracks only the turning ones move
-    (turn_in_place_90, turn_at_pace_90, square_at_pace, walk_square: the largest landing
-    error 0.1-0.4 cm smaller, the headings within 0.001 rad of before).
+    s). With it the swing sole stays within 0.02 rad of level. Over squares at other paces
+    (docs/pushes-and-turns.md, seeds 0-4) 11 of 25 runs fell before it and the two rules
+    beside it, 5 of 35 over seven paces with them (the right turns at 0.3-0.5 s). Of the
+    shipped tracks only the turning ones move (turn_in_place_90, turn_at_pace_90,
+    square_at_pace, walk_square: the largest landing error 0.1-0.4 cm smaller, the headings
+    within 0.001 rad of before).
     """
 
     swing_tilt_first: bool = True

@@ -34,3 +34,24 @@ def test_a_recorded_sample_applies_at_the_tick_it_was_recorded_on():
         source = SampleSource([PointerSample(stamp, "r", (0.0, -0.16, 0.1))])
         late += "r" not in source.poll(t_tick)
     assert late == 0, f"{late} samples applied a tick late"
+
+
+def test_the_live_snapshot_of_a_lifted_foot_has_the_ground_under_its_target():
+    """The page draws the landing footprint at the ground under the swing target: over the
+    ground its sole stood on, that ground (the real simulator and controller, the live loop's
+    tick; a rename once made every such tick raise)."""
+    from app.live.runner import LiveLoop
+    from app.session.loop import Session, SessionConfig
+    from app.tracks.generator import lift_and_hold
+    from controller import ControllerConfig
+
+    b = lift_and_hold(hold=0.5)
+    s = Session(SampleSource(b.samples), SessionConfig.seeded(ControllerConfig.default(), 0))
+    loop = LiveLoop(s)
+    grounds = []
+    while s.time < 2.4:
+        loop._tick(0.0)
+        if s.controller.mode.single:
+            assert s.controller.workspace.ground_target is not None  # known: the sole stood there
+            grounds.append(loop.snapshot.swing_ground)
+    assert grounds and max(abs(g) for g in grounds) < 0.01, grounds[:3]

@@ -208,6 +208,7 @@ class LiveLoop:
         com = e.com.copy() if e is not None else sim.com()
         zmp = out.zmp.copy() if out is not None else 0.5 * (feet["l"][:2] + feet["r"][:2])
         zmp_ref = out.zmp_ref.copy() if out is not None else zmp
+        ground = ctl.workspace.ground_target  # under the swing target (None: unknown)
         self.snapshot = Snapshot(
             t=s.time,
             mode=ctl.mode.value,
@@ -225,7 +226,7 @@ class LiveLoop:
             feet_yaw={side: sim.heading(sim.sole_site[side]) for side in ("l", "r")},
             target_yaw=dict(ctl.pointer_yaw),
             swing_yaw_ref=out.yaw_s_ref if out is not None else 0.0,
-            swing_ground=min(feet["l"][2], feet["r"][2]) if ctl.workspace.ground_target is None else ctl.workspace.ground_target,
+            swing_ground=min(feet["l"][2], feet["r"][2]) if ground is None else ground,
             support=support,
             body_pos=d.xpos.copy(),
             body_quat=d.xquat.copy(),
