@@ -27,6 +27,7 @@ from controller.robot import BodyDimensions
 G = 9.81  # gravitational acceleration [m/s^2]
 PAPER_ZMP_ROOM = 0.12 / 0.765  # the paper's robot's sole half width over its COM height [-]
 ROLLING_LACK = 2.0 / 3.0  # lacking more of that room: follow slower in D (Deviations.com_velocity_follow_slower_double)
+SETTLE_ROOM = 0.44  # a transfer waits for v_Gd / omega within this share of the sole's half width
 ANKLE_ROLL_ROOM = 0.3  # [rad]: an ankle roll threshold below this is spared (Deviations.ankle_roll_relief)
 
 
@@ -272,7 +273,11 @@ def size_rules(b: BodyDimensions) -> dict:
       more than ``ROLLING_LACK`` (2/3; the smaller humanoid of assets/robots/ lacks 0.72, the
       larger 0.50), three times slower in D (``Deviations.com_velocity_follow_slower_double``:
       there both soles rolled on their edges after a landing and the follow took the rolling
-      over; measured on these two robots only, the threshold sits between them); the
+      over; measured on these two robots only, the threshold sits between them), and there a
+      transfer waits in D until v_Gd / omega is within ``SETTLE_ROOM`` (0.44) of the sole's half
+      width (``Deviations.transfer_settle_speed``, 0.05 m/s on the smaller humanoid: a transfer
+      begun while (37) still carried the COM toward the new sole ran it over that sole's edge;
+      0.03 and 0.08 m/s turned in place on fewer seeds); the
       push it notices (``Deviations.push_velocity_band``) is a velocity, ``0.0913 sqrt(g H_G)``;
     - what follows the ankle roll's Chan-Dubey threshold ``q_roll`` (``Deviations.ankle_roll_relief``):
       the share it lacks of 0.3 rad, ``roll_lack = max(0, 1 - q_roll / 0.3)`` (0 on the paper's
@@ -328,6 +333,7 @@ def size_rules(b: BodyDimensions) -> dict:
             "rotator_leak_tau": 1.7902 * tau,
             "com_velocity_follow_tau": 0.18 * tau / lack if lack > 1e-6 else math.inf,
             "com_velocity_follow_slower_double": 3.0 if lack > ROLLING_LACK else 1.0,
+            "transfer_settle_speed": SETTLE_ROOM * b.sole_width / 2 / tau if lack > ROLLING_LACK else math.inf,
             "com_rate_tau": 0.07162 * tau,
             "push_velocity_band": 0.0913 * speed,
             "push_follow_tau": 0.3581 * tau,

@@ -163,6 +163,10 @@ class Controller:
             sw = self.mode.other
             grounded = not self.touchdown[sw].armed and e.force[sw] > dev.touchdown_fire_n
         raised_l, raised_r = self._raised("l", e), self._raised("r", e)
+        if self.mode is Mode.D and dev.transfer_settle_speed is not None:  # a transfer starts from (near) rest
+            vx, vy = self.v_gd.tolist()
+            if vx * vx + vy * vy > dev.transfer_settle_speed**2:
+                raised_l = raised_r = False
         inputs = ModeInputs(raised_l, raised_r, zmp_error, r_lift, touchdown_l, touchdown_r, capture_error, grounded)
         tr = next_mode(self.mode, inputs, dev.abort_transfer, dev.abort_before_liftoff)
         # Every way out of single support (e_SDL, e_SDR, an abort before lift-off) ends with the

@@ -11,11 +11,12 @@ from dataclasses import dataclass
 
 from controller.rotator_deviations import RotatorDeviations
 from controller.swing_deviations import SwingDeviations
+from controller.transfer_deviations import TransferDeviations
 from controller.workspace_deviations import WorkspaceDeviations
 
 
 @dataclass(frozen=True)
-class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
+class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, TransferDeviations):
     """The project's departures from the paper, each with its reason (all off = the paper).
     The body rotator's are in :class:`~controller.rotator_deviations.RotatorDeviations`, the
     swing workspace's in :class:`~controller.workspace_deviations.WorkspaceDeviations`, the
@@ -357,4 +358,5 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations):
             push_velocity_band=None,
             ankle_roll_relief=False,
             landing_yaw_tol=None,
+            transfer_settle_speed=None,
         )

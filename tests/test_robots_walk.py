@@ -30,7 +30,9 @@ WALKED = (
     ("talos", "side_steps_2", 2, 3),
     ("g1", "stand_10s", 0, 4),
     ("g1", "lift_hold_right", 1, 0),  # lands, then stands 4 s (it fell 2.3-2.6 s after landing before)
-)  # the G1's second transfer falls (walk_forward_6, side_steps_2): assets/robots/README.md
+    ("g1", "side_steps_2", 2, 1),  # the second transfer waits for the COM to settle (Deviations.transfer_settle_speed)
+    ("g1", "turn_in_place_90", 4, 0),
+)  # the G1's walk_forward_6 and stairs fall: assets/robots/README.md
 STAND_AFTER_S = 3.0  # the robot still stands this long after the track's last sample
 
 
@@ -57,3 +59,17 @@ def test_the_robot_walks_its_shipped_track(robot: str, track: str, steps: int, s
     assert max(m.landing_error_m, default=0.0) <= LANDING_TOLERANCE_M, f"landings {m.landing_error_m} m"
     limit = 2.0 * ideal_lift_time(robot)
     assert max(m.time_to_lift_s, default=0.0) <= limit, f"lifts {m.time_to_lift_s} s, limit {limit:.2f} s"
+
+
+def test_the_g1s_second_transfer_falls_without_waiting_for_the_com_to_settle() -> None:
+    """Without ``Deviations.transfer_settle_speed`` the transfer onto the sole that has just
+    landed starts while (37) still carries the COM toward it, and the G1 falls over that sole."""
+    sized = ControllerConfig.default().sized_for(robot_dimensions("g1"), "g1")
+    assert sized.dev.transfer_settle_speed < 0.1
+    for settle, falls in ((None, True), (sized.dev.transfer_settle_speed, False)):
+        cfg = SessionConfig.seeded(sized.with_dev(transfer_settle_speed=settle), 0, None, "g1")
+        session = session_from_track(shipped_tracks("g1") / "side_steps_2.mcap", cfg)
+        session.run_until(session.source.duration + 1.0)
+        m = session.metrics
+        assert m.fell == falls, f"transfer_settle_speed={settle}: fell {m.fell} at {m.fall_time_s} s"
+        assert m.steps == (1 if falls else 2)
