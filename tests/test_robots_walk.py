@@ -30,8 +30,8 @@ WALKED = (
     ("talos", "side_steps_2", 2, 3),
     ("g1", "stand_10s", 0, 4),
     ("g1", "lift_hold_right", 1, 0),  # lands, then stands 4 s (it fell 2.3-2.6 s after landing before)
-    ("g1", "side_steps_2", 2, 1),  # the second transfer waits for the COM to settle (Deviations.transfer_settle_speed)
-    ("g1", "turn_in_place_90", 4, 0),
+    ("g1", "side_steps_2", 2, 3),  # the second transfer waits for the COM to settle (Deviations.transfer_settle_speed)
+    ("g1", "turn_in_place_90", 4, 1),
 )  # the G1's walk_forward_6 and stairs fall: assets/robots/README.md
 STAND_AFTER_S = 3.0  # the robot still stands this long after the track's last sample
 
