@@ -277,7 +277,8 @@ def size_rules(b: BodyDimensions) -> dict:
       transfer waits in D until v_Gd / omega is within ``SETTLE_ROOM`` (0.44) of the sole's half
       width (``Deviations.transfer_settle_speed``, 0.05 m/s on the smaller humanoid: a transfer
       begun while (37) still carried the COM toward the new sole ran it over that sole's edge;
-      0.03 and 0.08 m/s turned in place on fewer seeds); the
+      at 0.04 and 0.06 m/s side steps 4 and 5 of 5, the turn 2 and 1 of 5, against 5 and 2, before
+      ``swing_tilt_first``); the
       push it notices (``Deviations.push_velocity_band``) is a velocity, ``0.0913 sqrt(g H_G)``;
     - what follows the ankle roll's Chan-Dubey threshold ``q_roll`` (``Deviations.ankle_roll_relief``):
       the share it lacks of 0.3 rad, ``roll_lack = max(0, 1 - q_roll / 0.3)`` (0 on the paper's

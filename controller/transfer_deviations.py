@@ -26,7 +26,12 @@ class TransferDeviations:
     moving 0.18 m/s toward the new support sole, (37) saturated toward it and the COM
     reached 0.31 m/s, which a_lim (0.23 m/s^2) could not stop over the sole: the robot fell
     over the new sole's outer edge in the second transfer on every seed of walk_forward_6,
-    side_steps_2, turn_in_place_90 and stairs.
+    side_steps_2, turn_in_place_90 and stairs. With it (seeds 0-4, ``scripts/robots_walk.py``)
+    side_steps_2 5 of 5 (second lift 0.49-0.71 s after e_DTR; 3 of 5 standing 3 s after the
+    track: the support sole tips over in D), turn_in_place_90 1 of 5 (2 of
+    5 before ``swing_tilt_first``), walk_forward_6 and stairs still 0 of 5 (what they fall
+    of next: the README); before ``swing_tilt_first`` 0.04 m/s: side 4, turn 2 of 5; 0.06 m/s:
+    side 5, turn 1 of 5; 0.0496 (sized): 5 and 2.
     """
 
     transfer_settle_speed: float | None = math.inf
