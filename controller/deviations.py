@@ -12,15 +12,17 @@ from dataclasses import dataclass
 from controller.catch_deviations import CatchDeviations
 from controller.rotator_deviations import RotatorDeviations
 from controller.swing_deviations import SwingDeviations
+from controller.transfer_deviations import TransferDeviations
 from controller.workspace_deviations import WorkspaceDeviations
 
 
 @dataclass(frozen=True)
-class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, CatchDeviations):
+class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, TransferDeviations, CatchDeviations):
     """The project's departures from the paper, each with its reason (all off = the paper).
     The body rotator's are in :class:`~controller.rotator_deviations.RotatorDeviations`, the
     swing workspace's in :class:`~controller.workspace_deviations.WorkspaceDeviations`, the
     swing sole's landing heading in :class:`~controller.swing_deviations.SwingDeviations`, the
+    transfer's start in :class:`~controller.transfer_deviations.TransferDeviations`, the
     catching step's in :class:`~controller.catch_deviations.CatchDeviations`.
 
     ``grounded_foot_hard``: in D/TL/TR the grounded "S" foot is a contact: its velocity and
@@ -380,4 +382,5 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, CatchD
             ankle_roll_relief=False,
             landing_yaw_tol=None,
             swing_tilt_first=False,
+            transfer_settle_speed=None,
         )
