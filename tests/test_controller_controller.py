@@ -31,11 +31,14 @@ def _up(z: float) -> np.ndarray:
 
 class Harness:
     """The controller on readings of a robot held in its pose: its COM never follows v_Gd,
-    which ``Deviations.push_velocity_band`` would take for a push: that rule is off here."""
+    which ``Deviations.push_velocity_band`` would take for a push, and its capture point
+    never gets nearer the support sole than (37)'s v_Gd takes it (0.12 of 0.16 m), which
+    ``Deviations.lift_capture_toward_swing`` would wait on for ever: both rules are off here
+    (their tests run the simulator: test_pushes.py, test_turning_pace.py)."""
 
     def __init__(self, cfg: ControllerConfig) -> None:
         self.robot = RobotModel(load_robot().robot, ModelErrors.off())
-        self.ctl = Controller(self.robot, cfg.with_dev(push_velocity_band=None))
+        self.ctl = Controller(self.robot, cfg.with_dev(push_velocity_band=None, lift_capture_toward_swing=None))
         self.t, self.q = 0.0, Q0.copy()
 
     def step(self, left: float = MG_CELL, right: float = MG_CELL):
@@ -164,8 +167,12 @@ def test_pdik_realises_the_com_velocity_of_eq_17a_and_37_as_its_high_priority_ta
     assert np.allclose(j_com @ out.u, [*ctl.v_gd, v_gz], atol=1e-6)
 
 
-def test_pdik_turns_the_swing_sole_back_to_level_at_omega_lim_eq_17d() -> None:
-    h = Harness(ControllerConfig.default())
+@pytest.mark.parametrize("tilt_first", [False, True])
+def test_pdik_turns_the_swing_sole_back_to_level_at_omega_lim_eq_17d(tilt_first: bool) -> None:
+    """(17d) saturates the sole's angular velocity as one vector (the paper), or its tilt
+    first and the yaw in what is left (``Deviations.swing_tilt_first``): here the tilt alone
+    asks more than omega_lim, so the small yaw error gets nothing."""
+    h = Harness(ControllerConfig.default().with_dev(swing_tilt_first=tilt_first))
     h.to_single_support_left()
     h.q = _crouched(ankle_tilt=0.1)
     for _ in range(10):
@@ -175,7 +182,12 @@ def test_pdik_turns_the_swing_sole_back_to_level_at_omega_lim_eq_17d() -> None:
     tilt = pin.log3(ctl.estimate.sole_R["r"])  # the sole's rotation vector from level
     assert np.linalg.norm(tilt) == pytest.approx(0.1, abs=0.01)
     j_ang = kin.constrained(kin.frame_jacobian("r_sole")[3:6], k)
-    assert np.allclose(j_ang @ out.u, -0.8 * tilt / np.linalg.norm(tilt), atol=1e-6)  # sat(0.8, -10 tilt)
+    assert abs(tilt[2]) > 0.005  # a yaw error too, which the two saturations treat apart
+    if tilt_first:
+        w = np.array([*(-0.8 * tilt[:2] / np.linalg.norm(tilt[:2])), 0.0])
+    else:
+        w = -0.8 * tilt / np.linalg.norm(tilt)  # sat(0.8, -10 tilt)
+    assert np.allclose(j_ang @ out.u, w, atol=1e-6)
     j_com = kin.constrained(kin.momentum_rows()[0:3], k)
     v_gz = min(1.0, 10.0 * (0.765 - out.com[2]))
     assert np.allclose(j_com @ out.u, [*ctl.v_gd, v_gz], atol=1e-6)
