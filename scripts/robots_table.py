@@ -148,7 +148,7 @@ def _s3(m: dict) -> str:
         if d["fell"] or not d["reached_SR"]:
             cells.append("falls" if d["fell"] else "no SR")
         elif d["e_DTR_to_e_TS_s"] is None:
-            cells.append("SR, no e_TS after e_DTR")
+            cells.append("first lift aborted, no switch")
         else:
             cells.append(f"{d['e_DTR_to_e_TS_s']:g}")
     return " / ".join(cells) + (" s" if any(c[0].isdigit() for c in cells) else "")
