@@ -317,6 +317,7 @@ def size_rules(b: BodyDimensions) -> dict:
             "feet_min_apart": 0.625 * width,
             "swing_yaw_max": min(b.hip_yaw, 0.6),
             "liftoff_clearance": 0.0375 * leg,
+            "late_step_tol": 0.0375 * leg,
             "landing_unlatch_height": 0.0375 * leg,
             "landing_speed": 0.018256 * speed,
             "landing_approach_gain": 2.793 / tau,

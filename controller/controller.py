@@ -32,6 +32,7 @@ from controller.rotations import (
     sat_scalar,
     sat_tilt_first,
     sat_xyz,
+    wrap_angle,
     yaw_of,
 )
 from controller.sensors import SensorReading
@@ -178,7 +179,10 @@ class Controller:
             vx, vy = self.v_gd.tolist()
             if vx * vx + vy * vy > dev.transfer_settle_speed**2:
                 raised_l = raised_r = False
-        inputs = ModeInputs(raised_l, raised_r, zmp_error, r_lift, touchdown_l, touchdown_r, capture_error, grounded)
+        moved = dev.late_step_tol is not None and self.mode is not Mode.D and self._moved(self.mode.other, e)
+        inputs = ModeInputs(
+            raised_l, raised_r, zmp_error, r_lift, touchdown_l, touchdown_r, capture_error, grounded, moved
+        )
         tr = next_mode(self.mode, inputs, dev.abort_transfer, dev.abort_before_liftoff)
         # Every way out of single support (e_SDL, e_SDR, an abort before lift-off) ends with the
         # swing sole down where it is now: it has just landed.
@@ -194,6 +198,8 @@ class Controller:
                 behind = -(float(r_sup[0, 0]) * (lx - sx) + float(r_sup[1, 0]) * (ly - sy))
                 self.workspace.lifted_off(behind)
                 self.touchdown[tr.mode.other].reset()
+        if self.mode.single and grounded and moved and not (raised_r if self.mode is Mode.SL else raised_l):
+            self.swing.late = True  # lowered away from the foot before it left the floor: a late step
         if landed is not None:
             self.headings.touched_down(landed, self._yaw[landed])
             if dev.catch_stance and self.swing.catching:
@@ -278,6 +284,7 @@ class Controller:
                 self.workspace.ground_target if dev.ground_map else z_sup,
                 self._yaw[sw],
                 refs.yaw_s_ref if dev.turning else self._yaw[sw],  # R_S_ref = I: no heading to wait for
+                math.hypot(tx - sx, ty - sy),
             )
             r_s_err = rot_z_shared(refs.yaw_s_ref).dot(e.sole_R[sw].T) if dev.turning else e.sole_R[sw].T
             ox, oy, oz = log_rotation_xyz(r_s_err)
@@ -311,6 +318,17 @@ class Controller:
     def _raised(self, side: str, e: Estimate) -> bool:
         p = self.pointer[side]
         return p is not None and float(p[2]) - e.sole_xyz[side][2] > self.cfg.modes.lift_height
+
+    def _moved(self, side: str, e: Estimate) -> bool:
+        """Whether ``side``'s pointer is more than ``late_step_tol`` away from its sole, or
+        turned from it by as much at the sole's tip (``Deviations.late_step_tol``)."""
+        p, tol = self.pointer[side], self.cfg.dev.late_step_tol
+        if p is None:
+            return False
+        sx, sy, _ = e.sole_xyz[side]
+        yaw = self.pointer_yaw[side]
+        turned = 0.0 if yaw is None else abs(wrap_angle(yaw - self._yaw[side])) * 0.5 * self.cfg.rotator.foot_length
+        return math.hypot(float(p[0]) - sx, float(p[1]) - sy) > tol or turned > tol
 
     def _r_lift(self, e: Estimate) -> float:
         cfg = self.cfg

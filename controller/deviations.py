@@ -171,6 +171,22 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, Transf
     as landed where it stands (its heading and footprint). Only with
     ``touchdown_hysteresis`` (without it the detector is armed from the start).
 
+    ``late_step_tol`` [m]: a pointer raised and lowered again before its foot has left the
+    floor is a cancel only where it was lowered within this of the sole (or turned by as
+    much at the sole's tip, half its length out); lowered farther away, it is a step the
+    operator asked and the robot was late for (paper: no abort at all; ``abort_transfer``
+    and ``abort_before_liftoff``: a cancel wherever it was lowered). Then neither abort
+    fires: the transfer completes, and after e_TS the sole rises to the heading hold's level
+    (``landing_yaw_hold_height``, at least 1.5 ``liftoff_clearance`` above where it lifted
+    off), is held there until it is within a third of this of its target (a landing within
+    the 2 cm the tracks ask; released at this, landings were up to 3.4 cm off) and lands
+    (:class:`controller.swing.SwingShaper`, ``late``). An operator who raises the next foot
+    right after a landing across a turn's wide stance finished the whole step before the
+    transfer did (a square at 0.4 s / 0.25 s turning right, seed 0: e_TS 0.78 s after e_DTR,
+    the gesture 0.65 s; aborted, 31 of 32 steps, 0.19 rad off at the end). With it, the
+    squares at paces no track ships walk all their steps and come back within 10 cm and
+    0.05 rad 31 times in 35 (26 without), 2 falls (5); the biped's shipped tracks replay bit
+    for bit (seeds 0-4), and so do the humanoids' but for 7 of 42 that fall either way.
     ``lift_capture_point``: e_TS (14e) also asks the capture point ``xi = p_G + v_Gd /
     omega`` to be within ``r_lift`` of ``r_ref`` (paper: the ZMP alone). From rest the
     ZMP test implies it: under (37)-(38) the capture point error decays at the ZMP's rate and
@@ -321,6 +337,7 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, Transf
     limit_weight_max: float = 1e4
     abort_transfer: bool = True
     abort_before_liftoff: bool = True
+    late_step_tol: float | None = 0.03
     lift_capture_point: bool = True
     lift_capture_toward_swing: float | None = 0.5
     com_velocity_source: str = "desired"
@@ -372,6 +389,7 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, Transf
             limit_weight_max=math.inf,
             abort_transfer=False,
             abort_before_liftoff=False,
+            late_step_tol=None,
             lift_capture_point=False,
             lift_capture_toward_swing=None,
             com_velocity_follow_tau=None,

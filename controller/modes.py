@@ -60,6 +60,7 @@ class ModeInputs(NamedTuple):
     touchdown_right: bool
     capture_error: float = 0.0  # ||xi - r_ref|| [m] in TL/TR (Deviations.lift_capture_point; 0: not tested)
     swing_grounded: bool = False  # SL/SR: the swing sole has not left the floor (Deviations.abort_before_liftoff)
+    moved: bool = False  # TL/TR, SL/SR: the lifting foot's pointer is away from its sole (Deviations.late_step_tol)
 
 
 class Transition(NamedTuple):
@@ -72,7 +73,8 @@ def next_mode(mode: Mode, x: ModeInputs, abort_transfer: bool, abort_before_lift
     """One step of Fig. 4: the new mode, the event that fired (or None) and a status line.
 
     ``abort_transfer``: in TL/TR a lowered pointer returns to D; ``abort_before_liftoff``:
-    so it does in SL/SR while ``x.swing_grounded`` (``Deviations``)."""
+    so it does in SL/SR while ``x.swing_grounded`` (``Deviations``); neither where the
+    pointer was lowered away from the foot (``x.moved``: a late step, not a cancel)."""
     if mode is Mode.D:
         if x.left_raised and x.right_raised:
             return Transition(mode, None, "both pointers raised: lower one to choose a foot")
@@ -83,13 +85,14 @@ def next_mode(mode: Mode, x: ModeInputs, abort_transfer: bool, abort_before_lift
         return Transition(mode, None, "double support")
     if mode in (Mode.TL, Mode.TR):
         raised = x.right_raised if mode is Mode.TL else x.left_raised
-        if abort_transfer and not raised:
+        if abort_transfer and not raised and not x.moved:
             return Transition(Mode.D, "abort", "pointer lowered before lift: back to D")
         if x.zmp_error <= x.r_lift and x.capture_error <= x.r_lift:
             new = Mode.SL if mode is Mode.TL else Mode.SR
             return Transition(new, "e_TS", "single support: the swing foot follows its pointer")
         return Transition(mode, None, "shifting the ZMP")
-    if abort_before_liftoff and x.swing_grounded and not (x.right_raised if mode is Mode.SL else x.left_raised):
+    lowered = not (x.right_raised if mode is Mode.SL else x.left_raised)
+    if abort_before_liftoff and x.swing_grounded and lowered and not x.moved:
         return Transition(Mode.D, "abort", "pointer lowered before the foot left the floor: back to D")
     if mode is Mode.SL and x.touchdown_right:
         return Transition(Mode.D, "e_SDL", "touchdown: double support")

@@ -36,6 +36,7 @@ class SwingShaper:
         self._stalled_s = 0.0  # time since the last progress [s]
         self._risen = False  # the sole has been above the heading hold's level since lift-off
         self._z_peak = -math.inf  # the swing sole's highest since lift-off [m]
+        self.late = False  # a late step: held up until over its target (Deviations.late_step_tol)
 
     def lifted_off(self, z: float, catching: bool = False) -> None:
         """At e_TS, the sole at height ``z`` [m]; ``catching``: a catching step lifted at once
@@ -44,6 +45,7 @@ class SwingShaper:
         self.catching = catching and self.dev.catch_swing
         self._yaw_prev, self._turned, self._stalled_s, self._risen = None, 0.0, 0.0, False
         self._z_peak = z
+        self.late = False
 
     def mode_changed(self) -> None:
         self.landing = False
@@ -64,13 +66,15 @@ class SwingShaper:
         ground: float | None,
         yaw: float = 0.0,
         yaw_ref: float = 0.0,
+        xy_error: float = 0.0,
     ) -> np.ndarray:
         """``v_sd`` [m/s] of (17c) shaped, as a new array; unchanged in D/TL/TR (``single``
         false).
         ``z_sw``, ``z_sup``: the swing and support soles' heights [m]; ``force_sw`` [N] the
         swing sole's load, ``armed`` its touchdown detector's state; ``ground`` [m] the
         level under the swing target (None: unknown ground); ``yaw`` and ``yaw_ref`` [rad]
-        the swing sole's heading and that of R_S_ref (17d)."""
+        the swing sole's heading and that of R_S_ref (17d); ``xy_error`` [m] its horizontal
+        distance to its target (``late``)."""
         dev, dt = self.dev, self.dt
         self.heading_hold = False
         vx, vy, vz = v_sd  # plain floats: numpy's per-call cost is many times this arithmetic
@@ -109,6 +113,15 @@ class SwingShaper:
                 gain = 10.0 if dev.landing_approach_gain is None else dev.landing_approach_gain
                 vz = max2(vz, -gain * (z_sw - level))  # down to the hold level, back up to it after a sag
                 self.heading_hold = True
+        if self.late and dev.late_step_tol is not None:  # up to the hold level until over the target
+            if xy_error <= dev.late_step_tol / 3.0:  # over the target: land
+                self.late = False
+            else:
+                base = z_sup if ground is None else ground
+                clearance = 0.0 if dev.liftoff_clearance is None else 1.5 * dev.liftoff_clearance
+                level = max2(base + dev.landing_yaw_hold_height, self.z_liftoff + clearance)
+                gain = 10.0 if dev.landing_approach_gain is None else dev.landing_approach_gain
+                vz = max2(vz, -gain * (z_sw - level))
         if dev.landing_speed is not None:
             if self.landing and dev.landing_unlatch_height is not None:  # lifted clear again: no longer landing
                 lifted = z_sw - self._z_latched > dev.landing_unlatch_height

@@ -253,6 +253,10 @@ def test_e_ts_waits_for_the_capture_point_and_a_grounded_swing_sole_can_still_ab
     assert next_mode(Mode.SL, lowered, True, False).mode is Mode.SL  # the paper: the lift completes
     assert next_mode(Mode.SL, _inputs(right_raised=False), True, True).mode is Mode.SL  # in the air: no abort
     assert next_mode(Mode.SR, _inputs(left_raised=True, swing_grounded=True), True, True).mode is Mode.SR
+    # Deviations.late_step_tol: lowered away from the foot, a step the robot was late for
+    late = _inputs(right_raised=False, swing_grounded=True, moved=True)
+    assert next_mode(Mode.SL, late, True, True).mode is Mode.SL
+    assert next_mode(Mode.TL, _inputs(right_raised=False, moved=True), True).mode is Mode.TL
 
 
 def test_touchdown_needs_an_unloaded_sole_first_and_a_sustained_load() -> None:

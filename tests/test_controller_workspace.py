@@ -134,7 +134,9 @@ def test_any_pointer_held_three_seconds_then_brought_back_lands_the_foot_without
 
 
 def _assert_it_lands(target: tuple[float, float, float], side: str) -> None:
-    """The pointer held 3 s at ``target``, brought back and lowered: no fall, the foot is down."""
+    """The pointer held 3 s at ``target``, brought back and lowered: no fall, the foot is down
+    (a foot that landed out of reach and has not lifted when the pointer is lowered over its
+    place steps back late: ``Deviations.late_step_tol``)."""
     session = _hold_and_return(target, side)
     m = session.metrics
     assert not m.fell, f"{target} {side}: {m.fall_reason} at {m.fall_time_s}"

@@ -254,13 +254,14 @@ def pointer_held_and_brought_back(
 ) -> TrackBuilder:
     """A careless pointer (the any-pointer property test, ``specs/pointer_*.toml``): lift
     ``side`` 7 cm (x scale), carry its pointer to ``target`` [m, as given] in 1 s, hold it
-    there 3 s, bring it back over the foot's place and lower it below the ground."""
+    there 3 s, bring it back over the foot's place, lower it below the ground and wait 3 s
+    (a foot that had landed out of reach makes a late step back: ``Deviations.late_step_tol``)."""
     nominal, k = stance.nominal(side)[:2], stance.scale
     b = TrackBuilder(stance=stance).hold(1.0)
     b.move(side, (*nominal, 0.07 * k), 0.25).hold(0.65)
     b.move(side, target, 1.0).hold(3.0)
     b.move(side, (*nominal, 0.07 * k), 1.0).move(side, (*nominal, -0.03 * k), 0.4)
-    return b.hold(1.0)
+    return b.hold(3.0)
 
 
 def scenario1_obstacle(stance: Stance = PAPER) -> TrackBuilder:
