@@ -187,6 +187,7 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, Transf
     squares at paces no track ships walk all their steps and come back within 10 cm and
     0.05 rad 31 times in 35 (26 without), 2 falls (5); the biped's shipped tracks replay bit
     for bit (seeds 0-4), and so do the humanoids' but for 7 of 42 that fall either way.
+
     ``lift_capture_point``: e_TS (14e) also asks the capture point ``xi = p_G + v_Gd /
     omega`` to be within ``r_lift`` of ``r_ref`` (paper: the ZMP alone). From rest the
     ZMP test implies it: under (37)-(38) the capture point error decays at the ZMP's rate and
