@@ -186,7 +186,10 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, Transf
     the gesture 0.65 s; aborted, 31 of 32 steps, 0.19 rad off at the end). With it, the
     squares at paces no track ships walk all their steps and come back within 10 cm and
     0.05 rad 31 times in 35 (26 without), 2 falls (5); the biped's shipped tracks replay bit
-    for bit (seeds 0-4), and so do the humanoids' but for 7 of 42 that fall either way.
+    for bit (seeds 0-4), and so do the humanoids' but for 7 of 42 that fall either way. The
+    pointer sweeps (``specs/pointer_*.toml``, 1850 runs) fall twice (0 before): a foot put
+    down 0.24 m out, its pointer brought back over its place before it lifted, steps back,
+    lands pitched and rolls in D (README, Known gaps).
 
     ``lift_capture_point``: e_TS (14e) also asks the capture point ``xi = p_G + v_Gd /
     omega`` to be within ``r_lift`` of ``r_ref`` (paper: the ZMP alone). From rest the
