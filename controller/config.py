@@ -243,8 +243,9 @@ def size_rules(b: BodyDimensions) -> dict:
     The project's values were measured on the paper's robot (COM 0.765 m above the soles,
     legs 0.80 m from hip to ankle, soles 0.30 x 0.24 m, 0.32 m apart, 65 kg). Another robot
     takes each from its own size, by what the parameter is about:
-    - lengths of the swing workspace and the reach follow the leg (``b.leg_length``), the
-      keep-apart distance the stance, the rotator's weights the sole;
+    - lengths of the swing workspace and the reach, the swing's clearances and how far a
+      lowered pointer must be from its foot to be a late step follow the leg
+      (``b.leg_length``), the keep-apart distance the stance, the rotator's weights the sole;
     - the dynamics follow the COM height: ``omega^2 = g / H_G``, time scale
       ``tau = sqrt(H_G / g)``, velocity scale ``sqrt(g H_G)`` (a Froude scaling: a robot of
       another size walking alike takes its times in proportion to ``tau``); so the gains of
