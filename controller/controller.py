@@ -19,7 +19,7 @@ from controller.jacobians import TASK_1, TASK_1_HARD, TASK_2, TASK_COM, Kinemati
 from controller.lean import lean_rotation
 from controller.model import RobotModel
 from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
-from controller.output import ControlOutput
+from controller.output import ControlOutput, control_output
 from controller.pdik import ChanDubey, pdik_weighted
 from controller.preview import PreviewController
 from controller.references import References, offset_toward, swing_reference, zmp_reference_xy
@@ -145,7 +145,8 @@ class Controller:
                 self.declare_fall(f"torso tilt {tilt:.2f} rad or COM height {com[2]:.2f} m beyond the limits")
         if self.fell:
             self.u = np.zeros(12)
-            return self._output(s.t, e, None, "fallen: controller stopped", self._refs(e), (0.0, 0.0), 0.0)
+            status, refs = "fallen: controller stopped", self._refs(e)
+            return control_output(s.t, self.u, self.mode, True, e, None, status, refs, (0.0, 0.0), 0.0, self._omega)
 
         # Events (14) and the mode machine (Fig. 4).
         sole = e.sole_xyz
@@ -303,7 +304,10 @@ class Controller:
         if not all(map(math.isfinite, u.tolist())):
             u = np.zeros(12)
         self.u = u
-        return self._output(s.t, e, tr.event, tr.status, refs, (ax, ay), r_lift, self.momentum.value, com_vel, v_sd)
+        a, l_gd = (ax, ay), self.momentum.value
+        return control_output(
+            s.t, u, self.mode, self.fell, e, tr.event, tr.status, refs, a, r_lift, self._omega, l_gd, com_vel, v_sd
+        )
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -394,42 +398,3 @@ class Controller:
             ax, ay = self.preview.step(r_ref, np.array(com[:2]), v).tolist()
             return ax, ay
         return com_shifter_xy(cfg.com, r_ref.tolist(), com, v.tolist(), self._k_d)
-
-    def _output(
-        self,
-        t: float,
-        e: Estimate,
-        event: str | None,
-        status: str,
-        refs: References,
-        a: tuple[float, float],
-        r_lift: float,
-        l_gd: np.ndarray | None = None,
-        com_vel: np.ndarray | None = None,
-        v_sd: np.ndarray | None = None,
-    ) -> ControlOutput:
-        sw = self.mode.other
-        (cx, cy, _), (ax, ay), w2 = e.com.tolist(), a, self._omega * self._omega
-        return ControlOutput(  # positional: 21 keywords would cost more than the rest of this method
-            t,
-            self.u,
-            self.mode,
-            event,
-            status,
-            self.fell,
-            e.zmp,
-            refs.r_ref,  # zmp_ref
-            np.array([cx - ax / w2, cy - ay / w2]),  # ct_zmp (26)
-            e.com,
-            np.zeros(3) if com_vel is None else com_vel,
-            np.array([ax, ay]),  # a_gd
-            np.zeros(2) if l_gd is None else l_gd.copy(),
-            refs.p_s_ref,  # swing_ref
-            e.sole[sw],  # swing: the estimate's sole positions are new arrays every step
-            dict(e.sole),
-            r_lift,
-            refs.clamped,
-            np.zeros(3) if v_sd is None else v_sd,
-            refs.yaw_b_ref,
-            refs.yaw_s_ref,
-        )
