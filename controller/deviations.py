@@ -172,25 +172,17 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, Transf
     ``touchdown_hysteresis`` (without it the detector is armed from the start).
 
     ``late_step_tol`` [m]: a pointer raised and lowered again before its foot has left the
-    floor is a cancel only where it was lowered within this of the sole (or turned by as
-    much at the sole's tip, half its length out); lowered farther away, it is a step the
-    operator asked and the robot was late for (paper: no abort at all; ``abort_transfer``
-    and ``abort_before_liftoff``: a cancel wherever it was lowered). Then neither abort
-    fires: the transfer completes, and after e_TS the sole rises to the heading hold's level
-    (``landing_yaw_hold_height``, at least 1.5 ``liftoff_clearance`` above where it lifted
-    off), is held there until it is within a third of this of its target (a landing within
-    the 2 cm the tracks ask; released at this, landings were up to 3.4 cm off) and lands
-    (:class:`controller.swing.SwingShaper`, ``late``). An operator who raises the next foot
-    right after a landing across a turn's wide stance finished the whole step before the
-    transfer did (a square at 0.4 s / 0.25 s turning right, seed 0: e_TS 0.78 s after e_DTR,
-    the gesture 0.65 s; aborted, 31 of 32 steps, 0.19 rad off at the end). With it, the
-    squares at paces no track ships walk all their steps and come back within 10 cm and
-    0.05 rad 31 times in 35 (26 without), 2 falls (5); the biped's shipped tracks replay bit
-    for bit (seeds 0-4), and so do the humanoids' but for 7 of 42 that fall either way. The
-    pointer sweeps (``specs/pointer_*.toml``, 1850 runs) fall twice (0 before): a foot put
-    down 0.24 m out, its pointer brought back over its place before it lifted, steps back,
-    lands pitched and rolls in D (README, Known gaps).
-
+    floor cancels the step only where lowered within this of the sole (or turned by as much
+    at its tip); farther away it is a late step (paper: no abort; the aborts above: a cancel
+    wherever lowered). The transfer completes, and after e_TS the sole rises to the heading
+    hold's level (at least 1.5 ``liftoff_clearance`` above where it lifted off), is held
+    there until within a third of this of its target (released at this, landings were up to
+    3.4 cm off) and lands (``SwingShaper.late``). Raised right after a landing across a
+    turn's wide stance, an operator's 0.65 s step ended before the 0.78 s transfer and was
+    lost (a square at 0.4 / 0.25 s turning right, seed 0). With it the squares at paces no
+    track ships pass 31 of 35 (26), 2 falls (5); shipped tracks replay bit for bit (on the
+    humanoids, 7 of 42 that fall either way do not); the pointer sweeps (1850 runs) fall
+    twice (0): a foot at the lateral reach steps back, lands pitched and rolls in D (README).
     ``lift_capture_point``: e_TS (14e) also asks the capture point ``xi = p_G + v_Gd /
     omega`` to be within ``r_lift`` of ``r_ref`` (paper: the ZMP alone). From rest the
     ZMP test implies it: under (37)-(38) the capture point error decays at the ZMP's rate and
