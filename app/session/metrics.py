@@ -12,11 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from controller.output import ControlOutput
-
-
-def _cross(o: list[float], a: list[float], p: list[float]) -> float:
-    """z of (a - o) x (p - o): positive when o, a, p turn counter-clockwise."""
-    return (a[0] - o[0]) * (p[1] - o[1]) - (a[1] - o[1]) * (p[0] - o[0])
+from controller.support_polygon import convex_hull_xy, signed_margin_xy
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
@@ -24,49 +20,15 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     return np.array(convex_hull_xy(np.asarray(points).tolist()))
 
 
-def convex_hull_xy(points: list[list[float]]) -> list[list[float]]:
-    """:func:`convex_hull` of points given and returned as plain floats (numpy scalars cost
-    more than the arithmetic)."""
-    pts = sorted(points)
-    if len(pts) <= 2:
-        return pts
-    return _half_hull(pts)[:-1] + _half_hull(pts[::-1])[:-1]
-
-
-def _half_hull(seq: list[list[float]]) -> list[list[float]]:
-    """One chain of the monotone chain: :func:`_cross` written out (a call per turn costs more
-    than its arithmetic), the same floats and decisions."""
-    h: list[list[float]] = []
-    n = 0
-    for p in seq:
-        px, py = p
-        while n >= 2:
-            (ox, oy), (ax, ay) = h[n - 2], h[n - 1]
-            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0:
-                break
-            h.pop()
-            n -= 1
-        h.append(p)
-        n += 1
-    return h
-
-
 def signed_margin(point: np.ndarray, hull: np.ndarray | list[list[float]]) -> float:
     """Signed distance [m] from ``point`` to the edges of a CCW convex polygon (an array or
     :func:`convex_hull_xy`'s lists), positive inside (the distance to the nearest edge line;
     outside, minus the largest violation)."""
-    if len(hull) < 3:
-        return -math.inf
     px, py = point.tolist() if isinstance(point, np.ndarray) else point
     corners = hull.tolist() if isinstance(hull, np.ndarray) else hull  # plain floats: numpy scalars cost more
-    d = math.inf
-    ax, ay = corners[-1]  # each edge from the corner before (the last corner's closes the polygon)
-    for bx, by in corners:
-        ex, ey = bx - ax, by - ay
-        e = (ex * (py - ay) - ey * (px - ax)) / math.hypot(ex, ey)
-        d = e if e < d else d  # min(d, e), cheaper than the builtin
-        ax, ay = bx, by
-    return np.float64(d)  # a numpy scalar as before, so the summary rounds it the same way
+    return np.float64(
+        signed_margin_xy(px, py, corners)
+    )  # a numpy scalar as before, so the summary rounds it the same way
 
 
 @dataclass
