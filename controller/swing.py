@@ -103,25 +103,23 @@ class SwingShaper:
         elif approach:
             height = max2(0.0, z_sw - ground)
             vz = max2(vz, -(dev.landing_speed + dev.landing_approach_gain * height))
+        base, hold = z_sup if ground is None else ground, -math.inf  # the level the sole is held at [m]
         if dev.landing_yaw_tol is not None:
-            level = (z_sup if ground is None else ground) + dev.landing_yaw_hold_height
+            level = base + dev.landing_yaw_hold_height
             self._risen = self._risen or z_sw >= level
             self._z_peak = max2(self._z_peak, z_sw)
             if not self.landing and self._waits_for_heading(yaw, yaw_ref):
-                if not self._risen:  # not yet up to the hold level: held where it has risen to
-                    level = self._z_peak
-                gain = 10.0 if dev.landing_approach_gain is None else dev.landing_approach_gain
-                vz = max2(vz, -gain * (z_sw - level))  # down to the hold level, back up to it after a sag
+                hold = level if self._risen else self._z_peak  # not yet risen to it: held where it has
                 self.heading_hold = True
         if self.late and dev.late_step_tol is not None:  # up to the hold level until over the target
             if xy_error <= dev.late_step_tol / 3.0:  # over the target: land
                 self.late = False
             else:
-                base = z_sup if ground is None else ground
                 clearance = 0.0 if dev.liftoff_clearance is None else 1.5 * dev.liftoff_clearance
-                level = max2(base + dev.landing_yaw_hold_height, self.z_liftoff + clearance)
-                gain = 10.0 if dev.landing_approach_gain is None else dev.landing_approach_gain
-                vz = max2(vz, -gain * (z_sw - level))
+                hold = max2(hold, max2(base + dev.landing_yaw_hold_height, self.z_liftoff + clearance))
+        if hold > -math.inf:  # down to the hold level, back up to it after a sag
+            gain = 10.0 if dev.landing_approach_gain is None else dev.landing_approach_gain
+            vz = max2(vz, -gain * (z_sw - hold))
         if dev.landing_speed is not None:
             if self.landing and dev.landing_unlatch_height is not None:  # lifted clear again: no longer landing
                 lifted = z_sw - self._z_latched > dev.landing_unlatch_height
