@@ -113,7 +113,12 @@ def test_a_watch_only_client_sends_gizmo_and_control_messages_refused_and_counte
 
     async def attack() -> None:
         watcher = await page(live.watch_url.replace("http://", "ws://"))
-        wait_for(lambda: len(live.server.get_clients()) == 1, 10, "the watcher to connect, alone")
+
+        def alone() -> bool:  # viser lists a client before its connect callback has given it a panel
+            clients = set(live.server.get_clients())
+            return len(clients) == 1 and set(live.lock.panels) == clients
+
+        wait_for(alone, 10, "the watcher to connect, alone, with its panel")
         (cid,) = live.server.get_clients()
         assert live.lock.operator is None and live.lock.panels[cid].button is None  # alone, and still never drives
         await watcher.wait_for_widget("Pause")
