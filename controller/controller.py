@@ -22,7 +22,7 @@ from controller.modes import Mode, ModeInputs, TouchdownDetector, next_mode
 from controller.output import ControlOutput, control_output
 from controller.pdik import ChanDubey, pdik_weighted
 from controller.preview import PreviewController
-from controller.references import References, offset_toward, swing_reference, zmp_reference_xy
+from controller.references import References, offset_toward, r_lift_of_stance, swing_reference, zmp_reference_xy
 from controller.rotations import (
     log_rotation_xyz,
     low_pass_alpha,
@@ -32,10 +32,10 @@ from controller.rotations import (
     sat_scalar,
     sat_tilt_first,
     sat_xyz,
-    wrap_angle,
     yaw_of,
 )
 from controller.sensors import SensorReading
+from controller.step_asks import PendingSteps, pointer_moved
 from controller.swing import SwingShaper
 from controller.swing_workspace import SwingWorkspace
 
@@ -72,6 +72,7 @@ class Controller:
         }
         self.momentum = AngularMomentumIntegrator(d)
         self.swing = SwingShaper(d, self.cfg.dt)  # (17c) in single support
+        self.pending = PendingSteps()  # steps asked while their foot carried the robot
         self.workspace = SwingWorkspace(d, self.cfg.rotator.foot_length, self.cfg.rotator.foot_width, self.cfg.dt)
         shifter = self.cfg.com_generator != "preview"  # preview control keeps its own state (it withstood less)
         # The follow of the estimated COM's velocity is (37)'s: preview control plans v_Gd from its
@@ -105,6 +106,8 @@ class Controller:
         self.catch_side: str | None = None  # the sole a catching step landed on, while D lasts (catch_stance)
         self.pointer: dict[str, np.ndarray | None] = {"l": None, "r": None}
         self.pointer_yaw: dict[str, float | None] = {"l": None, "r": None}
+        self.pending.reset()
+        self.lowered_away = False  # lowered away from its sole: late, even if the sole then pivots toward it
         self.headings = Headings(self.cfg.dev.swing_yaw_max)
         self.yaw_b_ref, self.yaw_s_ref = 0.0, 0.0
         self.ground = GroundMap()  # where the soles have stood (Deviations.ground_map)
@@ -150,7 +153,11 @@ class Controller:
 
         # Events (14) and the mode machine (Fig. 4).
         sole = e.sole_xyz
-        r_lift = self._r_lift(e)
+        r_lift = (
+            r_lift_of_stance(sole["l"], sole["r"], cfg.rotator.foot_width / 2.0, dev.r_lift_fraction)
+            if dev.r_lift_from_stance
+            else cfg.modes.r_lift
+        )
         r_ref_now = zmp_reference_xy(self.mode, sole["l"], sole["r"], dev.zmp_inset)
         touchdown_l = touchdown_r = False
         if self.mode.single:
@@ -176,11 +183,15 @@ class Controller:
         if catch:  # a catching step lifts at once: the push loads the support sole
             zmp_error = capture_error = 0.0
         raised_l, raised_r = self._raised("l", e), self._raised("r", e)
+        if dev.pending_step and dev.late_step_tol is not None:
+            raised_l, raised_r = self.pending.raised(self.mode, raised_l, raised_r, lambda side: self._moved(side, e))
         if self.mode is Mode.D and dev.transfer_settle_speed is not None:  # a transfer starts from (near) rest
             vx, vy = self.v_gd.tolist()
             if vx * vx + vy * vy > dev.transfer_settle_speed**2:
                 raised_l = raised_r = False
         moved = dev.late_step_tol is not None and self.mode is not Mode.D and self._moved(self.mode.other, e)
+        self.lowered_away |= moved and not (raised_r if self.mode.support == "l" else raised_l)  # stays late
+        moved = moved or self.lowered_away
         inputs = ModeInputs(
             raised_l, raised_r, zmp_error, r_lift, touchdown_l, touchdown_r, capture_error, grounded, moved
         )
@@ -191,6 +202,8 @@ class Controller:
         if tr.mode is not self.mode:
             self.mode = tr.mode
             self.swing.mode_changed()
+            if tr.mode in (Mode.TL, Mode.TR):  # a pending step of the foot to be lifted began
+                self.pending.started(tr.mode.other)
             if tr.mode.single:
                 self.t_single = s.t
                 self.swing.lifted_off(sole[tr.mode.other][2], catch)
@@ -205,6 +218,7 @@ class Controller:
             self.headings.touched_down(landed, self._yaw[landed])
             if dev.catch_stance and self.swing.catching:
                 self.catch_side = landed
+        self.lowered_away &= self.mode is not Mode.D
         if self.mode is not Mode.D:
             self.catch_side = None
         if dev.ground_map:
@@ -324,23 +338,9 @@ class Controller:
         return p is not None and float(p[2]) - e.sole_xyz[side][2] > self.cfg.modes.lift_height
 
     def _moved(self, side: str, e: Estimate) -> bool:
-        """Whether ``side``'s pointer is more than ``late_step_tol`` away from its sole, or
-        turned from it by as much at the sole's tip (``Deviations.late_step_tol``)."""
-        p, tol = self.pointer[side], self.cfg.dev.late_step_tol
-        if p is None:
-            return False
         sx, sy, _ = e.sole_xyz[side]
-        yaw = self.pointer_yaw[side]
-        turned = 0.0 if yaw is None else abs(wrap_angle(yaw - self._yaw[side])) * 0.5 * self.cfg.rotator.foot_length
-        return math.hypot(float(p[0]) - sx, float(p[1]) - sy) > tol or turned > tol
-
-    def _r_lift(self, e: Estimate) -> float:
-        cfg = self.cfg
-        if not cfg.dev.r_lift_from_stance:
-            return cfg.modes.r_lift
-        (lx, ly, _), (rx, ry, _) = e.sole_xyz["l"], e.sole_xyz["r"]
-        d = 0.5 * math.hypot(lx - rx, ly - ry)
-        return min2(cfg.rotator.foot_width / 2.0, cfg.dev.r_lift_fraction * d)
+        tol, length = self.cfg.dev.late_step_tol, self.cfg.rotator.foot_length
+        return pointer_moved(self.pointer[side], self.pointer_yaw[side], (sx, sy), self._yaw[side], tol, length)
 
     def _refs(self, e: Estimate) -> References:
         cfg, mode, sole = self.cfg, self.mode, e.sole_xyz

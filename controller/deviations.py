@@ -22,7 +22,7 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, Transf
     The body rotator's are in :class:`~controller.rotator_deviations.RotatorDeviations`, the
     swing workspace's in :class:`~controller.workspace_deviations.WorkspaceDeviations`, the
     swing sole's landing heading in :class:`~controller.swing_deviations.SwingDeviations`, the
-    transfer's start in :class:`~controller.transfer_deviations.TransferDeviations`, the
+    step's start (late and pending steps) in :class:`~controller.transfer_deviations.TransferDeviations`, the
     catching step's in :class:`~controller.catch_deviations.CatchDeviations`.
 
     ``grounded_foot_hard``: in D/TL/TR the grounded "S" foot is a contact: its velocity and
@@ -171,18 +171,6 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, Transf
     as landed where it stands (its heading and footprint). Only with
     ``touchdown_hysteresis`` (without it the detector is armed from the start).
 
-    ``late_step_tol`` [m]: a pointer raised and lowered again before its foot has left the
-    floor cancels the step only where lowered within this of the sole (or turned by as much
-    at its tip); farther away it is a late step (paper: no abort; the aborts above: a cancel
-    wherever lowered). The transfer completes, and after e_TS the sole rises to the heading
-    hold's level (at least 1.5 ``liftoff_clearance`` above where it lifted off), is held
-    there until within a third of this of its target (released at this, landings were up to
-    3.4 cm off) and lands (``SwingShaper.late``). Raised right after a landing across a
-    turn's wide stance, an operator's 0.65 s step ended before the 0.78 s transfer and was
-    lost (a square at 0.4 / 0.25 s turning right, seed 0). With it the squares at paces no
-    track ships pass 31 of 35 (26), 2 falls (5); shipped tracks replay bit for bit (on the
-    humanoids, 7 of 42 that fall either way do not); the pointer sweeps (1850 runs) fall
-    twice (0): a foot at the lateral reach steps back, lands pitched and rolls in D (README).
     ``lift_capture_point``: e_TS (14e) also asks the capture point ``xi = p_G + v_Gd /
     omega`` to be within ``r_lift`` of ``r_ref`` (paper: the ZMP alone). From rest the
     ZMP test implies it: under (37)-(38) the capture point error decays at the ZMP's rate and
@@ -333,7 +321,6 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, Transf
     limit_weight_max: float = 1e4
     abort_transfer: bool = True
     abort_before_liftoff: bool = True
-    late_step_tol: float | None = 0.03
     lift_capture_point: bool = True
     lift_capture_toward_swing: float | None = 0.5
     com_velocity_source: str = "desired"
@@ -386,6 +373,7 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, Transf
             abort_transfer=False,
             abort_before_liftoff=False,
             late_step_tol=None,
+            pending_step=False,
             lift_capture_point=False,
             lift_capture_toward_swing=None,
             com_velocity_follow_tau=None,

@@ -44,6 +44,12 @@ def zmp_reference_xy(mode: Mode, p_l: Sequence[float], p_r: Sequence[float], ins
     return p[0] + k * dx, p[1] + k * dy
 
 
+def r_lift_of_stance(p_l: Sequence[float], p_r: Sequence[float], half_width: float, fraction: float) -> float:
+    """e_TS radius of (14e) with ``Deviations.r_lift_from_stance``: ``min(L_W/2, fraction d)``
+    with ``d`` half the distance between the sole centres ``p_l``, ``p_r`` [m]."""
+    return min2(half_width, fraction * 0.5 * math.hypot(p_l[0] - p_r[0], p_l[1] - p_r[1]))
+
+
 def offset_toward(ex: float, ey: float, frm: Sequence[float], to: Sequence[float]) -> float:
     """The length [m] of the offset (ex, ey) along the horizontal direction from ``frm`` to
     ``to`` (0 where the two points coincide)."""

@@ -13,6 +13,8 @@ from controller.deviations import Deviations
 from controller.rotations import max2, min2, sat_xyz, wrap_angle
 
 HEADING_PROGRESS = 0.01  # [rad] turned toward the heading that counts as progress (landing_yaw_stall_s)
+TARGET_PROGRESS = 0.005  # [m] nearer its target that counts as progress for a late step
+TARGET_STALL_S = 0.6  # [s] a late step's sole without progress lands where it is
 
 
 class SwingShaper:
@@ -37,6 +39,7 @@ class SwingShaper:
         self._risen = False  # the sole has been above the heading hold's level since lift-off
         self._z_peak = -math.inf  # the swing sole's highest since lift-off [m]
         self.late = False  # a late step: held up until over its target (Deviations.late_step_tol)
+        self._xy_best, self._xy_stalled_s = math.inf, 0.0  # its approach: nearest [m], time without progress [s]
 
     def lifted_off(self, z: float, catching: bool = False) -> None:
         """At e_TS, the sole at height ``z`` [m]; ``catching``: a catching step lifted at once
@@ -46,6 +49,7 @@ class SwingShaper:
         self._yaw_prev, self._turned, self._stalled_s, self._risen = None, 0.0, 0.0, False
         self._z_peak = z
         self.late = False
+        self._xy_best, self._xy_stalled_s = math.inf, 0.0
 
     def mode_changed(self) -> None:
         self.landing = False
@@ -112,7 +116,7 @@ class SwingShaper:
                 hold = level if self._risen else self._z_peak  # not yet risen to it: held where it has
                 self.heading_hold = True
         if self.late and dev.late_step_tol is not None:  # up to the hold level until over the target
-            if xy_error <= dev.late_step_tol / 3.0:  # over the target: land
+            if not self._waits_for_target(xy_error, dev.late_step_tol / 3.0):  # over it (or stuck): land
                 self.late = False
             else:
                 clearance = 0.0 if dev.liftoff_clearance is None else 1.5 * dev.liftoff_clearance
@@ -130,6 +134,18 @@ class SwingShaper:
                 vz = max2(vz, -dev.landing_speed)
         self._v_sd = (vx, vy, vz)  # what was commanded: the next acceleration limit starts here
         return np.array([vx, vy, vz])
+
+    def _waits_for_target(self, xy_error: float, within: float) -> bool:
+        """Whether a late step's sole is still farther than ``within`` [m] from its target
+        and nearing it (by ``TARGET_PROGRESS`` within the last ``TARGET_STALL_S`` once clear
+        of the floor): one the legs cannot quite reach is given up, and the sole lands."""
+        if xy_error <= within:
+            return False
+        if xy_error <= self._xy_best - TARGET_PROGRESS or not self._cleared:
+            self._xy_best, self._xy_stalled_s = min2(xy_error, self._xy_best), 0.0
+        else:
+            self._xy_stalled_s += self.dt
+        return self._xy_stalled_s < TARGET_STALL_S
 
     def _waits_for_heading(self, yaw: float, yaw_ref: float) -> bool:
         """Whether the sole is still beyond ``landing_yaw_tol`` of ``yaw_ref`` and turning

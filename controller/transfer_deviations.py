@@ -1,4 +1,5 @@
-"""The start of a transfer: departures from the paper about when D hands over to TL/TR.
+"""The start of a step: departures from the paper about when D hands over to TL/TR, and
+which steps a pointer lowered early or raised at the wrong time still asks for.
 
 Part of :class:`controller.deviations.Deviations` (a base class of it: every field is
 ``Deviations.<name>``); :meth:`Deviations.none` turns them off with the rest.
@@ -12,7 +13,7 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class TransferDeviations:
-    """When a transfer may start, each field with its reason.
+    """When a transfer may start and which steps are made, each field with its reason.
 
     ``transfer_settle_speed`` [m/s] (None: off; inf: on, never waiting): in D a raised
     pointer starts its transfer (e_DTL/e_DTR, (14a-b)) only once the commanded COM velocity
@@ -32,6 +33,45 @@ class TransferDeviations:
     5 before ``swing_tilt_first``), walk_forward_6 and stairs still 0 of 5 (what they fall
     of next: the README); before ``swing_tilt_first`` 0.04 m/s: side 4, turn 2 of 5; 0.06 m/s:
     side 5, turn 1 of 5; 0.0496 (sized): 5 and 2.
+
+    ``late_step_tol`` [m]: a pointer raised and lowered again before its foot has left the
+    floor cancels the step only where lowered within this of the sole (or turned by as much
+    at its tip); farther away it is a late step (paper: no abort; ``abort_transfer`` and
+    ``abort_before_liftoff``: a cancel wherever lowered). The transfer completes, and after
+    e_TS the sole rises to the heading hold's level (at least 1.5 ``liftoff_clearance``
+    above where it lifted off), is held there until within a third of this of its target
+    (released at this, landings were up to 3.4 cm off) and lands (``SwingShaper.late``).
+    Raised right after a landing across a turn's wide stance, an operator's 0.65 s step
+    ended before the 0.78 s transfer and was lost (a square at 0.4 / 0.25 s turning right,
+    seed 0). With it the squares at paces no track ships pass 31 of 35 (26), 2 falls (5);
+    shipped tracks replay bit for bit (on the humanoids, 7 of 42 that fall either way do
+    not); the pointer sweeps (1850 runs) fall twice (0): a foot at the lateral reach steps
+    back, lands pitched and rolls in D (README). Once lowered away it stays a late step,
+    even where the grounded sole then pivots toward the heading asked (a turn asked with the
+    ring alone was cancelled half way). A late step's sole that comes no nearer its target
+    by 5 mm in 0.6 s lands where it is (``controller.swing.TARGET_STALL_S``): from a wide
+    stance the support leg left the swing sole 1.5-3 cm from a target the workspace allows,
+    and it was held up for ever (3 of the 4 steps asked during the other foot's swing with
+    the right foot out at 0.28-0.30 m).
+
+    ``pending_step`` (with ``late_step_tol``): a pointer raised while its foot carries the
+    robot (the other foot lifting or in the air) and lowered before that foot has landed
+    leaves a step pending (``controller.step_asks.PendingSteps``); back in D it starts that
+    foot's transfer as a raised pointer would, if lowered more than ``late_step_tol`` from
+    its sole (a late step), and is dropped if within it (a cancel). Paper: the support
+    foot's pointer is not looked at in single support, so a quick operator's whole gesture,
+    made while the other foot was still landing, was lost: the foot stayed and its pointer
+    lay 0.3 m ahead of it (tests/test_pending_step.py). With it that step is made after the
+    landing, within 2 cm and 0.05 rad (four gestures of 0.45-0.9 s, seeds 0-3; 2.2 cm from a
+    wide stance, given up as above). With it on and off the same 147 shipped runs (21 biped
+    tracks x seeds 0-4, the humanoids' 42 on seed 0) and 60 squares (12 paces x seeds 0-4,
+    ``scripts/turning_pace.py``) end in the same final states: their operators wait for the
+    robot. The late step's two amendments above changed one of those squares (right 0.3 /
+    0.3 seed 3: 31 of 32 steps and a landing 0.45 rad off before, all 32 within 0.011 rad
+    now, by the stall rule) and one humanoid run (the G1's careless_quick_steps falls either
+    way, at 6.43 and 6.455 s).
     """
 
     transfer_settle_speed: float | None = math.inf
+    late_step_tol: float | None = 0.03
+    pending_step: bool = True

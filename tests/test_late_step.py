@@ -41,6 +41,20 @@ def test_a_late_step_rises_to_the_hold_level_and_lands_only_once_over_its_target
     assert v[2] < 0.0  # then it lands
 
 
+def test_a_late_step_whose_target_the_sole_cannot_quite_reach_lands_after_the_stall_time() -> None:
+    shaper = SwingShaper(ON.dev, DT)
+    shaper.lifted_off(0.0)
+    shaper.late = True
+    z, t = 0.0, 0.0
+    while shaper.late and t < 3.0:  # the sole stays 2 cm from its target, whatever it is asked
+        v = shaper.shape(np.array([0.1, 0.0, -0.3]), True, z, 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.02)
+        z, t = z + float(v[2]) * DT, t + DT
+    assert not shaper.late and 0.6 <= t < 1.5, t  # held up while rising, then for the stall time
+    assert z > ON.dev.landing_yaw_hold_height / 2
+    v = shaper.shape(np.array([0.1, 0.0, -0.3]), True, z, 0.0, 0.0, False, 0.0, 0.0, 0.0, 0.02)
+    assert v[2] < 0.0  # then it lands
+
+
 def _quick_steps(lowered_at_the_foot: bool = False) -> TrackBuilder:
     """Four steps of 0.15 m, each raised, carried in 0.2 s and lowered in 0.1 s (all of it
     over before a transfer from rest ends, 0.45 s), the operator waiting 2.5 s for the robot
