@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from app.session.loop import Session, SessionConfig
 from app.session.sources import SampleSource
@@ -91,3 +93,14 @@ def test_a_pointer_lowered_back_over_its_foot_asks_for_nothing() -> None:
     s, events = _run(_gesture_during_the_other_swing(0.0, None, 0.3, 0.15), ON, 0)
     assert s.metrics.steps == 1 and not s.metrics.fell and events[-1] == "e_SDL", events
     assert s.controller.mode is Mode.D
+
+
+@settings(max_examples=4, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.floats(0.15, 0.35), st.floats(0.15, 0.6), st.floats(0.05, 0.3), st.integers(0, 4))
+def test_whatever_the_pace_of_a_gesture_in_the_other_foots_swing_its_step_is_made(
+    x: float, carry: float, lower: float, seed: int
+) -> None:
+    s, events = _run(_gesture_during_the_other_swing(x, None, carry, lower), ON, seed)
+    m = s.metrics
+    assert not m.fell and m.steps == 2, (m.fall_reason, m.steps, events)
+    assert m.landing_error_m[-1] < ON.dev.late_step_tol, m.landing_error_m
