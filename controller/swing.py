@@ -1,6 +1,7 @@
 """The swing foot's velocity (17c) shaped in single support (``Deviations``): the lift-off
 clearance, the acceleration limit, the landing approach and speed, over unknown
-ground a slow descent until touchdown, and a landing that waits for the sole's heading."""
+ground a slow descent until touchdown, and a landing that waits for the sole's heading and,
+in a late step, for its target."""
 
 from __future__ import annotations
 

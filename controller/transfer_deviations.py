@@ -64,12 +64,12 @@ class TransferDeviations:
     lay 0.3 m ahead of it (tests/test_pending_step.py). With it that step is made after the
     landing, within 2 cm and 0.05 rad (four gestures of 0.45-0.9 s, seeds 0-3; 2.2 cm from a
     wide stance, given up as above). With it on and off the same 147 shipped runs (21 biped
-    tracks x seeds 0-4, the humanoids' 42 on seed 0) and 60 squares (12 paces x seeds 0-4,
-    ``scripts/turning_pace.py``) end in the same final states: their operators wait for the
-    robot. The late step's two amendments above changed one of those squares (right 0.3 /
-    0.3 seed 3: 31 of 32 steps and a landing 0.45 rad off before, all 32 within 0.011 rad
-    now, by the stall rule) and one humanoid run (the G1's careless_quick_steps falls either
-    way, at 6.43 and 6.455 s).
+    tracks x seeds 0-4, the humanoids' 42 on seed 0) end in the same final states: their
+    operators wait for the robot. The late step's two amendments above changed one of 60
+    squares (12 paces x seeds 0-4, ``scripts/turning_pace.py``; right 0.3 / 0.3 seed 3: 31
+    of 32 steps and a landing 0.45 rad off before, all 32 within 0.011 rad now, by the stall
+    rule) and one humanoid run (the G1's careless_quick_steps falls either way, at 6.43 and
+    6.455 s).
     """
 
     transfer_settle_speed: float | None = math.inf
