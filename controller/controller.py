@@ -35,7 +35,7 @@ from controller.rotations import (
     yaw_of,
 )
 from controller.sensors import SensorReading
-from controller.step_asks import PendingSteps, pointer_moved
+from controller.step_asks import PendingSteps, lowered_early, pointer_moved
 from controller.swing import SwingShaper
 from controller.swing_workspace import SwingWorkspace
 
@@ -60,16 +60,14 @@ class Controller:
         d = self.cfg.dev
         self.kin = Kinematics(robot)
         self.est = Estimator(robot, self.kin, self.cfg.dt, d.zmp_filter_tau, d.com_velocity_tau)
-        self.touchdown = {
-            s: TouchdownDetector(
-                d.touchdown_hysteresis,
-                d.touchdown_arm_n,
-                d.touchdown_arm_s,
-                d.touchdown_fire_n,
-                d.touchdown_fire_samples,
-            )
-            for s in ("l", "r")
-        }
+        td = (
+            d.touchdown_hysteresis,
+            d.touchdown_arm_n,
+            d.touchdown_arm_s,
+            d.touchdown_fire_n,
+            d.touchdown_fire_samples,
+        )
+        self.touchdown = {s: TouchdownDetector(*td) for s in ("l", "r")}
         self.momentum = AngularMomentumIntegrator(d)
         self.swing = SwingShaper(d, self.cfg.dt)  # (17c) in single support
         self.pending = PendingSteps()  # steps asked while their foot carried the robot
@@ -212,8 +210,10 @@ class Controller:
                 behind = -(float(r_sup[0, 0]) * (lx - sx) + float(r_sup[1, 0]) * (ly - sy))
                 self.workspace.lifted_off(behind)
                 self.touchdown[tr.mode.other].reset()
-        if self.mode.single and grounded and moved and not (raised_r if self.mode is Mode.SL else raised_l):
-            self.swing.late = True  # lowered away from the foot before it left the floor: a late step
+        if self.mode.single and moved:  # lowered away before the sole left the floor (or rose clear): late
+            p, up, shaper = self.pointer[self.mode.other], raised_r if self.mode is Mode.SL else raised_l, self.swing
+            clear = shaper.cleared or not dev.late_before_clear
+            shaper.late |= lowered_early(p, up, grounded, shaper.z_liftoff, clear, cfg.modes.lift_height)
         if landed is not None:
             self.headings.touched_down(landed, self._yaw[landed])
             if dev.catch_stance and self.swing.catching:

@@ -374,6 +374,7 @@ class Deviations(RotatorDeviations, WorkspaceDeviations, SwingDeviations, Transf
             abort_before_liftoff=False,
             late_step_tol=None,
             pending_step=False,
+            late_before_clear=False,
             lift_capture_point=False,
             lift_capture_toward_swing=None,
             com_velocity_follow_tau=None,

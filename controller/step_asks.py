@@ -1,5 +1,6 @@
 """What a pointer asks of its foot, beyond the paper's raise of (14a-b): a late step
-(``Deviations.late_step_tol``) and a pending one (``Deviations.pending_step``)."""
+(``Deviations.late_step_tol``, ``late_before_clear``) and a pending one
+(``Deviations.pending_step``)."""
 
 from __future__ import annotations
 
@@ -26,6 +27,18 @@ def pointer_moved(
         return False
     turned = 0.0 if yaw_asked is None else abs(wrap_angle(yaw_asked - sole_yaw)) * 0.5 * foot_length
     return math.hypot(float(pointer[0]) - sole_xy[0], float(pointer[1]) - sole_xy[1]) > tol or turned > tol
+
+
+def lowered_early(
+    pointer: np.ndarray | None, raised: bool, grounded: bool, z_liftoff: float, cleared: bool, lift_height: float
+) -> bool:
+    """Whether a swing foot's pointer, away from its sole (:func:`pointer_moved`), makes the
+    step a late one: lowered (not ``raised``) while the sole is still ``grounded`` (its load
+    not yet gone), or to within ``lift_height`` [m] of the level ``z_liftoff`` [m] the sole
+    lifted off from before the sole has risen clear (``cleared``: ``late_before_clear``)."""
+    if grounded and not raised:
+        return True
+    return not cleared and pointer is not None and float(pointer[2]) - z_liftoff <= lift_height
 
 
 class PendingSteps:

@@ -52,6 +52,10 @@ class SwingShaper:
         self.late = False
         self._xy_best, self._xy_stalled_s = math.inf, 0.0
 
+    @property
+    def cleared(self) -> bool:
+        return self._cleared
+
     def mode_changed(self) -> None:
         self.landing = False
 

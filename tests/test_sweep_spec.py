@@ -35,7 +35,7 @@ def test_the_ablation_spec_has_every_row_of_the_readme_table(tmp_path):
     spec = load_spec("ablation")
     assert [c.name for c in spec.configurations] == readme_ablation_rows()
     runs = plan(spec, tmp_path)
-    assert len(runs) == 36 * 11 * 5 and len({r.key for r in runs}) == len(runs)
+    assert len(runs) == 37 * 11 * 5 and len({r.key for r in runs}) == len(runs)
     default, paper = ControllerConfig.default(), Deviations.none()
     for c in spec.configurations:
         cfg = apply_settings(SessionConfig(controller=ControllerConfig.paper() if c.preset else default),

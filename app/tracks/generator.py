@@ -225,6 +225,18 @@ def careless_quick_steps(n: int = 4, stance: Stance = PAPER) -> TrackBuilder:
     return b.hold(1.5)
 
 
+def carried_at_once(wide: float, carry: float, lower: float, stance: Stance = PAPER) -> TrackBuilder:
+    """An operator who does not wait for the weight to move: a side step out by ``wide``
+    [m of the paper's robot], then three steps 0.15 m apart (the middle one a 0.3 m stride),
+    each pointer raised, carried in ``carry`` [s] and lowered in ``lower`` [s] at once."""
+    b, k = TrackBuilder(stance=stance).hold(1.0), stance.scale
+    out = stance.y("r") - wide * k
+    b.step("r", 0.0, out)
+    for i, (side, y) in enumerate((("l", stance.y("l")), ("r", out), ("l", stance.y("l")))):
+        b.step(side, 0.15 * k * (i + 1), y, wait=0.0, carry=carry, lower=lower, pause=2.5)
+    return b.hold(1.0)
+
+
 def careless_out_of_reach(stance: Stance = PAPER) -> TrackBuilder:
     """Drag the right pointer far out of reach, forward then sideways, and land it there."""
     b = TrackBuilder(stance=stance).hold(1.0)

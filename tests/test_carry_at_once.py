@@ -1,0 +1,69 @@
+"""An operator who does not wait for the weight to move (issue 18): the pointer is raised,
+carried and lowered in one gesture, so it is down before the sole has risen clear of the
+floor. The step is then a late step, held up until over its target
+(``Deviations.late_before_clear``), instead of set down on its way. The pure rule, then the
+real simulator and controller."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from app.session.loop import Session, SessionConfig
+from app.session.sources import SampleSource
+from app.tracks.generator import carried_at_once
+from controller import ControllerConfig
+from controller.step_asks import lowered_early
+
+ON = ControllerConfig.default()
+# [m] A landing on its pointer: the sole's catch-up once clear (at the speed limit, braked at
+# the swing's acceleration limit) overshoots by up to 3.3 cm at the quickest paces measured.
+LANDING_TOL = 0.04
+
+
+def test_a_pointer_lowered_before_its_sole_is_clear_makes_the_step_late() -> None:
+    lift = ON.modes.lift_height
+    down, up, tread = np.array([0.3, 0.0, 0.01]), np.array([0.3, 0.0, 0.07]), np.array([0.3, 0.0, 0.1 - 0.03])
+    assert lowered_early(down, False, False, 0.0, False, lift)  # in the air, not yet clear
+    assert not lowered_early(down, False, False, 0.0, True, lift)  # clear: an ordinary descent
+    assert not lowered_early(up, False, False, 0.0, False, lift)  # still up
+    assert not lowered_early(tread, False, False, 0.0, False, lift)  # lowered onto a tread 10 cm up
+    assert not lowered_early(None, False, False, 0.0, False, lift)
+    assert lowered_early(up, False, True, 0.0, True, lift)  # late_step_tol's: lowered before lift-off
+    assert not lowered_early(up, True, True, 0.0, True, lift)
+
+
+def _landings(cfg: ControllerConfig, wide: float, carry: float, lower: float, seed: int) -> list[float]:
+    b = carried_at_once(wide, carry, lower)
+    s = Session(SampleSource(b.samples), SessionConfig.seeded(cfg, seed))
+    s.run_until(b.t)
+    m = s.metrics
+    assert not m.fell and m.steps == 4, (m.fall_reason, m.steps)
+    return m.landing_error_m
+
+
+@pytest.mark.parametrize(
+    ("wide", "carry", "lower", "seed"),
+    [(0.0, 0.4, 0.2, 0), (0.1, 0.6, 0.3, 1), (0.05, 0.2, 0.1, 2), (0.0, 0.6, 0.3, 3)],
+)
+def test_a_step_carried_and_lowered_at_once_lands_on_its_pointer(
+    wide: float, carry: float, lower: float, seed: int
+) -> None:
+    errors = _landings(ON, wide, carry, lower, seed)
+    assert max(errors) < LANDING_TOL, errors
+
+
+def test_without_the_late_step_the_sole_lands_on_its_way() -> None:
+    errors = _landings(ON.with_dev(late_before_clear=False), 0.0, 0.4, 0.2, 0)
+    assert max(errors) > 0.15, errors  # the 0.3 m stride set down 6 cm from where it lifted
+
+
+@settings(max_examples=4, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.floats(0.0, 0.1), st.floats(0.15, 0.7), st.floats(0.05, 0.35), st.integers(0, 4))
+def test_whatever_the_pace_of_a_step_carried_at_once_it_lands_on_its_pointer(
+    wide: float, carry: float, lower: float, seed: int
+) -> None:
+    errors = _landings(ON, wide, carry, lower, seed)
+    assert max(errors) < LANDING_TOL, errors
