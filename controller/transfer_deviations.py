@@ -72,29 +72,35 @@ class TransferDeviations:
     6.455 s).
 
     ``late_before_clear`` (with ``late_step_tol``): in single support, a pointer lowered to
-    within ``lift_height`` of the level its sole lifted off from, more than ``late_step_tol``
-    from the sole, before the sole has risen ``liftoff_clearance``, makes the step a late
-    step too (:func:`controller.step_asks.lowered_early`): the sole rises to the hold level
-    and lands once over its target (paper: (17c) brings the sole down with the pointer).
-    An operator who raises, carries and lowers in one gesture, without waiting for the
-    weight to move (0.2-0.6 s carries, 0.1-0.3 s lowerings), has the pointer down 0.1-0.4 s
-    after e_TS, while the sole has risen 0.9-2.5 cm of its 3.3 cm clearance and, until
-    clear, hardly moves sideways (``liftoff_clearance``): it was set down on its way, a 0.3
-    m stride 24-28 cm short. Measured on 18 such runs (a side step out by 0-10 cm, then
-    three steps 0.15 m apart, seeds 0-1; tests/test_carry_at_once.py): before, 12 landed a
-    foot more than 2 cm from its pointer and 10 more than 10 cm; with it 4, none more
-    than 3.3 cm (``python scripts/carry_at_once.py``; those overshoot: a sole released at
-    its clearance 25 cm from its target catches up at ``v_lim``, which the swing's
-    acceleration limit brakes too late), no falls. It changes none of the 105 shipped biped runs (21 tracks x seeds 0-4: the
-    same final states), one of the humanoids' 42 (seed 0: the G1's careless_quick_steps,
-    which falls either way), and of 60 squares (``scripts/turning_pace.py``) 13 end
-    otherwise, with the same 3 falls and no worse landing: right 0.3 / 0.3 seed 2 lands its
-    last sole within 0.009 rad of its heading (0.35 rad before), 0.45 / 0.15 seed 0 within
-    1.4 cm (7.7 cm). Tried beside it and not kept: capping the swing sole's approach at what
-    the acceleration limit can stop, sqrt(2 0.75 swing_acc_max d): the 18 runs within 1.8
-    cm, but 60 shipped runs moved, scenario 1's worst ZMP margin went from -1.5 to -2.6 cm
-    and a square at 0.3 / 0.3 fell (seed 1); capped only once the pointer is down, it came
-    too late to change the overshoot.
+    within ``lift_height`` of the level its sole lifted off from, more than
+    ``late_step_tol`` from the sole, before the sole has risen ``liftoff_clearance``, makes
+    the step a late step too (:func:`controller.step_asks.lowered_early`): the sole rises to
+    the hold level and lands once over its target (paper: (17c) brings the sole down with
+    the pointer). An operator who raises, carries and lowers in one gesture, without waiting
+    for the weight to move (0.2-0.6 s carries, 0.1-0.3 s lowerings), has the pointer down
+    0.1-0.4 s after e_TS, while the sole has risen 0.9-2.5 cm of its 3.3 cm clearance and,
+    until clear, hardly moves sideways (``liftoff_clearance``): it was set down on its way,
+    a 0.3 m stride 24-28 cm short. Measured on 18 such runs (a side step out by 0-10 cm,
+    then three steps 0.15 m apart, seeds 0-1; tests/test_carry_at_once.py): before, 12
+    landed a foot more than 2 cm from its pointer and 10 more than 10 cm; with it 4, none
+    more than 3.3 cm (``python scripts/carry_at_once.py``; those overshoot: a sole released
+    at its clearance 25 cm from its target catches up at ``v_lim``, which the swing's
+    acceleration limit brakes too late), no falls. It changes none of the 105 shipped biped
+    runs (21 tracks x seeds 0-4: the same final states), one of the humanoids' 42 (seed 0:
+    the G1's careless_quick_steps, which falls either way), and of 60 squares
+    (``scripts/turning_pace.py``) 13 end otherwise, with the same 3 falls and no worse
+    landing: right 0.3 / 0.3 seed 2 lands its last sole within 0.009 rad of its heading
+    (0.35 rad before), 0.45 / 0.15 seed 0 within 1.4 cm (7.7 cm). The pointer sweeps
+    (``specs/pointer_box.toml``, ``pointer_limits.toml``, 1850 runs, seeds 0-4), whose
+    pointers go below the ground far away, end 782 runs otherwise: 2 falls either way, no
+    foot left up, no landing farther by more than 2 mm. Tried beside it and not kept:
+    capping the swing sole's approach at what the acceleration limit can stop, sqrt(2 0.75
+    swing_acc_max d): the 18 runs within 1.8 cm, but 60 shipped runs moved, scenario 1's
+    worst ZMP margin went from -1.5 to -2.6 cm and a square at 0.3 / 0.3 fell (seed 1);
+    capped only once the pointer is down, it came too late to change the overshoot. A late
+    step also where the pointer is put down more than twice ``late_step_tol`` away after the
+    sole rose clear: the 18 within 2.2 cm, but 15 shipped runs moved and square_at_pace seed
+    2 fell (docs/pushes-and-turns.md).
     """
 
     transfer_settle_speed: float | None = math.inf
