@@ -67,3 +67,33 @@ def test_whatever_the_pace_of_a_step_carried_at_once_it_lands_on_its_pointer(
 ) -> None:
     errors = _landings(ON, wide, carry, lower, seed)
     assert max(errors) < LANDING_TOL, errors
+
+
+def test_the_page_says_the_lifted_foot_waits_over_its_target() -> None:
+    from app.live.runner import LiveLoop
+    from app.live.ui import wait_text
+
+    b = carried_at_once(0.0, 0.4, 0.2)
+    loop = LiveLoop(Session(SampleSource(b.samples), SessionConfig.seeded(ON, 0)))
+    waits: set[str] = set()
+    lines: set[str] = set()
+    while loop.session.time < 9.0:  # the side step, then the 0.3 m stride carried at once
+        loop._tick(0.0)
+        snap = loop.snapshot
+        waits.add(snap.swing_wait)
+        lines.add(wait_text(snap))
+    assert "target" in waits, waits
+    assert any("lowered before the foot was over it" in line for line in lines), lines
+    assert "" in waits  # and nothing said before the late step, nor once the foot is down
+
+
+def test_a_careful_operators_steps_do_not_wait_over_their_targets() -> None:
+    from app.live.runner import LiveLoop
+    from app.tracks.generator import walk_forward
+
+    b = walk_forward(3)
+    loop = LiveLoop(Session(SampleSource(b.samples), SessionConfig.seeded(ON, 1)))
+    while loop.session.time < b.t:
+        loop._tick(0.0)
+        assert loop.snapshot.swing_wait != "target", loop.snapshot.t
+    assert loop.session.metrics.steps == 3

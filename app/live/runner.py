@@ -24,6 +24,7 @@ from app.robots.sizes import robot_dimensions, size_scale
 from app.session.capture import Capture, measure_capture
 from app.session.loop import Session
 from app.session.metrics import convex_hull
+from controller.controller import Controller
 from controller.output import ControlOutput
 
 log = logging.getLogger("biped.live")
@@ -62,6 +63,16 @@ class Snapshot:
     steps: int
     capture: Capture | None = None  # the capture point (true) and, outside the support polygon, a catching step
     push_force: tuple[float, float, float] = (0.0, 0.0, 0.0)  # on the base body now [N]
+    swing_wait: str = ""  # what the lifted foot waits for above the ground: "target", "heading" or ""
+
+
+def swing_wait(ctl: Controller) -> str:
+    """What the lifted foot waits for before it lands: ``"target"`` (a late step, held up
+    until over its target: ``Deviations.late_step_tol``), ``"heading"`` (the descent waits
+    for the sole's heading: ``landing_yaw_tol``) or ``""`` (nothing; not in single support)."""
+    if not ctl.mode.single:
+        return ""
+    return "target" if ctl.swing.late else "heading" if ctl.swing.heading_hold else ""
 
 
 @dataclass
@@ -235,6 +246,7 @@ class LiveLoop:
             steps=s.metrics.steps,
             capture=measure_capture(sim, support, self._stance[1], self._stance[2], swing),
             push_force=s.push_force,
+            swing_wait=swing_wait(ctl),
         )
         if out is not None:
             self.history.append((s.time, *zmp.tolist(), *zmp_ref.tolist(), *com[:2].tolist()))

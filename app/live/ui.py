@@ -61,6 +61,16 @@ def catch_text(snap: Snapshot) -> str:
     )
 
 
+def wait_text(snap: Snapshot) -> str:
+    """The mode line's note on a lifted foot that waits in the air before it lands."""
+    if snap.fell or not snap.swing_wait or snap.mode not in ("SL", "SR"):
+        return ""
+    foot = "right" if snap.mode == "SL" else "left"
+    if snap.swing_wait == "target":
+        return f"\n\nThe {foot} handle was lowered before the foot was over it: the foot lands once it is."
+    return f"\n\nThe {foot} foot waits above the ground until it has turned to its handle's heading."
+
+
 MODE_TEXT = {
     "D": "**D: both feet on the ground.** Raise the left or the right handle to step with that foot.",
     "TL": "**TL: moving the weight onto the left foot.** Keep the right handle up: the right foot lifts "
@@ -335,7 +345,8 @@ class TeleopUI:
         if snap.fell:
             g.banner.content = f"## The robot fell\n{snap.fall_reason}. Pointer input is ignored: press **Reset**."
         g.banner.visible = snap.fell
-        g.mode.content = ("**Paused.** Press Resume." if snap.paused else MODE_TEXT[snap.mode]) + catch_text(snap)
+        text = "**Paused.** Press Resume." if snap.paused else MODE_TEXT[snap.mode]
+        g.mode.content = text + wait_text(snap) + catch_text(snap)
         if g.pause.label != ("Resume" if snap.paused else "Pause"):
             g.pause.label = "Resume" if snap.paused else "Pause"
             g.pause.icon = viser.Icon.PLAYER_PLAY if snap.paused else viser.Icon.PLAYER_PAUSE
