@@ -52,9 +52,11 @@ class SwingShaper:
         self.late = False
         self._xy_best, self._xy_stalled_s = math.inf, 0.0
 
-    @property
-    def cleared(self) -> bool:
-        return self._cleared
+    def cleared_at(self, z_sw: float) -> bool:
+        """Whether the sole, now at height ``z_sw`` [m], has risen ``liftoff_clearance`` since
+        e_TS (always without it)."""
+        c = self.dev.liftoff_clearance
+        return c is None or self._cleared or z_sw - self.z_liftoff >= c
 
     def mode_changed(self) -> None:
         self.landing = False

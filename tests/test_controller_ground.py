@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from test_controller_controller import MG_CELL, Harness
+from test_controller_controller import MG_CELL, Harness, _raised_right_foot
 
 from controller import ControllerConfig, Mode
 from controller.ground import Footprint, GroundMap, ground_under
@@ -97,6 +97,7 @@ def test_over_unknown_ground_the_swing_sole_descends_at_unknown_ground_speed() -
     dev = ControllerConfig.default().dev
     h = Harness(ControllerConfig.default())
     h.to_single_support_left()
+    h.q = _raised_right_foot()  # risen clear (lowered before that, the step would be a late one)
     h.ctl.set_pointer("r", np.array([0.25, -0.16, -0.3]))  # far below, where no sole has stood
     out = h.step(2 * MG_CELL, 0.0)
     assert h.ctl.workspace.ground_target is None
