@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import itertools
 
+from app.replay.settings import apply_settings
 from app.session.loop import Session, SessionConfig
 from app.session.sources import SampleSource
 from app.tracks.generator import carried_at_once
@@ -22,19 +23,16 @@ PACES = ((0.2, 0.1), (0.4, 0.2), (0.6, 0.3))  # (carry, lower) [s]
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-1", help="e.g. 0-4 or 0,2")
-    ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="a Deviations field")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="as replay --set")
     a = ap.parse_args()
     lo, _, hi = a.seeds.partition("-")
     seeds = list(range(int(lo), int(hi) + 1)) if hi else [int(x) for x in a.seeds.split(",")]
-    words = {"none": None, "true": True, "false": False}
-    dev = {k: words.get(v.lower(), v) for k, v in (s.split("=", 1) for s in a.set)}
-    dev = {k: float(v) if isinstance(v, str) else v for k, v in dev.items()}
-    cfg = ControllerConfig.default().with_dev(**dev) if dev else ControllerConfig.default()
     print(" wide carry lower seed fell steps  landing errors [cm]")
     worst = []
     for wide, (carry, lower), seed in itertools.product((0.0, 0.05, 0.1), PACES, seeds):
         b = carried_at_once(wide, carry, lower)
-        s = Session(SampleSource(b.samples), SessionConfig.seeded(cfg, seed))
+        cfg = apply_settings(SessionConfig.seeded(ControllerConfig.default(), seed), a.set)
+        s = Session(SampleSource(b.samples), cfg)
         s.run_until(b.t)
         m = s.metrics
         worst.append(max(m.landing_error_m, default=0.0))
