@@ -16,6 +16,7 @@ from app.session.sources import SampleSource
 from app.tracks.generator import carried_at_once
 from controller import ControllerConfig
 from controller.step_asks import lowered_early
+from controller.swing import SwingShaper
 
 ON = ControllerConfig.default()
 # [m] A landing on its pointer: the sole's catch-up once clear (at the speed limit, braked at
@@ -33,6 +34,15 @@ def test_a_pointer_lowered_before_its_sole_is_clear_makes_the_step_late() -> Non
     assert not lowered_early(None, False, False, 0.0, False, lift)
     assert lowered_early(up, False, True, 0.0, True, lift)  # late_step_tol's: lowered before lift-off
     assert not lowered_early(up, True, True, 0.0, True, lift)
+
+
+def test_a_sole_is_clear_once_risen_its_clearance_since_lift_off() -> None:
+    shaper, c = SwingShaper(ON.dev, ON.dt), ON.dev.liftoff_clearance
+    shaper.lifted_off(0.02)  # off a sole 2 cm up
+    assert not shaper.cleared_at(0.02 + 0.9 * c) and shaper.cleared_at(0.02 + c)
+    none = SwingShaper(ON.with_dev(liftoff_clearance=None).dev, ON.dt)
+    none.lifted_off(0.0)
+    assert none.cleared_at(0.0)  # no clearance to wait for: clear at once
 
 
 def _landings(cfg: ControllerConfig, wide: float, carry: float, lower: float, seed: int) -> list[float]:
