@@ -82,6 +82,7 @@ def test_whatever_the_pace_of_a_step_carried_at_once_it_lands_on_its_pointer(
 def test_the_page_says_the_lifted_foot_waits_over_its_target() -> None:
     from app.live.runner import LiveLoop
     from app.live.ui import wait_text
+    from app.live.zenoh_state import state_message
 
     b = carried_at_once(0.0, 0.4, 0.2)
     loop = LiveLoop(Session(SampleSource(b.samples), SessionConfig.seeded(ON, 0)))
@@ -90,7 +91,7 @@ def test_the_page_says_the_lifted_foot_waits_over_its_target() -> None:
     while loop.session.time < 9.0:  # the side step, then the 0.3 m stride carried at once
         loop._tick(0.0)
         snap = loop.snapshot
-        waits.add(snap.swing_wait)
+        waits.add(state_message(snap, {}, {}, {})["swing_wait"])  # biped/state says it too
         lines.add(wait_text(snap))
     assert "target" in waits, waits
     assert any("lowered before the foot was over it" in line for line in lines), lines

@@ -100,6 +100,11 @@ STATE_SCHEMA: dict = {
             "(x, y) [m], yaw [rad] (else null)",
         },
         "push_force": {"type": "array", "description": "the push acting on the base now, world frame [N]"},
+        "swing_wait": {
+            "enum": ["", "target", "heading"],
+            "description": "what the lifted foot waits for in the air before it lands: its target (its pointer was "
+            "lowered before the foot was over it), its heading, or nothing",
+        },
         "rejected": {
             "type": "object",
             "additionalProperties": {"type": "integer"},
@@ -154,6 +159,7 @@ def state_message(
         "landing_error_m": None if landing_error is None else round(float(landing_error), 4),
         "capture": _capture(snap.capture),
         "push_force": [round(float(f), 3) for f in snap.push_force],
+        "swing_wait": snap.swing_wait,
         "rejected": rejected,
         "devices": devices,
     }
