@@ -212,8 +212,8 @@ class Controller:
                 self.touchdown[tr.mode.other].reset()
         if self.mode.single and moved:  # lowered away before the sole left the floor (or rose clear): late
             p, up, shaper = self.pointer[self.mode.other], raised_r if self.mode is Mode.SL else raised_l, self.swing
-            clear = shaper.cleared_at(sole[self.mode.other][2]) or not dev.late_before_clear
-            shaper.late |= lowered_early(p, up, grounded, shaper.z_liftoff, clear, cfg.modes.lift_height)
+            rising = dev.late_before_clear and not shaper.cleared_at(sole[self.mode.other][2])
+            shaper.late |= lowered_early(p, up, grounded, rising, shaper.z_liftoff, cfg.modes.lift_height)
         if landed is not None:
             self.headings.touched_down(landed, self._yaw[landed])
             if dev.catch_stance and self.swing.catching:

@@ -30,15 +30,15 @@ def pointer_moved(
 
 
 def lowered_early(
-    pointer: np.ndarray | None, raised: bool, grounded: bool, z_liftoff: float, cleared: bool, lift_height: float
+    pointer: np.ndarray | None, raised: bool, grounded: bool, rising: bool, z_liftoff: float, lift_height: float
 ) -> bool:
     """Whether a swing foot's pointer, away from its sole (:func:`pointer_moved`), makes the
     step a late one: lowered (not ``raised``) while the sole is still ``grounded`` (its load
-    not yet gone), or to within ``lift_height`` [m] of the level ``z_liftoff`` [m] the sole
-    lifted off from before the sole has risen clear (``cleared``: ``late_before_clear``)."""
+    not yet gone), or, while the sole is ``rising`` (not yet clear: ``late_before_clear``),
+    to within ``lift_height`` [m] of the level ``z_liftoff`` [m] the sole lifted off from."""
     if grounded and not raised:
         return True
-    return not cleared and pointer is not None and float(pointer[2]) - z_liftoff <= lift_height
+    return rising and pointer is not None and float(pointer[2]) - z_liftoff <= lift_height
 
 
 class PendingSteps:

@@ -54,9 +54,9 @@ class SwingShaper:
 
     def cleared_at(self, z_sw: float) -> bool:
         """Whether the sole, now at height ``z_sw`` [m], has risen ``liftoff_clearance`` since
-        e_TS (always without it)."""
+        e_TS (always without it, and in a catching step, which has none to wait for)."""
         c = self.dev.liftoff_clearance
-        return c is None or self._cleared or z_sw - self.z_liftoff >= c
+        return c is None or self.catching or self._cleared or z_sw - self.z_liftoff >= c
 
     def mode_changed(self) -> None:
         self.landing = False

@@ -78,19 +78,20 @@ class TransferDeviations:
     the hold level and lands once over its target (paper: (17c) brings the sole down with
     the pointer). An operator who raises, carries and lowers in one gesture, without waiting
     for the weight to move (0.2-0.6 s carries, 0.1-0.3 s lowerings), has the pointer down
-    0.1-0.4 s after e_TS, while the sole has risen 0.9-2.5 cm of its 3.3 cm clearance and,
+    0.1-0.4 s after e_TS, while the sole has risen 0.9-2.5 cm of its 3 cm clearance and,
     until clear, hardly moves sideways (``liftoff_clearance``): it was set down on its way,
-    a 0.3 m stride 24-28 cm short. Measured on 18 such runs (a side step out by 0-10 cm,
-    then three steps 0.15 m apart, seeds 0-1; tests/test_carry_at_once.py): before, 12
-    landed a foot more than 2 cm from its pointer and 10 more than 10 cm; with it 4, none
-    more than 3.3 cm (``python scripts/carry_at_once.py``; those overshoot: a sole released
-    at its clearance 25 cm from its target catches up at ``v_lim``, which the swing's
-    acceleration limit brakes too late), no falls. It changes none of the 105 shipped biped
-    runs (21 tracks x seeds 0-4: the same final states), one of the humanoids' 42 (seed 0:
-    the G1's careless_quick_steps, which falls either way), and of 60 squares
-    (``scripts/turning_pace.py``) 13 end otherwise, with the same 3 falls and no worse
-    landing: right 0.3 / 0.3 seed 2 lands its last sole within 0.009 rad of its heading
-    (0.35 rad before), 0.45 / 0.15 seed 0 within 1.4 cm (7.7 cm). The pointer sweeps
+    24-28 cm from its pointer at the 0.3 m strides. Measured on 18 such runs (a side step
+    out by 0-10 cm, then three steps 0.15 m apart, seeds 0-1; tests/test_carry_at_once.py):
+    before, 12 landed a foot more than 2 cm from its pointer and 10 more than 10 cm; with it
+    4, none more than 3.3 cm (``python scripts/carry_at_once.py``; those overshoot: a sole
+    released at its clearance 25 cm from its target catches up at ``v_lim``, which the
+    swing's acceleration limit brakes too late), no falls. It changes none of the 105
+    shipped biped runs (21 tracks x seeds 0-4: the same final states), one of the humanoids'
+    42 (seed 0: the G1's careless_quick_steps, which falls either way) and one of the G1's
+    50 careless pointers (16 of 50 pass, 17 without it; the Talos' 36 of 50 either way), and
+    of 60 squares (``scripts/turning_pace.py``) 13 end otherwise, with the same 3 falls and
+    no worse landing: right 0.3 / 0.3 seed 2 lands its last sole within 0.009 rad of its
+    heading (0.35 rad before), 0.45 / 0.15 seed 0 within 1.4 cm (7.7 cm). The pointer sweeps
     (``specs/pointer_box.toml``, ``pointer_limits.toml``, 1850 runs, seeds 0-4), whose
     pointers go below the ground far away, end 782 runs otherwise: 2 falls either way, no
     foot left up, no landing farther by more than 2 mm. Tried beside it and not kept:

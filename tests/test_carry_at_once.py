@@ -26,20 +26,26 @@ LANDING_TOL = 0.04
 
 def test_a_pointer_lowered_before_its_sole_is_clear_makes_the_step_late() -> None:
     lift = ON.modes.lift_height
-    down, up, tread = np.array([0.3, 0.0, 0.01]), np.array([0.3, 0.0, 0.07]), np.array([0.3, 0.0, 0.1 - 0.03])
-    assert lowered_early(down, False, False, 0.0, False, lift)  # in the air, not yet clear
-    assert not lowered_early(down, False, False, 0.0, True, lift)  # clear: an ordinary descent
-    assert not lowered_early(up, False, False, 0.0, False, lift)  # still up
-    assert not lowered_early(tread, False, False, 0.0, False, lift)  # lowered onto a tread 10 cm up
-    assert not lowered_early(None, False, False, 0.0, False, lift)
-    assert lowered_early(up, False, True, 0.0, True, lift)  # late_step_tol's: lowered before lift-off
-    assert not lowered_early(up, True, True, 0.0, True, lift)
+    down, up = np.array([0.3, 0.0, 0.01]), np.array([0.3, 0.0, 0.07])
+    assert lowered_early(down, False, False, True, 0.0, lift)  # in the air, not yet clear
+    assert not lowered_early(down, False, False, False, 0.0, lift)  # clear: an ordinary descent
+    assert not lowered_early(up, False, False, True, 0.0, lift)  # still up
+    assert lowered_early(up, False, False, True, 0.10, lift)  # off a tread 10 cm up, lowered toward the floor
+    assert not lowered_early(up, False, False, True, 0.07 - 1.01 * lift, lift)  # just above lift_height
+    assert lowered_early(up, False, False, True, 0.07 - 0.99 * lift, lift)  # just within it
+    assert not lowered_early(None, False, False, True, 0.0, lift)
+    assert lowered_early(up, False, True, False, 0.0, lift)  # late_step_tol's: lowered before lift-off
+    assert not lowered_early(up, True, True, False, 0.0, lift)
 
 
 def test_a_sole_is_clear_once_risen_its_clearance_since_lift_off() -> None:
     shaper, c = SwingShaper(ON.dev, ON.dt), ON.dev.liftoff_clearance
     shaper.lifted_off(0.02)  # off a sole 2 cm up
     assert not shaper.cleared_at(0.02 + 0.9 * c) and shaper.cleared_at(0.02 + c)
+    shaper.shape((0.0, 0.0, 0.0), True, 0.02 + c, 0.0, 0.0, False, 0.0)  # once risen clear, it stays clear
+    assert shaper.cleared_at(0.02)
+    shaper.lifted_off(0.0, catching=True)  # a catching step has no clearance to wait for
+    assert shaper.cleared_at(0.0)
     none = SwingShaper(ON.with_dev(liftoff_clearance=None).dev, ON.dt)
     none.lifted_off(0.0)
     assert none.cleared_at(0.0)  # no clearance to wait for: clear at once
@@ -86,16 +92,19 @@ def test_the_page_says_the_lifted_foot_waits_over_its_target() -> None:
 
     b = carried_at_once(0.0, 0.4, 0.2)
     loop = LiveLoop(Session(SampleSource(b.samples), SessionConfig.seeded(ON, 0)))
-    waits: set[str] = set()
+    waits: list[tuple[str, str]] = []  # (mode, swing_wait) of every tick
     lines: set[str] = set()
-    while loop.session.time < 9.0:  # the side step, then the 0.3 m stride carried at once
+    while loop.session.time < 9.0 or loop.snapshot.mode != "D":  # the side step, the 0.3 m stride landed
+        assert loop.session.time < 12.0
         loop._tick(0.0)
         snap = loop.snapshot
-        waits.add(state_message(snap, {}, {}, {})["swing_wait"])  # biped/state says it too
+        waits.append((snap.mode, state_message(snap, {}, {}, {})["swing_wait"]))  # biped/state says it too
         lines.add(wait_text(snap))
-    assert "target" in waits, waits
+    late = [i for i, (_, w) in enumerate(waits) if w == "target"]
+    assert late, "no late step"
+    assert all(waits[i][0] in ("SL", "SR") for i in late)  # said only while a foot is in the air
+    assert waits[-1] == ("D", ""), waits[-1]  # and no longer once it is down
     assert any("lowered before the foot was over it" in line for line in lines), lines
-    assert "" in waits  # and nothing said before the late step, nor once the foot is down
 
 
 def test_a_careful_operators_steps_do_not_wait_over_their_targets() -> None:

@@ -63,7 +63,7 @@ def catch_text(snap: Snapshot) -> str:
 
 def wait_text(snap: Snapshot) -> str:
     """The mode line's note on a lifted foot that waits in the air before it lands."""
-    if snap.fell or not snap.swing_wait or snap.mode not in ("SL", "SR"):
+    if snap.fell or snap.paused or not snap.swing_wait or snap.mode not in ("SL", "SR"):
         return ""
     foot = "right" if snap.mode == "SL" else "left"
     if snap.swing_wait == "target":

@@ -227,7 +227,7 @@ def careless_quick_steps(n: int = 4, stance: Stance = PAPER) -> TrackBuilder:
 
 def carried_at_once(wide: float, carry: float, lower: float, stance: Stance = PAPER) -> TrackBuilder:
     """An operator who does not wait for the weight to move: a side step out by ``wide``
-    [m of the paper's robot], then three steps 0.15 m apart (the middle one a 0.3 m stride),
+    [m of the paper's robot], then three steps 0.15 m apart (the last two 0.3 m strides),
     each pointer raised, carried in ``carry`` [s] and lowered in ``lower`` [s] at once."""
     b, k = TrackBuilder(stance=stance).hold(1.0), stance.scale
     out = stance.y("r") - wide * k
