@@ -62,7 +62,7 @@ def _landings(cfg: ControllerConfig, wide: float, carry: float, lower: float, se
 
 @pytest.mark.parametrize(
     ("wide", "carry", "lower", "seed"),
-    [(0.0, 0.4, 0.2, 0), (0.1, 0.6, 0.3, 1), (0.05, 0.2, 0.1, 2), (0.0, 0.6, 0.3, 3)],
+    [(0.0, 0.4, 0.2, 0), (0.1, 0.6, 0.3, 1)],  # more paces: the property below
 )
 def test_a_step_carried_and_lowered_at_once_lands_on_its_pointer(
     wide: float, carry: float, lower: float, seed: int
